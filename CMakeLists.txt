@@ -1,0 +1,42 @@
+cmake_minimum_required(VERSION 3.18)
+project(trajcat VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(TRAJCAT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(TRAJCAT_BUILD_TESTS "Build the googletest suites" ON)
+option(TRAJCAT_BUILD_BENCH "Build the Google Benchmark programs" ON)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_C_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+if(TRAJCAT_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+include(cmake/Dependencies.cmake)
+include(cmake/TrajcatTargets.cmake)
+
+# Library areas (DESIGN.md §2). Each area is one static library built from src/<area>/*.cpp.
+trajcat_add_area(core DEPS nlohmann_json::nlohmann_json spdlog::spdlog fmt::fmt)
+trajcat_add_area(data DEPS trajcat_core trajcat::compression trajcat::hdf5)
+
+add_subdirectory(tools/trajcat)
+
+if(TRAJCAT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(TRAJCAT_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,41 @@
+# System dependencies (installed by scripts/setup.sh from Debian packages).
+find_package(PkgConfig REQUIRED)
+find_package(Threads REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)
+
+# libtorch: the neural-network areas (nn, codec, policy) link it; the data layer does not.
+find_package(Torch QUIET)
+if(NOT Torch_FOUND)
+  message(STATUS "libtorch not found through CMake config; install libtorch-dev (scripts/setup.sh)")
+endif()
+
+# Compression codecs used by the parquet and zarr readers.
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+pkg_check_modules(BLOSC REQUIRED IMPORTED_TARGET blosc)
+find_package(ZLIB REQUIRED)
+find_library(SNAPPY_LIBRARY NAMES snappy REQUIRED)
+find_path(SNAPPY_INCLUDE_DIR NAMES snappy-c.h REQUIRED)
+
+add_library(trajcat_compression INTERFACE)
+target_link_libraries(trajcat_compression INTERFACE PkgConfig::ZSTD PkgConfig::BLOSC ZLIB::ZLIB
+                                                    ${SNAPPY_LIBRARY})
+target_include_directories(trajcat_compression INTERFACE ${SNAPPY_INCLUDE_DIR})
+add_library(trajcat::compression ALIAS trajcat_compression)
+
+add_library(trajcat_hdf5 INTERFACE)
+target_link_libraries(trajcat_hdf5 INTERFACE ${HDF5_C_LIBRARIES})
+target_include_directories(trajcat_hdf5 INTERFACE ${HDF5_C_INCLUDE_DIRS})
+target_compile_definitions(trajcat_hdf5 INTERFACE ${HDF5_C_DEFINITIONS})
+add_library(trajcat::hdf5 ALIAS trajcat_hdf5)
+
+# Prefer Arrow's parquet where the system has it (Debian 12 does not ship it).
+find_package(Parquet CONFIG QUIET)
+if(Parquet_FOUND)
+  message(STATUS "Arrow parquet found: the LeRobot reader uses it")
+else()
+  message(STATUS "Arrow parquet not found: the LeRobot reader uses trajcat's own parquet reader")
+endif()

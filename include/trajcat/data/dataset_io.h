@@ -1,0 +1,48 @@
+#pragma once
+/// Loading and saving datasets, with the format detected from the path.
+///
+///   Dataset ds = load_dataset("../shared/data/lerobot-g1-pick-bottle");
+///   save_dataset(ds, "out.hdf5");  // robomimic layout, fs recorded in attrs
+///
+/// Detection (detect_format):
+///   directory with meta/info.json            → LeRobot (v2.1 or v3.0, from codebase_version)
+///   directory with .zgroup / .zarray, *.zarr → zarr v2 (diffusion-policy layout)
+///   *.hdf5 / *.h5 or HDF5 signature          → robomimic / MimicGen / old robosuite HDF5
+///   *.csv                                    → CSV (header row)
+/// Anything else is a trajcat::Error naming the path.
+
+#include <string>
+
+#include "trajcat/data/episode.h"
+#include "trajcat/data/episode_selection.h"
+
+namespace trajcat::data {
+
+enum class Format { kLeRobot, kZarr, kHdf5, kCsv };
+
+const char* to_string(Format format);
+/// Throws trajcat::Error when the path is missing or its format is not recognized.
+Format detect_format(const std::string& path);
+
+struct LoadOptions {
+  /// Rate in Hz to use when the source records none (old robosuite HDF5, CSV without a time
+  /// column). 0 = none given. When the source records a rate and this differs, load fails.
+  double fs = 0.0;
+  /// When false, a source without a recorded rate and no `fs` loads with fs = 0 (for inspect);
+  /// otherwise that is an error asking for --fs.
+  bool require_rate = true;
+  /// When false, NaN/Inf actions load as they are (for inspect, which counts them).
+  bool check_finite = true;
+  EpisodeSelection episodes;       ///< which episodes to load (default: all)
+  bool load_observations = true;   ///< read observation streams too
+  std::string action_key;          ///< override the action column/dataset name ("" = default)
+};
+
+/// Reads a dataset and validates it (Dataset::validate): non-finite actions, inconsistent
+/// dimensions and bad rates are errors naming file, episode and step.
+Dataset load_dataset(const std::string& path, const LoadOptions& options = {});
+
+/// Writes robomimic-layout HDF5 atomically (see robomimic_hdf5.h). Throws trajcat::Error.
+void save_dataset(const Dataset& dataset, const std::string& path);
+
+}  // namespace trajcat::data

@@ -1,0 +1,99 @@
+#include "trajcat/data/episode.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "trajcat/core/error.h"
+
+namespace trajcat::data {
+
+const char* to_string(ActionKind kind) {
+  switch (kind) {
+    case ActionKind::kAbsolute: return "absolute";
+    case ActionKind::kDelta: return "delta";
+    case ActionKind::kGripper: return "gripper";
+  }
+  return "absolute";
+}
+
+ActionKind parse_action_kind(const std::string& text) {
+  if (text == "absolute") return ActionKind::kAbsolute;
+  if (text == "delta") return ActionKind::kDelta;
+  if (text == "gripper") return ActionKind::kGripper;
+  fail("unknown action kind '{}': expected absolute, delta or gripper", text);
+}
+
+ActionKind Episode::kind(int64_t d) const {
+  if (action_kinds.empty()) return ActionKind::kAbsolute;
+  return action_kinds.at(static_cast<size_t>(d));
+}
+
+std::string Episode::where() const {
+  return fmt::format("{} episode {}", source.empty() ? std::string("<memory>") : source, index);
+}
+
+void Episode::validate(bool require_rate, bool check_finite) const {
+  TRAJCAT_CHECK((!require_rate && fs == 0.0) || (std::isfinite(fs) && fs > 0), "{}: rate must be a positive number of Hz, got {}",
+                where(), fs);
+  TRAJCAT_CHECK(actions.rows >= 1, "{}: has no frames", where());
+  TRAJCAT_CHECK(actions.cols >= 1, "{}: action dimension is 0", where());
+  TRAJCAT_CHECK(actions.values.size() == static_cast<size_t>(actions.rows * actions.cols),
+                "{}: action buffer holds {} values, expected {}x{}", where(),
+                actions.values.size(), actions.rows, actions.cols);
+  TRAJCAT_CHECK(action_kinds.empty() || static_cast<int64_t>(action_kinds.size()) == actions.cols,
+                "{}: {} action kinds for action dimension {}", where(), action_kinds.size(),
+                actions.cols);
+  TRAJCAT_CHECK(action_names.empty() || static_cast<int64_t>(action_names.size()) == actions.cols,
+                "{}: {} action names for action dimension {}", where(), action_names.size(),
+                actions.cols);
+  for (const auto& [name, stream] : observations) {
+    TRAJCAT_CHECK(stream.rows == actions.rows,
+                  "{}: observation '{}' has {} frames, actions have {}", where(), name,
+                  stream.rows, actions.rows);
+    TRAJCAT_CHECK(stream.values.size() == static_cast<size_t>(stream.rows * stream.cols),
+                  "{}: observation '{}' buffer size mismatch", where(), name);
+  }
+  if (!check_finite) return;
+  for (int64_t t = 0; t < actions.rows; ++t) {
+    const float* r = actions.row(t);
+    for (int64_t d = 0; d < actions.cols; ++d) {
+      if (!std::isfinite(r[d])) {
+        fail("{}: action at step {} dimension {} is {}", where(), t, d,
+             std::isnan(r[d]) ? "NaN" : "Inf");
+      }
+    }
+  }
+}
+
+int64_t Dataset::num_frames() const {
+  int64_t total = 0;
+  for (const auto& e : episodes) total += e.num_frames();
+  return total;
+}
+
+int64_t Dataset::action_dim() const {
+  TRAJCAT_CHECK(!episodes.empty(), "{}: dataset has no episodes", source);
+  int64_t d = episodes.front().action_dim();
+  for (const auto& e : episodes) {
+    TRAJCAT_CHECK(e.action_dim() == d, "{}: action dimension {} differs from {} of {}", e.where(),
+                  e.action_dim(), d, episodes.front().where());
+  }
+  return d;
+}
+
+std::vector<double> Dataset::rates() const {
+  std::vector<double> r;
+  for (const auto& e : episodes) {
+    if (std::find(r.begin(), r.end(), e.fs) == r.end()) r.push_back(e.fs);
+  }
+  std::sort(r.begin(), r.end());
+  return r;
+}
+
+void Dataset::validate(bool require_rate, bool check_finite) const {
+  TRAJCAT_CHECK(!episodes.empty(), "{}: dataset has no episodes", source);
+  for (const auto& e : episodes) e.validate(require_rate, check_finite);
+  action_dim();
+}
+
+}  // namespace trajcat::data

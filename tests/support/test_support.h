@@ -1,0 +1,49 @@
+#pragma once
+/// Helpers shared by the test suites: where the shared data and fixtures are, scratch
+/// directories, and the skip macro for tests that need ../shared/data.
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+namespace trajcat::testing {
+
+/// ../shared/data beside the project root, or "" when it is absent.
+std::string shared_data_dir();
+/// Path under ../shared/data ("" when the shared data is absent).
+std::string shared_data(const std::string& relative);
+/// tests/data in the source tree.
+std::string fixture(const std::string& relative);
+/// Path of the built trajcat binary.
+std::string trajcat_binary();
+
+/// A fresh empty directory under the build tree, removed when the object dies.
+class ScratchDir {
+ public:
+  ScratchDir();
+  ~ScratchDir();
+  ScratchDir(const ScratchDir&) = delete;
+  ScratchDir& operator=(const ScratchDir&) = delete;
+  const std::string& path() const { return path_; }
+  std::string file(const std::string& name) const { return path_ + "/" + name; }
+
+ private:
+  std::string path_;
+};
+
+/// Result of running a shell command: exit status and combined stdout+stderr.
+struct CommandResult {
+  int exit_code = -1;
+  std::string output;
+};
+CommandResult run_command(const std::string& command);
+
+}  // namespace trajcat::testing
+
+/// Skips the current test when ../shared/data is absent.
+#define TRAJCAT_REQUIRE_SHARED_DATA()                                             \
+  do {                                                                            \
+    if (::trajcat::testing::shared_data_dir().empty()) {                          \
+      GTEST_SKIP() << "../shared/data is absent beside the project root; skipped"; \
+    }                                                                             \
+  } while (false)
