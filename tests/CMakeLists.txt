@@ -8,23 +8,23 @@ target_compile_definitions(trajcat_test_support PUBLIC
   TRAJCAT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   TRAJCAT_BINARY_DIR="${PROJECT_BINARY_DIR}")
 
-# trajcat_add_tests(<area> DEPS ...): tests/<area>/*_test.cpp → trajcat_<area>_tests (label
-# "unit", run by scripts/test.sh and CI); tests/<area>/*_longtest.cpp → trajcat_<area>_longtests
-# (label "long", run with `ctest -L long`).
+# trajcat_add_tests(<area> DEPS ...): every tests/<area>/<name>_test.cpp becomes its own
+# executable trajcat_<area>_<name>_test (label "unit": run by scripts/test.sh and CI); every
+# <name>_longtest.cpp becomes trajcat_<area>_<name>_longtest (label "long": `ctest -L long`).
+# One executable per file keeps a broken or slow file from holding up the others.
 function(trajcat_add_tests area)
   cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
-  foreach(kind test longtest)
-    file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*_${kind}.cpp)
-    if(NOT sources)
-      continue()
-    endif()
-    set(target trajcat_${area}_${kind}s)
-    add_executable(${target} ${sources})
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*_test.cpp
+                                      ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*_longtest.cpp)
+  foreach(source ${sources})
+    get_filename_component(name ${source} NAME_WE)
+    set(target trajcat_${area}_${name})
+    add_executable(${target} ${source})
     target_link_libraries(${target} PRIVATE trajcat_test_support ${ARG_DEPS} GTest::gtest_main)
-    if(kind STREQUAL "test")
-      set(label unit)
-    else()
+    if(name MATCHES "_longtest$")
       set(label long)
+    else()
+      set(label unit)
     endif()
     gtest_discover_tests(${target} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
   endforeach()
