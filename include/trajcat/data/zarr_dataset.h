@@ -2,7 +2,7 @@
 /// diffusion-policy replay buffers stored as zarr v2:
 ///   <root>/.zgroup, meta/episode_ends (int64 [E], exclusive cumulative ends),
 ///   data/action [N, D] and any other data/* arrays [N, ...] (observation streams),
-///   chunks compressed with blosc (any inner codec libblosc supports) or uncompressed.
+///   chunks compressed with blosc (any inner codec libblosc supports), zlib, gzip, zstd, or none.
 /// The rate is not recorded in these stores: LoadOptions::fs (PushT: 10 Hz) or, when absent,
 /// the root .zattrs key "fs" if present.
 

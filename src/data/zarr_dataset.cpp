@@ -1,0 +1,147 @@
+#include "trajcat/data/zarr_dataset.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+
+#include <nlohmann/json.hpp>
+
+#include "trajcat/core/atomic_file.h"
+#include "trajcat/core/error.h"
+#include "trajcat/data/zarr_array.h"
+
+namespace trajcat::data {
+namespace {
+
+// Rate from the root .zattrs key "fs", or 0 when the store records none.
+double recorded_rate(const std::string& dir) {
+  std::string path = dir + "/.zattrs";
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return 0.0;
+  nlohmann::json attrs;
+  try {
+    attrs = nlohmann::json::parse(read_file(path));
+  } catch (const nlohmann::json::exception& e) {
+    fail("'{}': invalid JSON: {}", path, e.what());
+  }
+  if (!attrs.is_object() || !attrs.contains("fs")) return 0.0;
+  const nlohmann::json& v = attrs.at("fs");
+  TRAJCAT_CHECK(v.is_number() && std::isfinite(v.get<double>()) && v.get<double>() > 0,
+                "'{}': fs must be a positive number of Hz, got {}", path, v.dump());
+  return v.get<double>();
+}
+
+double resolve_rate(const std::string& dir, const LoadOptions& options) {
+  double recorded = recorded_rate(dir);
+  if (options.fs > 0) {
+    TRAJCAT_CHECK(recorded == 0.0 || std::abs(recorded - options.fs) <= 1e-9 * recorded,
+                  "'{}': --fs {} Hz given but the store records fs {} Hz in .zattrs", dir,
+                  options.fs, recorded);
+    return options.fs;
+  }
+  if (recorded > 0) return recorded;
+  TRAJCAT_CHECK(!options.require_rate, "'{}': zarr store records no control rate; pass --fs", dir);
+  return 0.0;
+}
+
+// Array of shape [N, ...] as [N, prod(rest)] (rank 1 gives one column).
+Array2f as_rows(ZarrArray<float>&& a, const std::string& where) {
+  TRAJCAT_CHECK(!a.shape.empty(), "'{}': expected an array [N, ...], got a scalar", where);
+  Array2f m;
+  m.rows = a.shape[0];
+  m.cols = 1;
+  for (size_t d = 1; d < a.shape.size(); ++d) m.cols *= a.shape[d];
+  m.values = std::move(a.values);
+  return m;
+}
+
+Array2f slice_rows(const Array2f& m, int64_t begin, int64_t end) {
+  Array2f out;
+  out.rows = end - begin;
+  out.cols = m.cols;
+  out.values.assign(m.values.begin() + begin * m.cols, m.values.begin() + end * m.cols);
+  return out;
+}
+
+std::vector<int64_t> read_episode_ends(const std::string& dir, int64_t num_steps,
+                                       const std::string& action_where) {
+  std::string where = dir + "/meta/episode_ends";
+  TRAJCAT_CHECK(is_zarr_array(where),
+                "'{}': missing meta/episode_ends/.zarray (not a diffusion-policy replay buffer)",
+                dir);
+  ZarrArray<int64_t> ends = read_zarr_array_i64(where);
+  TRAJCAT_CHECK(ends.shape.size() == 1, "'{}': expected a 1-D array, got {} dimensions", where,
+                ends.shape.size());
+  TRAJCAT_CHECK(!ends.values.empty(), "'{}': no episodes (empty array)", where);
+  int64_t previous = 0;
+  for (size_t e = 0; e < ends.values.size(); ++e) {
+    TRAJCAT_CHECK(ends.values[e] > previous,
+                  "'{}': episode ends must be strictly increasing and positive, but episode {} "
+                  "ends at {} after {}",
+                  where, e, ends.values[e], previous);
+    previous = ends.values[e];
+  }
+  TRAJCAT_CHECK(previous == num_steps, "'{}': last episode ends at step {}, but {} has {} steps",
+                where, previous, action_where, num_steps);
+  return ends.values;
+}
+
+// Every data/* array except the actions whose first dimension is N, as [N, k] float32.
+// Arrays of another length (not per-step data) and nested groups are skipped.
+std::map<std::string, Array2f> read_observations(const std::string& dir,
+                                                 const std::string& action_key, int64_t n) {
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(dir + "/data", ec)) {
+    std::string name = entry.path().filename().string();
+    if (name != action_key && is_zarr_array(entry.path().string())) names.push_back(name);
+  }
+  TRAJCAT_CHECK(!ec, "'{}/data': cannot list: {}", dir, ec.message());
+  std::map<std::string, Array2f> streams;
+  for (const std::string& name : names) {
+    std::string where = dir + "/data/" + name;
+    ZarrArrayMeta meta = read_zarray_meta(where);
+    if (meta.shape.empty() || meta.shape[0] != n) continue;
+    streams[name] = as_rows(read_zarr_array_f32(where), where);
+  }
+  return streams;
+}
+
+}  // namespace
+
+Dataset read_zarr(const std::string& dir, const LoadOptions& options) {
+  std::error_code ec;
+  TRAJCAT_CHECK(std::filesystem::is_directory(dir, ec), "'{}' is not a zarr directory", dir);
+  const double fs = resolve_rate(dir, options);
+  const std::string action_key = options.action_key.empty() ? "action" : options.action_key;
+  const std::string action_where = dir + "/data/" + action_key;
+  TRAJCAT_CHECK(is_zarr_array(action_where), "'{}': no action array data/{} (missing .zarray)", dir,
+                action_key);
+  Array2f actions = as_rows(read_zarr_array_f32(action_where), action_where);
+  std::vector<int64_t> ends = read_episode_ends(dir, actions.rows, action_where);
+  const auto num_episodes = static_cast<int64_t>(ends.size());
+  options.episodes.check_within(num_episodes, dir);
+
+  std::map<std::string, Array2f> streams;
+  if (options.load_observations) streams = read_observations(dir, action_key, actions.rows);
+
+  Dataset ds;
+  ds.format = "zarr";
+  ds.source = dir;
+  for (int64_t e = 0; e < num_episodes; ++e) {
+    if (!options.episodes.contains(e)) continue;
+    const int64_t begin = e == 0 ? 0 : ends[static_cast<size_t>(e - 1)];
+    const int64_t end = ends[static_cast<size_t>(e)];
+    Episode ep;
+    ep.actions = slice_rows(actions, begin, end);
+    for (const auto& [name, stream] : streams)
+      ep.observations[name] = slice_rows(stream, begin, end);
+    ep.fs = fs;
+    ep.source = dir;
+    ep.index = e;
+    ds.episodes.push_back(std::move(ep));
+  }
+  return ds;
+}
+
+}  // namespace trajcat::data
