@@ -1,0 +1,402 @@
+#include "trajcat/data/robomimic_hdf5.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <optional>
+#include <utility>
+
+#include <fmt/ranges.h>
+#include <nlohmann/json.hpp>
+
+#include "data/hdf5_handles.h"
+#include "trajcat/core/atomic_file.h"
+#include "trajcat/core/error.h"
+
+namespace trajcat::data {
+namespace {
+
+using nlohmann::json;
+
+constexpr const char* kTrajcatVersion = "0.1.0";
+/// Streams robomimic keeps beside actions rather than under obs/.
+constexpr const char* kTopLevelStreams[] = {"rewards", "dones", "states"};
+
+bool is_top_level_stream(const std::string& name) {
+  return std::find(std::begin(kTopLevelStreams), std::end(kTopLevelStreams), name) !=
+         std::end(kTopLevelStreams);
+}
+
+std::string shape_text(const std::vector<int64_t>& shape) {
+  return shape.empty() ? "scalar" : fmt::format("[{}]", fmt::join(shape, ", "));
+}
+
+json parse_json(const std::string& text, const std::string& where, const std::string& field) {
+  try {
+    return json::parse(text);
+  } catch (const json::exception& e) {
+    fail("{}: attribute '{}' is not valid JSON: {}", where, field, e.what());
+  }
+}
+
+/// "demo_12" → 12; nullopt for anything else.
+std::optional<int64_t> demo_number(const std::string& name) {
+  const std::string prefix = "demo_";
+  if (name.size() <= prefix.size() || name.size() > prefix.size() + 15 ||
+      name.compare(0, prefix.size(), prefix) != 0) {
+    return std::nullopt;
+  }
+  for (size_t i = prefix.size(); i < name.size(); ++i) {
+    if (!std::isdigit(static_cast<unsigned char>(name[i]))) return std::nullopt;
+  }
+  return std::stoll(name.substr(prefix.size()));
+}
+
+std::vector<std::string> sorted_demos(hid_t data) {
+  std::vector<std::pair<int64_t, std::string>> demos;
+  for (auto& name : hdf5::child_names(data)) {
+    if (auto n = demo_number(name);
+        n && hdf5::object_kind(data, name) == hdf5::ObjectKind::kGroup) {
+      demos.emplace_back(*n, std::move(name));
+    }
+  }
+  std::sort(demos.begin(), demos.end());
+  std::vector<std::string> names;
+  for (auto& [n, name] : demos) names.push_back(std::move(name));
+  return names;
+}
+
+/// What /data says about every demo.
+struct FileInfo {
+  std::optional<double> fs;       ///< /data fs, else env_args env_kwargs.control_freq
+  std::string task;               ///< env_args env_name, else attr env
+  std::string env_args;           ///< env_args JSON text, else env_info (old robosuite)
+  bool robosuite_layout = false;  ///< env_info without env_args
+};
+
+FileInfo read_file_info(hid_t data) {
+  const std::string where = hdf5::describe(data);
+  FileInfo info;
+  info.fs = hdf5::read_number_attribute(data, "fs");
+  std::optional<std::string> env_args = hdf5::read_string_attribute(data, "env_args");
+  std::optional<std::string> env_info = hdf5::read_string_attribute(data, "env_info");
+  const char* field = env_args ? "env_args" : "env_info";
+  if (env_args || env_info) {
+    info.env_args = env_args ? *env_args : *env_info;
+    info.robosuite_layout = !env_args;
+    json meta = parse_json(info.env_args, where, field);
+    if (meta.is_object()) {
+      if (meta.contains("env_name") && meta["env_name"].is_string()) {
+        info.task = meta["env_name"].get<std::string>();
+      }
+      const json& kwargs = meta.value("env_kwargs", json::object());
+      if (!info.fs && kwargs.is_object() && kwargs.contains("control_freq") &&
+          kwargs["control_freq"].is_number()) {
+        info.fs = kwargs["control_freq"].get<double>();
+      }
+    }
+  }
+  if (info.task.empty()) {
+    if (auto env = hdf5::read_string_attribute(data, "env")) info.task = *env;
+  }
+  return info;
+}
+
+double resolve_rate(std::optional<double> recorded, const LoadOptions& options,
+                    const std::string& path, const std::string& where) {
+  if (recorded) {
+    TRAJCAT_CHECK(std::isfinite(*recorded) && *recorded > 0,
+                  "{}: recorded rate fs = {} Hz is not a positive number", where, *recorded);
+    if (options.fs > 0 && std::abs(options.fs - *recorded) > 1e-9 * *recorded) {
+      fail(
+          "{}: the file records a rate of {} Hz but {} Hz was given (--fs); drop --fs, or "
+          "resample after loading",
+          where, *recorded, options.fs);
+    }
+    return *recorded;
+  }
+  if (options.fs > 0) return options.fs;
+  TRAJCAT_CHECK(!options.require_rate,
+                "'{}' records no control rate (no fs attribute and no env_args "
+                "env_kwargs.control_freq): pass the rate with --fs <Hz>",
+                path);
+  return 0.0;
+}
+
+/// Kind of the object at a '/'-separated path below `location`.
+hdf5::ObjectKind kind_at(hid_t location, const std::string& path) {
+  size_t slash = 0;
+  while ((slash = path.find('/', slash + 1)) != std::string::npos) {
+    if (hdf5::object_kind(location, path.substr(0, slash)) != hdf5::ObjectKind::kGroup) {
+      return hdf5::ObjectKind::kMissing;
+    }
+  }
+  return hdf5::object_kind(location, path);
+}
+
+Array2f to_matrix(std::vector<float> values, int64_t rows, int64_t cols) {
+  Array2f m;
+  m.rows = rows;
+  m.cols = cols;
+  m.values = std::move(values);
+  return m;
+}
+
+template <typename T, typename Parse>
+std::vector<T> read_json_list(hid_t demo, hid_t data, const std::string& field,
+                              const std::string& where, int64_t expected, Parse parse) {
+  std::optional<std::string> text = hdf5::read_string_attribute(demo, field);
+  if (!text) text = hdf5::read_string_attribute(data, field);
+  if (!text) return {};
+  json list = parse_json(*text, where, field);
+  TRAJCAT_CHECK(list.is_array(), "{}: attribute '{}' should be a JSON list, got {}", where, field,
+                *text);
+  TRAJCAT_CHECK(static_cast<int64_t>(list.size()) == expected,
+                "{}: attribute '{}' lists {} entries, expected {} (the action dimension)", where,
+                field, list.size(), expected);
+  std::vector<T> out;
+  for (const json& item : list) {
+    TRAJCAT_CHECK(item.is_string(), "{}: attribute '{}' should list strings, got {}", where, field,
+                  item.dump());
+    try {
+      out.push_back(parse(item.get<std::string>()));
+    } catch (const Error& e) {
+      fail("{}: attribute '{}': {}", where, field, e.what());
+    }
+  }
+  return out;
+}
+
+/// Reads `name` below `group` as observation stream `stream`; image-like (≥ 3-D), scalar and
+/// non-numeric datasets are skipped and listed in `skipped`.
+void read_stream(Episode& episode, hid_t group, const std::string& name, const std::string& field,
+                 const std::string& where, std::vector<std::string>& skipped) {
+  hdf5::Dataset dataset = hdf5::open_dataset(group, name);
+  std::vector<int64_t> shape = hdf5::dataset_shape(dataset.get());
+  if (!hdf5::is_numeric(dataset.get())) {
+    skipped.push_back(field + " (not numeric)");
+    return;
+  }
+  if (shape.empty() || shape.size() >= 3) {
+    skipped.push_back(field + " " + shape_text(shape));
+    return;
+  }
+  TRAJCAT_CHECK(shape[0] == episode.actions.rows,
+                "{}: '{}' has {} rows but actions has {} (expected one row per step)", where, field,
+                shape[0], episode.actions.rows);
+  int64_t cols = shape.size() == 2 ? shape[1] : 1;
+  Array2f stream = to_matrix(hdf5::read_floats(dataset.get()), shape[0], cols);
+  TRAJCAT_CHECK(episode.observations.emplace(name, std::move(stream)).second,
+                "{}: two datasets give observation stream '{}'", where, name);
+}
+
+void read_observations(Episode& episode, hid_t demo, const std::string& where) {
+  std::vector<std::string> skipped;
+  bool has_obs = hdf5::object_kind(demo, "obs") == hdf5::ObjectKind::kGroup;
+  if (has_obs) {
+    hdf5::Group obs = hdf5::open_group(demo, "obs");
+    for (const std::string& name : hdf5::child_names(obs.get())) {
+      if (hdf5::object_kind(obs.get(), name) == hdf5::ObjectKind::kDataset) {
+        read_stream(episode, obs.get(), name, "obs/" + name, where, skipped);
+      } else {
+        skipped.push_back("obs/" + name + " (not a dataset)");
+      }
+    }
+  }
+  std::vector<std::string> extra(std::begin(kTopLevelStreams), std::end(kTopLevelStreams));
+  if (!has_obs) extra.push_back("joint_torques");  // old robosuite layout
+  for (const std::string& name : extra) {
+    if (hdf5::object_kind(demo, name) == hdf5::ObjectKind::kDataset) {
+      read_stream(episode, demo, name, name, where, skipped);
+    }
+  }
+  if (!skipped.empty()) {
+    episode.metadata["skipped_obs"] = fmt::format("{}", fmt::join(skipped, "; "));
+  }
+}
+
+Episode read_demo(hid_t data, const std::string& name, int64_t index, const FileInfo& info,
+                  const std::string& path, const LoadOptions& options) {
+  hdf5::Group demo = hdf5::open_group(data, name);
+  const std::string where = hdf5::describe(demo.get());
+  Episode episode;
+  episode.source = path;
+  episode.index = index;
+  std::optional<double> demo_fs = hdf5::read_number_attribute(demo.get(), "fs");
+  episode.fs = resolve_rate(demo_fs ? demo_fs : info.fs, options, path, where);
+
+  const std::string action_key = options.action_key.empty() ? "actions" : options.action_key;
+  TRAJCAT_CHECK(kind_at(demo.get(), action_key) == hdf5::ObjectKind::kDataset,
+                "{}: no '{}' dataset (expected actions [T, D])", where, action_key);
+  hdf5::Dataset actions = hdf5::open_dataset(demo.get(), action_key);
+  std::vector<int64_t> shape = hdf5::dataset_shape(actions.get());
+  TRAJCAT_CHECK(shape.size() == 2, "{}: '{}' should be a 2-D dataset [T, D], got shape {}", where,
+                action_key, shape_text(shape));
+  episode.actions = to_matrix(hdf5::read_floats(actions.get()), shape[0], shape[1]);
+  if (auto num_samples = hdf5::read_number_attribute(demo.get(), "num_samples")) {
+    TRAJCAT_CHECK(*num_samples == static_cast<double>(shape[0]),
+                  "{}: attribute num_samples is {} but '{}' has {} rows", where, *num_samples,
+                  action_key, shape[0]);
+  }
+  episode.action_kinds = read_json_list<ActionKind>(demo.get(), data, "action_kinds", where,
+                                                    shape[1], parse_action_kind);
+  episode.action_names = read_json_list<std::string>(demo.get(), data, "action_names", where,
+                                                     shape[1], [](std::string s) { return s; });
+  std::optional<std::string> task = hdf5::read_string_attribute(demo.get(), "task");
+  episode.task = task ? *task : info.task;
+
+  if (!info.env_args.empty()) episode.metadata["env_args"] = info.env_args;
+  if (auto extra = hdf5::read_string_attribute(demo.get(), "trajcat_metadata")) {
+    json object = parse_json(*extra, where, "trajcat_metadata");
+    TRAJCAT_CHECK(object.is_object(), "{}: attribute 'trajcat_metadata' should be a JSON object",
+                  where);
+    for (const auto& [key, value] : object.items()) {
+      episode.metadata[key] = value.is_string() ? value.get<std::string>() : value.dump();
+    }
+  }
+  if (auto source = hdf5::read_string_attribute(demo.get(), "source");
+      source && !source->empty() && *source != path) {
+    episode.metadata["original_source"] = *source;
+  }
+  episode.metadata["demo"] = name;
+  if (options.load_observations) read_observations(episode, demo.get(), where);
+  return episode;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Writer
+
+/// Rate shared by every episode, or nullopt when they differ or are unknown.
+std::optional<double> common_rate(const Dataset& dataset) {
+  double fs = dataset.episodes.front().fs;
+  for (const Episode& e : dataset.episodes) {
+    if (e.fs != fs) return std::nullopt;
+  }
+  return fs > 0 ? std::optional<double>(fs) : std::nullopt;
+}
+
+/// robomimic's env_args: an episode's own (robomimic-style) env_args, else a minimal one.
+std::string env_args_for(const Dataset& dataset, std::optional<double> fs) {
+  json meta;
+  for (const Episode& e : dataset.episodes) {
+    auto it = e.metadata.find("env_args");
+    if (it == e.metadata.end()) continue;
+    json candidate = json::parse(it->second, nullptr, /*allow_exceptions=*/false);
+    if (candidate.is_object() && candidate.contains("type") && candidate.contains("env_name") &&
+        candidate.value("env_kwargs", json()).is_object()) {
+      meta = std::move(candidate);
+      break;
+    }
+  }
+  if (meta.is_null()) {
+    std::string task;
+    for (const Episode& e : dataset.episodes) {
+      if (!e.task.empty()) {
+        task = e.task;
+        break;
+      }
+    }
+    meta = {{"env_name", task}, {"type", 0}, {"env_kwargs", json::object()}};
+  }
+  if (fs) meta["env_kwargs"]["control_freq"] = *fs;
+  return meta.dump();
+}
+
+void check_stream_name(const Episode& episode, const std::string& name) {
+  TRAJCAT_CHECK(!name.empty() && name.find('/') == std::string::npos && name != "." && name != "..",
+                "{}: observation stream '{}' cannot be an HDF5 dataset name (empty, '/' or dots)",
+                episode.where(), name);
+}
+
+void write_demo(hid_t data, const Episode& episode, int64_t position) {
+  hdf5::Group demo = hdf5::create_group(data, fmt::format("demo_{}", position));
+  hdf5::write_floats(demo.get(), "actions", {episode.actions.rows, episode.actions.cols},
+                     episode.actions.values.data());
+  hdf5::Group obs = hdf5::create_group(demo.get(), "obs");
+  for (const auto& [name, stream] : episode.observations) {
+    check_stream_name(episode, name);
+    if (is_top_level_stream(name)) {
+      std::vector<int64_t> shape = {stream.rows, stream.cols};
+      if (stream.cols == 1 && name != "states") shape.pop_back();  // robomimic: rewards [T]
+      hdf5::write_floats(demo.get(), name, shape, stream.values.data());
+    } else {
+      hdf5::write_floats(obs.get(), name, {stream.rows, stream.cols}, stream.values.data());
+    }
+  }
+  hdf5::write_int_attribute(demo.get(), "num_samples", episode.num_frames());
+  if (episode.fs > 0) hdf5::write_double_attribute(demo.get(), "fs", episode.fs);
+  if (!episode.action_kinds.empty()) {
+    json kinds = json::array();
+    for (ActionKind k : episode.action_kinds) kinds.push_back(to_string(k));
+    hdf5::write_string_attribute(demo.get(), "action_kinds", kinds.dump());
+  }
+  if (!episode.action_names.empty()) {
+    hdf5::write_string_attribute(demo.get(), "action_names", json(episode.action_names).dump());
+  }
+  hdf5::write_string_attribute(demo.get(), "task", episode.task);
+  hdf5::write_string_attribute(demo.get(), "source", episode.source);
+  json metadata = json::object();
+  for (const auto& [key, value] : episode.metadata) {
+    if (key != "demo") metadata[key] = value;
+  }
+  if (!metadata.empty()) {
+    hdf5::write_string_attribute(demo.get(), "trajcat_metadata", metadata.dump());
+  }
+}
+
+void write_contents(hid_t file, const Dataset& dataset) {
+  hdf5::Group data = hdf5::create_group(file, "data");
+  for (size_t i = 0; i < dataset.episodes.size(); ++i) {
+    write_demo(data.get(), dataset.episodes[i], static_cast<int64_t>(i));
+  }
+  std::optional<double> fs = common_rate(dataset);
+  if (fs) hdf5::write_double_attribute(data.get(), "fs", *fs);
+  hdf5::write_int_attribute(data.get(), "total", dataset.num_frames());
+  hdf5::write_string_attribute(data.get(), "env_args", env_args_for(dataset, fs));
+  hdf5::write_string_attribute(data.get(), "trajcat_version", kTrajcatVersion);
+}
+
+}  // namespace
+
+Dataset read_hdf5(const std::string& path, const LoadOptions& options) {
+  hdf5::File file = hdf5::open_file(path);
+  TRAJCAT_CHECK(hdf5::object_kind(file.get(), "data") == hdf5::ObjectKind::kGroup,
+                "'{}': no /data group: not a robomimic/robosuite HDF5 file (expected "
+                "/data/demo_N/actions)",
+                path);
+  hdf5::Group data = hdf5::open_group(file.get(), "data");
+  FileInfo info = read_file_info(data.get());
+  std::vector<std::string> demos = sorted_demos(data.get());
+  TRAJCAT_CHECK(!demos.empty(), "'{}': /data holds no demo_N groups", path);
+  options.episodes.check_within(static_cast<int64_t>(demos.size()), path);
+
+  Dataset dataset;
+  dataset.source = path;
+  dataset.format = info.robosuite_layout ? "robosuite-hdf5" : "robomimic-hdf5";
+  for (size_t i = 0; i < demos.size(); ++i) {
+    if (!options.episodes.contains(static_cast<int64_t>(i))) continue;
+    dataset.episodes.push_back(
+        read_demo(data.get(), demos[i], static_cast<int64_t>(i), info, path, options));
+  }
+  return dataset;
+}
+
+void write_robomimic_hdf5(const Dataset& dataset, const std::string& path) {
+  TRAJCAT_CHECK(!dataset.episodes.empty(), "cannot write '{}': the dataset has no episodes", path);
+  try {
+    dataset.validate(/*require_rate=*/false, /*check_finite=*/false);
+  } catch (const Error& e) {
+    fail("cannot write '{}': {}", path, e.what());
+  }
+  AtomicFile out(path);
+  try {
+    hdf5::File file = hdf5::create_file(out.temp_path());
+    write_contents(file.get(), dataset);
+    hdf5::close_file(file, out.temp_path());
+  } catch (const Error& e) {
+    fail("cannot write '{}': {}", path, e.what());
+  }
+  out.commit();
+}
+
+}  // namespace trajcat::data
