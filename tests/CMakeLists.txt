@@ -1,9 +1,10 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-add_library(trajcat_test_support STATIC support/test_support.cpp)
+add_library(trajcat_test_support STATIC support/test_support.cpp support/parquet_test_writer.cpp)
 target_include_directories(trajcat_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(trajcat_test_support PUBLIC trajcat_core GTest::gtest)
+target_link_libraries(trajcat_test_support PUBLIC trajcat_core GTest::gtest
+                      PRIVATE trajcat::compression)
 target_compile_definitions(trajcat_test_support PUBLIC
   TRAJCAT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   TRAJCAT_BINARY_DIR="${PROJECT_BINARY_DIR}")
@@ -32,4 +33,26 @@ endfunction()
 
 trajcat_add_tests(core DEPS trajcat_core)
 trajcat_add_tests(data DEPS trajcat_data)
-trajcat_add_tests(tools DEPS trajcat_data)
+if(TARGET trajcat_codec)
+  trajcat_add_tests(nn DEPS trajcat_nn)
+  trajcat_add_tests(codec DEPS trajcat_codec)
+  # Reuse trajcat_nn's libtorch precompiled header (it is built with -fPIC).
+  file(GLOB torch_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/nn/*_test.cpp
+                                          ${CMAKE_CURRENT_SOURCE_DIR}/codec/*_test.cpp
+                                          ${CMAKE_CURRENT_SOURCE_DIR}/nn/*_longtest.cpp
+                                          ${CMAKE_CURRENT_SOURCE_DIR}/codec/*_longtest.cpp)
+  foreach(source ${torch_tests})
+    get_filename_component(name ${source} NAME_WE)
+    get_filename_component(area_dir ${source} DIRECTORY)
+    get_filename_component(area ${area_dir} NAME)
+    target_compile_options(trajcat_${area}_${name} PRIVATE -fPIC -Wall -Wextra)
+    target_precompile_headers(trajcat_${area}_${name} REUSE_FROM trajcat_nn)
+  endforeach()
+endif()
+trajcat_add_tests(tools DEPS trajcat_data nlohmann_json::nlohmann_json)
+# The CLI tests run the built binary.
+foreach(t trajcat_tools_cli_test)
+  if(TARGET ${t})
+    add_dependencies(${t} trajcat)
+  endif()
+endforeach()

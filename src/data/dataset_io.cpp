@@ -77,10 +77,19 @@ Dataset load_dataset(const std::string& path, const LoadOptions& options) {
   return ds;
 }
 
-void save_dataset(const Dataset& dataset, const std::string& path) {
+void check_output_path(const std::string& path) {
   std::string ext = lower_extension(fs::path(path));
   TRAJCAT_CHECK(ext == ".hdf5" || ext == ".h5",
                 "cannot write '{}': output must be robomimic HDF5 (.hdf5 or .h5)", path);
+  fs::path parent = fs::path(path).parent_path();
+  std::error_code ec;
+  TRAJCAT_CHECK(parent.empty() || fs::is_directory(parent, ec),
+                "cannot write '{}': directory '{}' does not exist", path, parent.string());
+  TRAJCAT_CHECK(!fs::is_directory(path, ec), "cannot write '{}': it is a directory", path);
+}
+
+void save_dataset(const Dataset& dataset, const std::string& path) {
+  check_output_path(path);
   dataset.validate();
   write_robomimic_hdf5(dataset, path);
 }

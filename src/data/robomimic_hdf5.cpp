@@ -72,7 +72,35 @@ struct FileInfo {
   std::string task;               ///< env_args env_name, else attr env
   std::string env_args;           ///< env_args JSON text, else env_info (old robosuite)
   bool robosuite_layout = false;  ///< env_info without env_args
+  /// robosuite delta controller (controller_configs.control_delta) and its arm action width:
+  /// OSC_POSE / IK_POSE 6, OSC_POSITION 3; 0 when not a delta controller.
+  int64_t delta_arm_dims = 0;
 };
+
+/// Action kinds implied by a robosuite delta controller: the arm dimensions are per-step
+/// deltas, one extra trailing dimension is the gripper. Empty when the width does not fit.
+std::vector<ActionKind> controller_action_kinds(int64_t arm_dims, int64_t action_dim) {
+  if (arm_dims == 0 || (action_dim != arm_dims && action_dim != arm_dims + 1)) return {};
+  std::vector<ActionKind> kinds(static_cast<size_t>(arm_dims), ActionKind::kDelta);
+  if (action_dim == arm_dims + 1) kinds.push_back(ActionKind::kGripper);
+  return kinds;
+}
+
+int64_t delta_arm_dims(const json& meta) {
+  const json* controller = nullptr;
+  if (meta.contains("controller_configs")) controller = &meta["controller_configs"];
+  if (meta.contains("env_kwargs") && meta["env_kwargs"].is_object() &&
+      meta["env_kwargs"].contains("controller_configs")) {
+    controller = &meta["env_kwargs"]["controller_configs"];
+  }
+  if (!controller || !controller->is_object()) return 0;
+  const json& delta = controller->value("control_delta", json(false));
+  if (!delta.is_boolean() || !delta.get<bool>()) return 0;
+  const std::string type = controller->value("type", std::string());
+  if (type == "OSC_POSE" || type == "IK_POSE") return 6;
+  if (type == "OSC_POSITION") return 3;
+  return 0;
+}
 
 FileInfo read_file_info(hid_t data) {
   const std::string where = hdf5::describe(data);
@@ -89,6 +117,7 @@ FileInfo read_file_info(hid_t data) {
       if (meta.contains("env_name") && meta["env_name"].is_string()) {
         info.task = meta["env_name"].get<std::string>();
       }
+      info.delta_arm_dims = delta_arm_dims(meta);
       const json& kwargs = meta.value("env_kwargs", json::object());
       if (!info.fs && kwargs.is_object() && kwargs.contains("control_freq") &&
           kwargs["control_freq"].is_number()) {
@@ -240,6 +269,9 @@ Episode read_demo(hid_t data, const std::string& name, int64_t index, const File
   }
   episode.action_kinds = read_json_list<ActionKind>(demo.get(), data, "action_kinds", where,
                                                     shape[1], parse_action_kind);
+  if (episode.action_kinds.empty()) {
+    episode.action_kinds = controller_action_kinds(info.delta_arm_dims, shape[1]);
+  }
   episode.action_names = read_json_list<std::string>(demo.get(), data, "action_names", where,
                                                      shape[1], [](std::string s) { return s; });
   std::optional<std::string> task = hdf5::read_string_attribute(demo.get(), "task");

@@ -641,5 +641,18 @@ TEST(RobosuiteDemosTest, ConvertedDemoRoundTrips) {
   EXPECT_EQ(back.episodes[0].metadata.at("env_args"), lift.episodes[0].metadata.at("env_args"));
 }
 
+TEST(RobosuiteDemosTest, DeltaControllerGivesDeltaAndGripperKinds) {
+  TRAJCAT_REQUIRE_SHARED_DATA();
+  Dataset lift =
+      read_hdf5(trajcat::testing::shared_data("robosuite-demos/lift/demo.hdf5"), with_fs(20.0));
+  std::vector<ActionKind> want(6, ActionKind::kDelta);
+  want.push_back(ActionKind::kGripper);
+  EXPECT_EQ(lift.episodes[0].action_kinds, want);
+  // Wipe's robot has no gripper: six delta dimensions only.
+  Dataset wipe =
+      read_hdf5(trajcat::testing::shared_data("robosuite-demos/wipe/demo.hdf5"), with_fs(20.0));
+  EXPECT_EQ(wipe.episodes[0].action_kinds, std::vector<ActionKind>(6, ActionKind::kDelta));
+}
+
 }  // namespace
 }  // namespace trajcat::data

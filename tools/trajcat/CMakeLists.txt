@@ -1,3 +1,5 @@
-add_executable(trajcat main.cpp)
+file(GLOB trajcat_cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(trajcat ${trajcat_cli_sources})
 target_link_libraries(trajcat PRIVATE trajcat_data CLI11::CLI11)
+target_compile_options(trajcat PRIVATE -Wall -Wextra)
 set_target_properties(trajcat PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -1,1 +1,34 @@
-int main() { return 0; }
+// trajcat: command-line tool over the trajcat library. Every subcommand lives in its own file
+// and registers itself here; errors are printed on one line and exit non-zero.
+
+#include <cstdio>
+#include <exception>
+
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include "commands.h"
+#include "trajcat/core/error.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"trajcat: trajectory-level continuous action representations (CAT) for robot "
+               "learning"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "trajcat 0.1.0");
+  spdlog::set_pattern("[%H:%M:%S] %v");
+  trajcat::cli::add_inspect_command(app);
+  trajcat::cli::add_convert_command(app);
+  trajcat::cli::add_resample_command(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const trajcat::Error& e) {
+    std::fprintf(stderr, "trajcat: error: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "trajcat: internal error: %s\n", e.what());
+    return 2;
+  }
+  return 0;
+}

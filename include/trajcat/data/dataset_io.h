@@ -42,6 +42,10 @@ struct LoadOptions {
 /// dimensions and bad rates are errors naming file, episode and step.
 Dataset load_dataset(const std::string& path, const LoadOptions& options = {});
 
+/// Throws trajcat::Error unless `path` is a writable robomimic HDF5 target (.hdf5/.h5 in an
+/// existing directory): lets commands fail before doing any work.
+void check_output_path(const std::string& path);
+
 /// Writes robomimic-layout HDF5 atomically (see robomimic_hdf5.h). Throws trajcat::Error.
 void save_dataset(const Dataset& dataset, const std::string& path);
 

@@ -1,0 +1,93 @@
+// Load throughput (frames/s) of each reader on the real data beside the project:
+//   build/bench/trajcat_load_bench            (bench/run_load_bench.sh prints the table)
+// Each iteration loads the whole set from disk (page cache warm after the first) through
+// load_dataset, i.e. format detection, decoding, and validation.
+
+#include <benchmark/benchmark.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "trajcat/data/dataset_io.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using trajcat::data::Dataset;
+using trajcat::data::LoadOptions;
+
+std::string shared(const std::string& rel) {
+  return (fs::path(TRAJCAT_SOURCE_DIR).parent_path() / "shared" / "data" / rel).string();
+}
+
+void load_loop(benchmark::State& state, const std::vector<std::string>& paths, double fs_hz) {
+  for (const auto& p : paths) {
+    if (!fs::exists(p)) {
+      state.SkipWithError(("missing " + p).c_str());
+      return;
+    }
+  }
+  LoadOptions options;
+  options.fs = fs_hz;
+  int64_t frames = 0;
+  int64_t bytes = 0;
+  for (const auto& p : paths) {
+    if (fs::is_directory(p)) {
+      for (const auto& e : fs::recursive_directory_iterator(p)) {
+        if (e.is_regular_file()) bytes += static_cast<int64_t>(e.file_size());
+      }
+    } else {
+      bytes += static_cast<int64_t>(fs::file_size(p));
+    }
+  }
+  for (auto _ : state) {
+    for (const auto& p : paths) {
+      Dataset ds = trajcat::data::load_dataset(p, options);
+      frames += ds.num_frames();
+      benchmark::DoNotOptimize(ds.episodes.data());
+    }
+  }
+  state.counters["frames/s"] = benchmark::Counter(static_cast<double>(frames),
+                                                  benchmark::Counter::kIsRate);
+  state.SetBytesProcessed(bytes * state.iterations());
+}
+
+void BM_LeRobotG1(benchmark::State& state) {
+  load_loop(state, {shared("lerobot-g1-pick-bottle")}, 0.0);
+}
+
+void BM_ZarrPushT(benchmark::State& state) {
+  load_loop(state, {shared("pusht-zarr/pusht_cchi_v7_replay.zarr")}, 10.0);
+}
+
+void BM_Hdf5RobosuiteAll(benchmark::State& state) {
+  std::vector<std::string> paths;
+  for (const char* t : {"lift", "stack", "nut-assembly", "pick-place", "door", "wipe"}) {
+    paths.push_back(shared(std::string("robosuite-demos/") + t + "/demo.hdf5"));
+  }
+  load_loop(state, paths, 20.0);
+}
+
+// The G1 set converted to robomimic HDF5 (100 demos): the reader on a many-episode file.
+void BM_Hdf5RobomimicG1(benchmark::State& state) {
+  static std::string converted = [] {
+    std::string out = (fs::temp_directory_path() / "trajcat-bench-g1.hdf5").string();
+    if (fs::exists(shared("lerobot-g1-pick-bottle"))) {
+      trajcat::data::save_dataset(trajcat::data::load_dataset(shared("lerobot-g1-pick-bottle")),
+                                  out);
+    }
+    return out;
+  }();
+  load_loop(state, {converted}, 0.0);
+}
+
+BENCHMARK(BM_LeRobotG1)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK(BM_Hdf5RobomimicG1)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK(BM_Hdf5RobosuiteAll)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK(BM_ZarrPushT)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+
+}  // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# trajcat's main job on the example data beside the project (../shared/data): inspect every
+# set, convert each to robomimic HDF5, check the converted file reports the same statistics,
+# and resample the G1 set to 10 and 60 Hz. Outputs go to out/demo/.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh >/dev/null
+T=./build/trajcat
+DATA=${TRAJCAT_SHARED_DATA:-../shared/data}
+OUT=out/demo
+mkdir -p "$OUT"
+step() { printf '\n== %s\n' "$*"; }
+
+G1="$DATA/lerobot-g1-pick-bottle"
+step "inspect the LeRobot G1 set"
+$T inspect "$G1"
+step "convert it to robomimic HDF5 and inspect the result"
+$T convert "$G1" "$OUT/g1.hdf5"
+$T inspect --json "$G1" > "$OUT/g1.inspect.json"
+$T inspect --json "$OUT/g1.hdf5" > "$OUT/g1-converted.inspect.json"
+# Same statistics apart from the path and format lines.
+if diff <(grep -vE '"(path|format)"' "$OUT/g1.inspect.json") \
+        <(grep -vE '"(path|format)"' "$OUT/g1-converted.inspect.json") >/dev/null; then
+  echo "converted file reports the same statistics as the source"
+else
+  echo "converted statistics differ from the source:" >&2
+  diff <(grep -vE '"(path|format)"' "$OUT/g1.inspect.json") \
+       <(grep -vE '"(path|format)"' "$OUT/g1-converted.inspect.json") >&2 || true
+  exit 1
+fi
+step "resample G1 to 10 Hz and 60 Hz"
+$T resample "$G1" "$OUT/g1-10hz.hdf5" --fs 10
+$T resample "$G1" "$OUT/g1-60hz.hdf5" --fs 60
+$T inspect "$OUT/g1-10hz.hdf5" | head -8
+
+step "PushT zarr (10 Hz, the store records no rate)"
+$T inspect "$DATA/pusht-zarr/pusht_cchi_v7_replay.zarr" --fs 10 | head -12
+$T convert "$DATA/pusht-zarr/pusht_cchi_v7_replay.zarr" "$OUT/pusht.hdf5" --fs 10
+
+step "robosuite demos (20 Hz, OSC_POSE delta actions + gripper)"
+for task in lift stack nut-assembly pick-place door wipe; do
+  f="$DATA/robosuite-demos/$task/demo.hdf5"
+  $T convert "$f" "$OUT/robosuite-$task.hdf5" --fs 20
+done
+$T inspect "$OUT/robosuite-lift.hdf5" | head -10
+printf '\ndemo finished: outputs in %s\n' "$OUT"

@@ -1,0 +1,76 @@
+#include "trajcat/data/statistics.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "trajcat/core/error.h"
+
+namespace trajcat::data {
+
+DatasetStats compute_stats(const Dataset& dataset) {
+  DatasetStats s;
+  s.format = dataset.format;
+  s.episodes = static_cast<int64_t>(dataset.episodes.size());
+  s.action_dim = dataset.action_dim();  // throws on empty / inconsistent
+  s.rates = dataset.rates();
+  const Episode& first = dataset.episodes.front();
+  s.action_names = first.action_names;
+  for (int64_t d = 0; d < s.action_dim; ++d) s.action_kinds.push_back(to_string(first.kind(d)));
+  for (const auto& [name, stream] : first.observations) s.observations.emplace_back(name, stream.cols);
+
+  const auto D = static_cast<size_t>(s.action_dim);
+  std::vector<double> sum(D, 0.0), lo(D, std::numeric_limits<double>::infinity()),
+      hi(D, -std::numeric_limits<double>::infinity());
+  std::vector<int64_t> count(D, 0), bad(D, 0);
+  s.min_episode_frames = std::numeric_limits<int64_t>::max();
+  for (const Episode& e : dataset.episodes) {
+    s.frames += e.num_frames();
+    s.min_episode_frames = std::min(s.min_episode_frames, e.num_frames());
+    s.max_episode_frames = std::max(s.max_episode_frames, e.num_frames());
+    s.total_duration_s += e.duration_s();
+    for (int64_t t = 0; t < e.num_frames(); ++t) {
+      const float* row = e.actions.row(t);
+      for (size_t d = 0; d < D; ++d) {
+        double v = row[d];
+        if (!std::isfinite(v)) {
+          if (s.nonfinite == 0) {
+            s.first_nonfinite = fmt::format("{} step {} dimension {}", e.where(), t, d);
+          }
+          ++s.nonfinite;
+          ++bad[d];
+          continue;
+        }
+        sum[d] += v;
+        lo[d] = std::min(lo[d], v);
+        hi[d] = std::max(hi[d], v);
+        ++count[d];
+      }
+    }
+  }
+  std::vector<double> mean(D);
+  for (size_t d = 0; d < D; ++d) mean[d] = count[d] ? sum[d] / static_cast<double>(count[d]) : 0.0;
+  std::vector<double> var(D, 0.0);
+  for (const Episode& e : dataset.episodes) {
+    for (int64_t t = 0; t < e.num_frames(); ++t) {
+      const float* row = e.actions.row(t);
+      for (size_t d = 0; d < D; ++d) {
+        double v = row[d];
+        if (std::isfinite(v)) var[d] += (v - mean[d]) * (v - mean[d]);
+      }
+    }
+  }
+  s.action.resize(D);
+  for (size_t d = 0; d < D; ++d) {
+    DimensionStats& ds = s.action[d];
+    ds.nonfinite = bad[d];
+    if (count[d] == 0) continue;
+    ds.min = lo[d];
+    ds.max = hi[d];
+    ds.mean = mean[d];
+    ds.std = std::sqrt(var[d] / static_cast<double>(count[d]));
+  }
+  return s;
+}
+
+}  // namespace trajcat::data

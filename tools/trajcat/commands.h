@@ -1,0 +1,13 @@
+#pragma once
+/// Each trajcat subcommand registers itself on the CLI11 app; its callback does the work and
+/// throws trajcat::Error on bad input (main prints it and exits 1).
+
+#include <CLI/CLI.hpp>
+
+namespace trajcat::cli {
+
+void add_inspect_command(CLI::App& app);
+void add_convert_command(CLI::App& app);
+void add_resample_command(CLI::App& app);
+
+}  // namespace trajcat::cli

@@ -1,0 +1,67 @@
+// trajcat convert IN OUT.hdf5: any supported format → robomimic HDF5 (fs recorded).
+// trajcat resample IN OUT.hdf5 --fs F: the same, resampled to F Hz (DESIGN.md §4 rules).
+
+#include <cmath>
+#include <memory>
+
+#include <fmt/format.h>
+
+#include "commands.h"
+#include "load_flags.h"
+#include "trajcat/core/error.h"
+#include "trajcat/data/resample.h"
+
+namespace trajcat::cli {
+namespace {
+
+struct ConvertArgs {
+  std::string input;
+  std::string output;
+  LoadFlags load;
+  double target_fs = 0.0;
+};
+
+void report(const data::Dataset& ds, const std::string& output) {
+  std::string rates;
+  for (double r : ds.rates()) rates += fmt::format("{}{:g} Hz", rates.empty() ? "" : ", ", r);
+  fmt::print("wrote {} episodes, {} frames, action dim {}, {} → {}\n", ds.episodes.size(),
+             ds.num_frames(), ds.action_dim(), rates, output);
+}
+
+}  // namespace
+
+void add_convert_command(CLI::App& app) {
+  auto args = std::make_shared<ConvertArgs>();
+  CLI::App* cmd = app.add_subcommand("convert", "Convert any supported dataset to robomimic HDF5");
+  cmd->add_option("input", args->input, "dataset: LeRobot dir, zarr dir, .hdf5 or .csv")->required();
+  cmd->add_option("output", args->output, "output .hdf5 (robomimic layout, written atomically)")
+      ->required();
+  args->load.add_to(*cmd);
+  cmd->callback([args] {
+    data::check_output_path(args->output);
+    data::Dataset ds = args->load.load(args->input);
+    data::save_dataset(ds, args->output);
+    report(ds, args->output);
+  });
+}
+
+void add_resample_command(CLI::App& app) {
+  auto args = std::make_shared<ConvertArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "resample", "Resample a dataset to another control rate and write robomimic HDF5");
+  cmd->add_option("input", args->input, "dataset: LeRobot dir, zarr dir, .hdf5 or .csv")->required();
+  cmd->add_option("output", args->output, "output .hdf5 (robomimic layout, written atomically)")
+      ->required();
+  cmd->add_option("--fs", args->target_fs, "target control rate in Hz")->required();
+  args->load.add_to(*cmd, "--input-fs");
+  cmd->callback([args] {
+    TRAJCAT_CHECK(std::isfinite(args->target_fs) && args->target_fs > 0,
+                  "--fs {}: the target rate must be a positive number of Hz", args->target_fs);
+    data::check_output_path(args->output);
+    data::Dataset ds = data::resample(args->load.load(args->input), args->target_fs);
+    data::save_dataset(ds, args->output);
+    report(ds, args->output);
+  });
+}
+
+}  // namespace trajcat::cli
