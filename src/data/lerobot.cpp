@@ -1,0 +1,219 @@
+#include "trajcat/data/lerobot.h"
+
+#include <filesystem>
+#include <utility>
+
+#include <fmt/ranges.h>
+
+#include "data/lerobot_meta.h"
+#include "trajcat/core/error.h"
+#include "trajcat/data/parquet.h"
+
+namespace fs = std::filesystem;
+
+namespace trajcat::data {
+namespace {
+
+using lerobot::EpisodeMeta;
+using lerobot::Feature;
+using lerobot::Info;
+
+bool is_float_dtype(const std::string& dtype) { return dtype == "float32" || dtype == "float64"; }
+
+int64_t feature_width(const Feature& f) {
+  int64_t width = 1;
+  for (int64_t s : f.shape) width *= s;
+  return width;
+}
+
+// The columns of one data file that the episodes need.
+struct DataFile {
+  std::string path;
+  Array2f actions;
+  std::map<std::string, Array2f> observations;
+  std::vector<int64_t> episode_index, frame_index, task_index, index;
+};
+
+// A list<float> column as [rows, width], or a scalar float column as [rows, 1].
+Array2f read_float_matrix(const ParquetFile& file, const std::string& name) {
+  if (file.column(name).is_list) return file.read_float_list_column(name);
+  std::vector<double> v = file.read_double_column(name);
+  Array2f out(static_cast<int64_t>(v.size()), 1);
+  for (size_t i = 0; i < v.size(); ++i) out.values[i] = static_cast<float>(v[i]);
+  return out;
+}
+
+Array2f slice_rows(const Array2f& a, int64_t begin, int64_t count) {
+  Array2f out(count, a.cols);
+  std::copy(a.row(begin), a.row(begin) + count * a.cols, out.values.begin());
+  return out;
+}
+
+class Reader {
+ public:
+  Reader(const std::string& dir, const LoadOptions& options)
+      : dir_(dir), options_(options), info_(lerobot::read_info(dir)) {
+    action_key_ = options.action_key.empty() ? "action" : options.action_key;
+    if (options.fs != 0.0 && options.fs != info_.fps) {
+      fail("'{}': fps is {} Hz but a rate of {} Hz was requested", info_.path, info_.fps,
+           options.fs);
+    }
+    auto action = info_.features.find(action_key_);
+    if (action == info_.features.end()) {
+      fail("'{}': features has no '{}' (the action key)", info_.path, action_key_);
+    }
+    if (!is_float_dtype(action->second.dtype) || action->second.shape.size() > 1) {
+      fail("'{}': features.{} is {} of shape [{}], expected a 1-D float32/float64 vector",
+           info_.path, action_key_, action->second.dtype, fmt::join(action->second.shape, ", "));
+    }
+    action_dim_ = feature_width(action->second);
+    action_names_ = action->second.names;
+    if (!action_names_.empty() && static_cast<int64_t>(action_names_.size()) != action_dim_) {
+      fail("'{}': features.{}.names has {} names, its shape says {} dimensions", info_.path,
+           action_key_, action_names_.size(), action_dim_);
+    }
+    if (options.load_observations) {
+      for (const auto& [key, feature] : info_.features) {
+        if (key != action_key_ && key.rfind("observation.", 0) == 0 &&
+            is_float_dtype(feature.dtype) && feature.shape.size() <= 1) {
+          observation_widths_[key] = feature_width(feature);
+        }
+      }
+    }
+  }
+
+  Dataset read() {
+    std::vector<EpisodeMeta> episodes = lerobot::read_episodes(dir_, info_);
+    int64_t available = episodes.empty() ? 0 : episodes.back().index + 1;
+    options_.episodes.check_within(available, fmt::format("'{}'", dir_));
+    Dataset ds;
+    ds.format = info_.major_version == 2 ? "lerobot-v2.1" : "lerobot-v3.0";
+    ds.source = dir_;
+    for (const EpisodeMeta& meta : episodes) {
+      if (!options_.episodes.contains(meta.index)) continue;
+      ds.episodes.push_back(read_episode(meta));
+    }
+    return ds;
+  }
+
+ private:
+  std::string data_file_path(const EpisodeMeta& meta) const {
+    std::map<std::string, int64_t> vars;
+    if (info_.major_version == 2) {
+      vars = {{"episode_chunk", meta.index / info_.chunks_size}, {"episode_index", meta.index}};
+    } else {
+      vars = {{"chunk_index", meta.data_chunk},
+              {"file_index", meta.data_file},
+              {"episode_index", meta.index}};
+    }
+    std::string relative = lerobot::expand_path_template(
+        info_.data_path, vars, fmt::format("'{}': data_path", info_.path));
+    return (fs::path(dir_) / relative).string();
+  }
+
+  const DataFile& load(const std::string& path) {
+    if (file_.path == path) return file_;  // v3: consecutive episodes share a file
+    std::error_code ec;
+    if (!fs::is_regular_file(path, ec)) fail("'{}': missing data file", path);
+    file_ = DataFile();
+    ParquetFile f = ParquetFile::open(path);
+    file_.actions = read_float_matrix(f, action_key_);
+    if (file_.actions.cols != action_dim_ && f.num_rows() > 0) {
+      fail("'{}': column '{}' is {} wide, meta/info.json says {}", path, action_key_,
+           file_.actions.cols, action_dim_);
+    }
+    for (const auto& [key, width] : observation_widths_) {
+      Array2f obs = read_float_matrix(f, key);
+      if (obs.cols != width && f.num_rows() > 0) {
+        fail("'{}': column '{}' is {} wide, meta/info.json says {}", path, key, obs.cols, width);
+      }
+      file_.observations[key] = std::move(obs);
+    }
+    file_.episode_index = f.read_int64_column("episode_index");
+    file_.frame_index = f.read_int64_column("frame_index");
+    if (f.has_column("task_index")) file_.task_index = f.read_int64_column("task_index");
+    if (f.has_column("index")) file_.index = f.read_int64_column("index");
+    file_.path = path;
+    return file_;
+  }
+
+  Episode read_episode(const EpisodeMeta& meta) {
+    const DataFile& data = load(data_file_path(meta));
+    const int64_t rows = static_cast<int64_t>(data.episode_index.size());
+    int64_t begin = 0;
+    while (begin < rows && data.episode_index[static_cast<size_t>(begin)] != meta.index) ++begin;
+    if (info_.major_version == 2 && begin != 0 && rows > 0) {
+      fail("'{}': row 0 has episode_index {}, expected {}", data.path, data.episode_index[0],
+           meta.index);
+    }
+    int64_t end = begin;
+    while (end < rows && data.episode_index[static_cast<size_t>(end)] == meta.index) ++end;
+    if (info_.major_version == 2 && end != rows) {
+      fail("'{}': row {} has episode_index {}, expected {}", data.path, end,
+           data.episode_index[static_cast<size_t>(end)], meta.index);
+    }
+    if (end - begin != meta.length) {
+      fail("'{}': episode {} has {} frames, the episode metadata says {}", data.path, meta.index,
+           end - begin, meta.length);
+    }
+    for (int64_t t = 0; t < meta.length; ++t) {
+      int64_t frame = data.frame_index[static_cast<size_t>(begin + t)];
+      if (frame != t) {
+        fail("'{}': episode {} frame {} has frame_index {}, expected {}", data.path, meta.index, t,
+             frame, t);
+      }
+    }
+    if (meta.from_index >= 0 && !data.index.empty()) {
+      int64_t first = data.index[static_cast<size_t>(begin)];
+      if (first != meta.from_index || meta.to_index - meta.from_index != meta.length) {
+        fail("'{}': episode {} spans index [{}, {}), the episode metadata says [{}, {})", data.path,
+             meta.index, first, first + meta.length, meta.from_index, meta.to_index);
+      }
+    }
+
+    Episode ep;
+    ep.actions = slice_rows(data.actions, begin, meta.length);
+    for (const auto& [key, obs] : data.observations) {
+      ep.observations[key] = slice_rows(obs, begin, meta.length);
+    }
+    ep.fs = info_.fps;
+    ep.action_names = action_names_;
+    ep.task = task_of(meta, data, begin);
+    ep.source = data.path;
+    ep.index = meta.index;
+    ep.metadata["lerobot_version"] = info_.codebase_version;
+    if (!info_.robot_type.empty()) ep.metadata["robot_type"] = info_.robot_type;
+    return ep;
+  }
+
+  std::string task_of(const EpisodeMeta& meta, const DataFile& data, int64_t begin) {
+    std::string task;
+    for (const std::string& t : meta.tasks) task += (task.empty() ? "" : "; ") + t;
+    if (!task.empty() || data.task_index.empty()) return task;
+    if (!tasks_loaded_) {
+      tasks_ = lerobot::read_tasks(dir_, info_);
+      tasks_loaded_ = true;
+    }
+    auto it = tasks_.find(data.task_index[static_cast<size_t>(begin)]);
+    return it == tasks_.end() ? std::string() : it->second;
+  }
+
+  std::string dir_;
+  LoadOptions options_;
+  Info info_;
+  std::string action_key_;
+  int64_t action_dim_ = 0;
+  std::vector<std::string> action_names_;
+  std::map<std::string, int64_t> observation_widths_;
+  DataFile file_;
+  std::map<int64_t, std::string> tasks_;
+  bool tasks_loaded_ = false;
+};
+
+}  // namespace
+
+Dataset read_lerobot(const std::string& dir, const LoadOptions& options) {
+  return Reader(dir, options).read();
+}
+
+}  // namespace trajcat::data
