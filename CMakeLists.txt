@@ -30,6 +30,7 @@ include(cmake/TrajcatTargets.cmake)
 # Library areas (DESIGN.md §2). Each area is one static library built from src/<area>/*.cpp.
 trajcat_add_area(core DEPS nlohmann_json::nlohmann_json spdlog::spdlog fmt::fmt ZLIB::ZLIB)
 trajcat_add_area(data DEPS trajcat_core trajcat::compression trajcat::hdf5)
+trajcat_add_area(sim DEPS trajcat_data mujoco::mujoco PkgConfig::OSMESA PNG::PNG)
 # Arrow's parquet where the system has it (never on Debian 12): ParquetFile then decodes through
 # it (src/data/parquet_arrow.cpp, empty without TRAJCAT_WITH_ARROW_PARQUET).
 if(Parquet_FOUND)
@@ -39,6 +40,19 @@ if(Parquet_FOUND)
     target_link_libraries(trajcat_data PUBLIC Parquet::parquet_static)
   endif()
   target_compile_definitions(trajcat_data PRIVATE TRAJCAT_WITH_ARROW_PARQUET)
+endif()
+
+# Neural-network areas need libtorch. One precompiled header of the libtorch parts they use,
+# built once by trajcat_nn and reused by trajcat_codec and the nn/codec tests.
+if(TRAJCAT_WITH_TORCH)
+  trajcat_add_area(nn DEPS trajcat_core ${TORCH_LIBRARIES})
+  trajcat_add_area(codec DEPS trajcat_nn trajcat_data)
+  target_precompile_headers(trajcat_nn PRIVATE <ATen/ATen.h> <torch/nn/module.h>
+    <torch/nn/modules/linear.h> <torch/nn/modules/embedding.h> <torch/nn/init.h>
+    <torch/autograd.h> <torch/optim/adamw.h>)
+  target_precompile_headers(trajcat_codec REUSE_FROM trajcat_nn)
+  set_source_files_properties(${PROJECT_SOURCE_DIR}/src/codec/cat_config.cpp
+                              PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 endif()
 
 add_subdirectory(tools/trajcat)

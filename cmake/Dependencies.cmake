@@ -7,10 +7,19 @@ find_package(spdlog REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
 
+# Simulation (sim area): MuJoCo, OSMesa for offscreen rendering, libpng for frames.
+find_package(mujoco REQUIRED)
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+find_package(PNG REQUIRED)
+
 # libtorch: the neural-network areas (nn, codec, policy) link it; the data layer does not.
-find_package(Torch QUIET)
-if(NOT Torch_FOUND)
-  message(STATUS "libtorch not found through CMake config; install libtorch-dev (scripts/setup.sh)")
+# TRAJCAT_WITH_TORCH=OFF (or CMAKE_DISABLE_FIND_PACKAGE_Torch) builds the torch-free areas only.
+option(TRAJCAT_WITH_TORCH "Build the neural-network areas and commands (needs libtorch)" ON)
+if(CMAKE_DISABLE_FIND_PACKAGE_Torch)
+  set(TRAJCAT_WITH_TORCH OFF)
+endif()
+if(TRAJCAT_WITH_TORCH)
+  find_package(Torch REQUIRED)
 endif()
 
 # Compression codecs used by the parquet and zarr readers.

@@ -1,5 +1,15 @@
 file(GLOB trajcat_cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+# Commands over the neural-network areas need libtorch.
+set(trajcat_torch_commands ${CMAKE_CURRENT_SOURCE_DIR}/train_tokenizer_command.cpp
+                           ${CMAKE_CURRENT_SOURCE_DIR}/tokenizer_commands.cpp)
+if(NOT TRAJCAT_WITH_TORCH)
+  list(REMOVE_ITEM trajcat_cli_sources ${trajcat_torch_commands})
+endif()
 add_executable(trajcat ${trajcat_cli_sources})
-target_link_libraries(trajcat PRIVATE trajcat_data CLI11::CLI11)
+target_link_libraries(trajcat PRIVATE trajcat_data trajcat_sim CLI11::CLI11)
+if(TRAJCAT_WITH_TORCH)
+  target_link_libraries(trajcat PRIVATE trajcat_codec)
+  target_compile_definitions(trajcat PRIVATE TRAJCAT_WITH_TORCH)
+endif()
 target_compile_options(trajcat PRIVATE -Wall -Wextra)
 set_target_properties(trajcat PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -1,0 +1,46 @@
+#pragma once
+/// CAT checkpoints: everything needed to use a trained tokenizer or to resume its training
+/// exactly, in one checksummed file (core/checkpoint_file.h).
+///
+/// Sections: "config" (CatConfig JSON), "normalizer" (data::Normalizer JSON), "model" (libtorch
+/// archive of the parameters), "training" (step, options, data description, sampler state,
+/// metrics summary), and for resumable checkpoints "optimizer" (libtorch archive of AdamW).
+
+#include <optional>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "trajcat/codec/cat_config.h"
+#include "trajcat/codec/cat_model.h"
+#include "trajcat/data/normalizer.h"
+
+namespace torch::optim {
+class Optimizer;
+}
+
+namespace trajcat::codec {
+
+/// Writes the checkpoint atomically. `optimizer` may be null (inference-only file).
+void save_cat_checkpoint(const std::string& path, const CatConfig& config,
+                         const data::Normalizer& normalizer, CatModel& model,
+                         torch::optim::Optimizer* optimizer, const nlohmann::json& training);
+
+struct LoadedCat {
+  CatConfig config;
+  data::Normalizer normalizer;
+  CatModel model{nullptr};
+  nlohmann::json training;
+  std::optional<std::string> optimizer_state;  ///< libtorch archive bytes, when saved
+  int64_t parameter_count = 0;
+};
+
+/// Reads and verifies a checkpoint (checksums, sections, config validity, that the parameters
+/// match the config). Throws trajcat::Error naming the file and the problem.
+LoadedCat load_cat_checkpoint(const std::string& path);
+
+/// Restores an optimizer from LoadedCat::optimizer_state. Throws trajcat::Error when absent.
+void load_optimizer_state(const LoadedCat& loaded, torch::optim::Optimizer& optimizer,
+                          const std::string& path);
+
+}  // namespace trajcat::codec

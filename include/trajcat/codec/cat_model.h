@@ -1,0 +1,92 @@
+#pragma once
+/// The CAT tokenizer (DESIGN.md §3, paper §3.2): a transformer encoder that compresses a chunk of
+/// N actions at control rate fs into K continuous latent tokens, and an asymmetric causal
+/// transformer decoder that reconstructs the trajectory at any timestamps.
+///
+/// Encoder tokens: [K learnable registers ; W_in a_t for t < N] (+ embedding of log fs when
+/// freq_conditioning). Pre-norm blocks with full attention; padded steps (mask false) are
+/// ignored as keys. F-RoPE at t / fs on action tokens only (pos_encoding = frope), or learned
+/// absolute embeddings of t added to action tokens (learned). Output registers → RMSNorm →
+/// Linear(d, D_z) → unit RMS per token (latent_norm = rms).
+///
+/// Decoder tokens: [Linear(D_z, d) z_i + slot_i for i < K ; e_t for each timestamp s_t]
+/// (+ embedding of log fs), with e_t = e + MLP(sinusoidal(s_t)) when query_time_embedding and
+/// e_t = e otherwise (the learned slot_i tell the latent tokens apart). F-RoPE at s_t on the
+/// queries only (frope), or learned embeddings of round(s_t · fs) (learned). Mask per
+/// decoder_mask (codec/cat_masks.h). Output: RMSNorm → Linear(d, D) on the queries.
+///
+/// Every entry point converts its inputs to the model's dtype and device and throws
+/// trajcat::Error naming the argument, the expected and the actual shape or value.
+
+#include <cstdint>
+
+#include <torch/nn/module.h>
+#include <torch/nn/modules/embedding.h>
+#include <torch/nn/modules/linear.h>
+#include <torch/nn/pimpl.h>
+
+#include "trajcat/codec/cat_config.h"
+#include "trajcat/nn/rms_norm.h"
+#include "trajcat/nn/sinusoidal.h"
+#include "trajcat/nn/transformer.h"
+
+namespace trajcat::codec {
+
+/// Result of CatModel::forward.
+struct CatOutput {
+  torch::Tensor reconstruction;  ///< [B, N, D] decoded at the input's step times t / fs
+  torch::Tensor latents;         ///< [B, K, D_z]
+};
+
+class CatModelImpl : public torch::nn::Module {
+ public:
+  /// Validates the config (CatConfig::validate, action_dim required) and builds the modules.
+  explicit CatModelImpl(const CatConfig& config);
+
+  /// actions [B, N, D], fs [B] (Hz, > 0), mask [B, N] (true / nonzero = real step; undefined =
+  /// all real) → latents [B, K, D_z]. With pos_encoding = learned, N ≤ max_length.
+  torch::Tensor encode(const torch::Tensor& actions, const torch::Tensor& fs,
+                       const torch::Tensor& mask = {});
+
+  /// latents [B, K, D_z], fs [B] → actions [B, n, D] at the step times t / fs, t < n.
+  torch::Tensor decode(const torch::Tensor& latents, const torch::Tensor& fs, int64_t n);
+
+  /// latents [B, K, D_z], timestamps [B, N] (seconds from the chunk start, any real values,
+  /// ascending for the causal mask to mean "earlier"), fs [B] → actions [B, N, D]. fs feeds the
+  /// frequency conditioning (and the step index for learned positions).
+  torch::Tensor decode_at(const torch::Tensor& latents, const torch::Tensor& timestamps,
+                          const torch::Tensor& fs);
+
+  /// encode then decode at the same step times: reconstruction [B, N, D], latents [B, K, D_z].
+  CatOutput forward(const torch::Tensor& actions, const torch::Tensor& fs,
+                    const torch::Tensor& mask = {});
+
+  const CatConfig& config() const { return config_; }
+
+ private:
+  torch::Tensor check_fs(const torch::Tensor& fs, int64_t batch, const char* where) const;
+  torch::TensorOptions tensor_options() const;
+
+  CatConfig config_;
+  // Encoder.
+  torch::nn::Linear action_in_{nullptr};
+  torch::Tensor registers_;                          // [K, d]
+  torch::nn::Embedding encoder_positions_{nullptr};  // learned pos_encoding only
+  nn::SinusoidalEmbedding encoder_freq_{nullptr};    // freq_conditioning only
+  nn::Transformer encoder_{nullptr};
+  nn::RMSNorm encoder_norm_{nullptr};
+  torch::nn::Linear to_latent_{nullptr};
+  // Decoder.
+  torch::nn::Linear from_latent_{nullptr};
+  torch::Tensor latent_slots_;                       // [K, d]
+  torch::Tensor query_;                              // [d], the shared action embedding e
+  nn::SinusoidalEmbedding query_time_{nullptr};      // query_time_embedding only
+  torch::nn::Embedding decoder_positions_{nullptr};  // learned pos_encoding only
+  nn::SinusoidalEmbedding decoder_freq_{nullptr};    // freq_conditioning only
+  nn::Transformer decoder_{nullptr};
+  nn::RMSNorm decoder_norm_{nullptr};
+  torch::nn::Linear action_out_{nullptr};
+};
+TORCH_MODULE(CatModel);
+
+}  // namespace trajcat::codec

@@ -1,0 +1,75 @@
+#pragma once
+/// Training the CAT tokenizer (stage 1): `trajcat train-tokenizer` is a thin layer over this.
+///
+/// Data: every path is loaded (format detected) with the `episodes` selection; with `fs_mix`
+/// each episode is resampled to every listed rate (default: native rates only). Held-out
+/// episodes (`val_episodes`) are loaded the same way. A quantile normalizer is fitted on the
+/// training actions. Chunks are windows of `window_s` seconds (N = round(fs · window_s) per
+/// rate) or a fixed `chunk`, sampled uniformly at random (one rate per batch).
+/// Optimization: AdamW, linear warmup then cosine decay lr → lr_min, gradient clipping, loss
+/// L_rec + λ·L_reg (codec/cat_loss.h). Every `val_every` steps: reconstruction metrics on the
+/// held-out episodes at each rate. Every `checkpoint_every` steps and at the end: an atomic,
+/// checksummed checkpoint at `out` holding config, normalizer, model, optimizer, sampler RNG
+/// state and step; metrics go to `<out stem>.metrics.jsonl` beside it. `resume` continues from
+/// `out` and gives the same result as training straight through (same threads).
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace trajcat::codec {
+
+struct CatTrainOptions {
+  std::vector<std::string> data;  ///< dataset paths (any supported format)
+  std::string out = "cat.ckpt";
+  std::string preset = "small";
+  nlohmann::json config_overrides = nlohmann::json::object();  ///< CatConfig fields to set
+  double window_s = 1.0;          ///< chunk window in seconds (used when chunk == 0)
+  int64_t chunk = 0;              ///< fixed chunk size N (0 = use window_s)
+  std::vector<double> fs_mix;     ///< rates to resample every episode to (empty = native)
+  double input_fs = 0.0;          ///< rate for sources that record none (0 = none)
+  std::string episodes;           ///< training selection, e.g. "0-89" ("" = all)
+  std::string val_episodes;       ///< held-out selection, e.g. "90-99" ("" = no validation)
+  int64_t steps = 2000;
+  int64_t batch = 64;
+  double lr = 1e-4;
+  double lr_min = 1e-5;
+  int64_t warmup = 100;
+  double weight_decay = 0.01;
+  double grad_clip = 1.0;
+  /// Random per-chunk, per-dimension offset in normalized units, uniform in ±augment_shift,
+  /// added to the training chunks (0 = off). Validation is never augmented.
+  double augment_shift = 0.0;
+  uint64_t seed = 0;
+  int threads = 0;                ///< 0 = all cores
+  bool resume = false;
+  int64_t checkpoint_every = 500;
+  int64_t val_every = 250;
+  int64_t val_stride = 0;         ///< validation window stride (0 = N/2)
+  int64_t stop_at = 0;            ///< stop after this step as if interrupted (0 = run to steps)
+  bool quiet = false;             ///< no progress line
+
+  /// Throws trajcat::Error naming the option on impossible values.
+  void validate() const;
+  nlohmann::json to_json() const;
+};
+
+struct CatTrainResult {
+  int64_t step = 0;
+  double wall_s = 0.0;
+  nlohmann::json last_validation;  ///< per rate metrics of the last validation, or null
+  std::string metrics_path;
+};
+
+/// The learning rate at `step` (0-based): linear warmup from lr/warmup to lr over `warmup`
+/// steps, then cosine from lr to lr_min at `steps`.
+double cat_learning_rate(const CatTrainOptions& options, int64_t step);
+
+CatTrainResult train_cat(const CatTrainOptions& options);
+
+/// "<dir>/<stem>.metrics.jsonl" for a checkpoint path.
+std::string metrics_path_for(const std::string& checkpoint_path);
+
+}  // namespace trajcat::codec

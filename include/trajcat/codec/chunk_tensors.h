@@ -1,0 +1,30 @@
+#pragma once
+/// Chunks from the data layer as tensors for the models: normalized actions [B, N, D], mask
+/// [B, N] (bool), rates [B] (float, Hz).
+
+#include <vector>
+
+#include <ATen/core/Tensor.h>
+
+#include "trajcat/data/chunk_sampler.h"
+#include "trajcat/data/normalizer.h"
+
+namespace trajcat::codec {
+
+struct ChunkTensors {
+  at::Tensor actions;  ///< [B, N, D] float32, normalized
+  at::Tensor mask;     ///< [B, N] bool, true = real step
+  at::Tensor fs;       ///< [B] float32 Hz
+};
+
+/// Normalizes a copy of the batch's actions with `normalizer` and wraps everything as tensors.
+ChunkTensors to_tensors(const data::ChunkBatch& batch, const data::Normalizer& normalizer);
+
+/// Fixed evaluation chunks: in every episode, the full windows (no padding) starting at
+/// 0, stride, 2·stride, ...; an episode shorter than one window gives its single padded window.
+/// Grouped into batches of at most `batch_size` chunks of equal N.
+std::vector<data::ChunkBatch> evaluation_batches(const data::Dataset& dataset,
+                                                 const data::ChunkSpec& spec, int64_t stride,
+                                                 int64_t batch_size);
+
+}  // namespace trajcat::codec

@@ -1,0 +1,36 @@
+#pragma once
+/// Reconstruction fidelity of a CAT model on held-out chunks (eval-recon, validation).
+///
+/// Chunks: codec/chunk_tensors.h evaluation_batches (full windows at a stride). Per chunk the
+/// actions are normalized, encoded, decoded at the same step times and compared over the real
+/// steps: nmse in the normalizer's space ([−1, 1] for quantile), mae and max_abs in the data's
+/// own units (the decoded actions denormalized against the raw actions).
+
+#include <cstdint>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "trajcat/codec/cat_model.h"
+#include "trajcat/data/chunk_sampler.h"
+#include "trajcat/data/normalizer.h"
+
+namespace trajcat::codec {
+
+struct ReconMetrics {
+  double fs = 0.0;             ///< Hz (0 when the set mixes rates)
+  int64_t chunks = 0;
+  int64_t values = 0;          ///< real steps × D compared
+  double nmse = 0.0;           ///< mean squared error, normalized space
+  double mae = 0.0;            ///< mean absolute error, data units
+  double max_abs = 0.0;        ///< largest absolute error, data units
+  std::vector<double> dim_mse;  ///< per dimension, normalized space
+  nlohmann::json to_json() const;
+};
+
+/// Evaluates `model` (switched to eval mode, no gradients) on `dataset`.
+ReconMetrics evaluate_reconstruction(CatModel& model, const data::Normalizer& normalizer,
+                                     const data::Dataset& dataset, const data::ChunkSpec& spec,
+                                     int64_t stride, int64_t batch_size = 256);
+
+}  // namespace trajcat::codec

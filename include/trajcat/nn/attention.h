@@ -1,0 +1,45 @@
+#pragma once
+/// Multi-head self-attention with a boolean attention mask and optional F-RoPE on queries and
+/// keys: softmax(rot(q) · rot(k)ᵀ / sqrt(h) + mask) v, h = d_model / heads.
+
+#include <cstdint>
+
+#include <torch/arg.h>
+#include <torch/nn/module.h>
+#include <torch/nn/modules/linear.h>
+#include <torch/nn/pimpl.h>
+
+#include "trajcat/nn/rotary.h"
+
+namespace trajcat::nn {
+
+struct MultiHeadAttentionOptions {
+  MultiHeadAttentionOptions(int64_t d_model, int64_t heads) : d_model_(d_model), heads_(heads) {}
+  TORCH_ARG(int64_t, d_model);  ///< model width, divisible by heads
+  TORCH_ARG(int64_t, heads);    ///< number of heads; head dim must be even when rotary is used
+};
+
+class MultiHeadAttentionImpl : public torch::nn::Module {
+ public:
+  explicit MultiHeadAttentionImpl(const MultiHeadAttentionOptions& options);
+
+  /// x [B, L, d_model] → [B, L, d_model].
+  /// mask: bool [B or 1, L, L], mask[b, i, j] = true when query i may attend to key j;
+  ///   undefined = full attention. Every query row must allow at least one key (a fully masked
+  ///   row has no defined softmax and gives NaN).
+  /// rotary: when defined, F-RoPE rotates the queries and keys of the active tokens
+  ///   (seconds [B or 1, L]); inactive tokens (e.g. registers) are left unrotated.
+  /// Throws trajcat::Error on any shape or dtype mismatch.
+  torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& mask = {},
+                        const RotaryPositions& rotary = {});
+
+  const MultiHeadAttentionOptions& options() const { return options_; }
+
+ private:
+  MultiHeadAttentionOptions options_;
+  torch::nn::Linear qkv_{nullptr};
+  torch::nn::Linear out_{nullptr};
+};
+TORCH_MODULE(MultiHeadAttention);
+
+}  // namespace trajcat::nn

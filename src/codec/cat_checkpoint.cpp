@@ -1,0 +1,99 @@
+#include "trajcat/codec/cat_checkpoint.h"
+
+#include <sstream>
+
+#include <torch/optim/optimizer.h>
+#include <torch/serialize/input-archive.h>
+#include <torch/serialize/output-archive.h>
+
+#include "trajcat/core/checkpoint_file.h"
+#include "trajcat/core/error.h"
+
+namespace trajcat::codec {
+namespace {
+
+template <typename Saveable>
+std::string archive_bytes(Saveable& object) {
+  torch::serialize::OutputArchive archive;
+  object.save(archive);
+  std::ostringstream out;
+  archive.save_to(out);
+  return out.str();
+}
+
+torch::serialize::InputArchive input_archive(const std::string& bytes, const std::string& path,
+                                             const char* section) {
+  torch::serialize::InputArchive archive;
+  try {
+    std::istringstream in(bytes);
+    archive.load_from(in);
+  } catch (const c10::Error& e) {
+    fail("checkpoint '{}': section '{}' is not a readable libtorch archive: {}", path, section,
+         e.what_without_backtrace());
+  }
+  return archive;
+}
+
+}  // namespace
+
+void save_cat_checkpoint(const std::string& path, const CatConfig& config,
+                         const data::Normalizer& normalizer, CatModel& model,
+                         torch::optim::Optimizer* optimizer, const nlohmann::json& training) {
+  CheckpointWriter writer;
+  writer.put_json("format", {{"kind", "trajcat.cat"}, {"version", 1}});
+  writer.put_json("config", config.to_json());
+  writer.put_json("normalizer", normalizer.to_json());
+  writer.put_json("training", training);
+  writer.put_blob("model", archive_bytes(*model));
+  if (optimizer) writer.put_blob("optimizer", archive_bytes(*optimizer));
+  writer.write(path);
+}
+
+LoadedCat load_cat_checkpoint(const std::string& path) {
+  CheckpointReader reader = CheckpointReader::open(path);
+  TRAJCAT_CHECK(reader.has("format") && reader.json("format").value("kind", "") == "trajcat.cat",
+                "'{}' is a trajcat checkpoint but not a CAT tokenizer", path);
+  LoadedCat loaded;
+  try {
+    loaded.config = CatConfig::from_json(reader.json("config"));
+    loaded.config.validate();
+  } catch (const Error& e) {
+    fail("checkpoint '{}': bad config: {}", path, e.what());
+  }
+  try {
+    loaded.normalizer = data::Normalizer::from_json(reader.json("normalizer"));
+  } catch (const Error& e) {
+    fail("checkpoint '{}': bad normalizer: {}", path, e.what());
+  }
+  TRAJCAT_CHECK(loaded.normalizer.dim() == loaded.config.action_dim,
+                "checkpoint '{}': normalizer has {} dimensions, config action_dim {}", path,
+                loaded.normalizer.dim(), loaded.config.action_dim);
+  loaded.training = reader.has("training") ? reader.json("training") : nlohmann::json::object();
+  loaded.model = CatModel(loaded.config);
+  auto archive = input_archive(reader.blob("model"), path, "model");
+  try {
+    loaded.model->load(archive);
+  } catch (const c10::Error& e) {
+    fail("checkpoint '{}': parameters do not match the config: {}", path,
+         e.what_without_backtrace());
+  }
+  loaded.model->eval();
+  for (const auto& p : loaded.model->parameters()) loaded.parameter_count += p.numel();
+  if (reader.has("optimizer")) loaded.optimizer_state = reader.blob("optimizer");
+  return loaded;
+}
+
+void load_optimizer_state(const LoadedCat& loaded, torch::optim::Optimizer& optimizer,
+                          const std::string& path) {
+  TRAJCAT_CHECK(loaded.optimizer_state.has_value(),
+                "checkpoint '{}' holds no optimizer state: it cannot be resumed", path);
+  auto archive = input_archive(*loaded.optimizer_state, path, "optimizer");
+  try {
+    optimizer.load(archive);
+  } catch (const c10::Error& e) {
+    fail("checkpoint '{}': optimizer state does not match the model: {}", path,
+         e.what_without_backtrace());
+  }
+}
+
+}  // namespace trajcat::codec

@@ -1,0 +1,120 @@
+#include "trajcat/codec/cat_tokenizer.h"
+
+#include <cmath>
+
+#include <ATen/ATen.h>
+#include <torch/csrc/autograd/grad_mode.h>
+
+#include "trajcat/core/error.h"
+#include "trajcat/nn/shape.h"
+
+namespace trajcat::codec {
+namespace {
+
+at::Tensor rate_tensor(double fs, const char* where) {
+  TRAJCAT_CHECK(std::isfinite(fs) && fs > 0, "{}: rate must be a positive number of Hz, got {}",
+                where, fs);
+  return at::full({1}, fs, at::kFloat);
+}
+
+at::Tensor to_tensor(const data::Array2f& a) {
+  return at::from_blob(const_cast<float*>(a.values.data()), {a.rows, a.cols}, at::kFloat).clone();
+}
+
+data::Array2f to_array(const at::Tensor& t) {
+  at::Tensor c = t.to(at::kFloat).contiguous().cpu();
+  data::Array2f a(c.size(0), c.size(1));
+  std::copy(c.data_ptr<float>(), c.data_ptr<float>() + c.numel(), a.values.begin());
+  return a;
+}
+
+}  // namespace
+
+CatTokenizer CatTokenizer::load(const std::string& path) {
+  return CatTokenizer(load_cat_checkpoint(path), path);
+}
+
+CatTokenizer::CatTokenizer(LoadedCat loaded, std::string path)
+    : loaded_(std::move(loaded)), path_(std::move(path)) {
+  model_ = loaded_.model;
+  model_->eval();
+}
+
+int64_t CatTokenizer::steps_for(double fs) const {
+  TRAJCAT_CHECK(std::isfinite(fs) && fs > 0, "rate must be a positive number of Hz, got {}", fs);
+  const auto& t = loaded_.training;
+  if (t.contains("chunk") && t["chunk"].is_number_integer() && t["chunk"].get<int64_t>() > 0) {
+    return t["chunk"].get<int64_t>();
+  }
+  double window = t.value("window_s", 1.0);
+  int64_t n = std::llround(fs * window);
+  TRAJCAT_CHECK(n >= 1, "a {} s window at {} Hz holds no step", window, fs);
+  return n;
+}
+
+at::Tensor CatTokenizer::normalize(const at::Tensor& actions) const {
+  TRAJCAT_CHECK(actions.dim() >= 1 && actions.size(-1) == action_dim(),
+                "actions {} should end in the action dimension {}", nn::shape_of(actions),
+                action_dim());
+  at::Tensor out = actions.to(at::kFloat).contiguous().cpu().clone();
+  loaded_.normalizer.normalize(out.data_ptr<float>(), out.numel() / action_dim());
+  return out;
+}
+
+at::Tensor CatTokenizer::denormalize(const at::Tensor& actions) const {
+  TRAJCAT_CHECK(actions.dim() >= 1 && actions.size(-1) == action_dim(),
+                "actions {} should end in the action dimension {}", nn::shape_of(actions),
+                action_dim());
+  at::Tensor out = actions.to(at::kFloat).contiguous().cpu().clone();
+  loaded_.normalizer.denormalize(out.data_ptr<float>(), out.numel() / action_dim());
+  return out;
+}
+
+at::Tensor CatTokenizer::encode_batch(const at::Tensor& actions, const at::Tensor& fs,
+                                      const at::Tensor& mask) const {
+  torch::NoGradGuard no_grad;
+  TRAJCAT_CHECK(actions.dim() == 3, "encode: actions should be [B, N, D], got {}",
+                nn::shape_of(actions));
+  return model_->encode(normalize(actions), fs, mask);
+}
+
+at::Tensor CatTokenizer::encode(const data::Array2f& chunk, double fs) const {
+  TRAJCAT_CHECK(chunk.rows >= 1, "encode: the chunk has no steps");
+  TRAJCAT_CHECK(chunk.cols == action_dim(), "encode: chunk has {} action dimensions, the "
+                "tokenizer was trained on {}", chunk.cols, action_dim());
+  return encode_batch(to_tensor(chunk).unsqueeze(0), rate_tensor(fs, "encode")).squeeze(0);
+}
+
+at::Tensor CatTokenizer::decode_batch(const at::Tensor& latents, const at::Tensor& fs,
+                                      int64_t n) const {
+  torch::NoGradGuard no_grad;
+  TRAJCAT_CHECK(n >= 1, "decode: N must be at least 1, got {}", n);
+  return denormalize(model_->decode(latents.to(at::kFloat), fs, n));
+}
+
+data::Array2f CatTokenizer::decode(const at::Tensor& latents, double fs, int64_t n) const {
+  TRAJCAT_CHECK(latents.dim() == 2, "decode: latents should be [K, D_z], got {}",
+                nn::shape_of(latents));
+  return to_array(decode_batch(latents.unsqueeze(0), rate_tensor(fs, "decode"), n).squeeze(0));
+}
+
+at::Tensor CatTokenizer::decode_at_batch(const at::Tensor& latents, const at::Tensor& timestamps,
+                                         const at::Tensor& fs) const {
+  torch::NoGradGuard no_grad;
+  return denormalize(model_->decode_at(latents.to(at::kFloat), timestamps, fs));
+}
+
+data::Array2f CatTokenizer::decode_at(const at::Tensor& latents,
+                                      const std::vector<double>& timestamps, double fs) const {
+  TRAJCAT_CHECK(latents.dim() == 2, "decode_at: latents should be [K, D_z], got {}",
+                nn::shape_of(latents));
+  TRAJCAT_CHECK(!timestamps.empty(), "decode_at: no timestamps given");
+  for (double t : timestamps) {
+    TRAJCAT_CHECK(std::isfinite(t), "decode_at: timestamp {} is not finite", t);
+  }
+  at::Tensor ts = at::tensor(timestamps, at::kDouble).to(at::kFloat).unsqueeze(0);
+  return to_array(
+      decode_at_batch(latents.unsqueeze(0), ts, rate_tensor(fs, "decode_at")).squeeze(0));
+}
+
+}  // namespace trajcat::codec

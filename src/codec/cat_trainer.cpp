@@ -1,0 +1,326 @@
+#include "trajcat/codec/cat_trainer.h"
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <thread>
+
+#include <ATen/ATen.h>
+#include <ATen/CPUGeneratorImpl.h>
+#include <ATen/Parallel.h>
+#include <fmt/ranges.h>
+#include <spdlog/spdlog.h>
+#include <torch/nn/utils/clip_grad.h>
+#include <torch/optim/adamw.h>
+#include <torch/utils.h>
+
+#include "trajcat/codec/cat_checkpoint.h"
+#include "trajcat/codec/cat_loss.h"
+#include "trajcat/codec/cat_model.h"
+#include "trajcat/codec/chunk_tensors.h"
+#include "trajcat/codec/recon_eval.h"
+#include "trajcat/core/error.h"
+#include "trajcat/core/progress.h"
+#include "trajcat/data/dataset_io.h"
+#include "trajcat/data/resample.h"
+
+namespace trajcat::codec {
+namespace {
+
+using nlohmann::json;
+
+/// Loads every path with `selection`, resampled to each rate of fs_mix (or native).
+data::Dataset load_training_set(const CatTrainOptions& o, const std::string& selection) {
+  data::Dataset all;
+  all.format = "mixed";
+  for (const std::string& path : o.data) {
+    data::LoadOptions lo;
+    lo.fs = o.input_fs;
+    lo.episodes = data::EpisodeSelection::parse(selection);
+    lo.load_observations = false;
+    data::Dataset ds = data::load_dataset(path, lo);
+    if (o.fs_mix.empty()) {
+      for (auto& e : ds.episodes) all.episodes.push_back(std::move(e));
+    } else {
+      for (double fs : o.fs_mix) {
+        data::Dataset r = data::resample(ds, fs);
+        for (auto& e : r.episodes) all.episodes.push_back(std::move(e));
+      }
+    }
+  }
+  all.source = o.data.size() == 1 ? o.data.front() : "training data";
+  all.validate();
+  return all;
+}
+
+/// Episodes of `ds` at rate fs.
+data::Dataset at_rate(const data::Dataset& ds, double fs) {
+  data::Dataset out;
+  out.source = ds.source;
+  out.format = ds.format;
+  for (const auto& e : ds.episodes) {
+    if (e.fs == fs) out.episodes.push_back(e);
+  }
+  return out;
+}
+
+data::ChunkSpec chunk_spec(const CatTrainOptions& o) {
+  data::ChunkSpec spec;
+  spec.window_s = o.window_s;
+  if (o.chunk > 0) spec.chunk_size = o.chunk;
+  return spec;
+}
+
+CatConfig build_config(const CatTrainOptions& o, int64_t action_dim) {
+  json merged = CatConfig::preset(o.preset).to_json();
+  for (const auto& [key, value] : o.config_overrides.items()) merged[key] = value;
+  merged["action_dim"] = action_dim;
+  CatConfig config = CatConfig::from_json(merged);
+  config.validate();
+  if (config.pos_encoding == PosEncoding::kLearned) {
+    // Learned positions index steps: the largest chunk must fit.
+    TRAJCAT_CHECK(o.chunk <= config.max_length, "--chunk {} exceeds max_length {}", o.chunk,
+                  config.max_length);
+  }
+  return config;
+}
+
+/// Adds a random constant offset per chunk and dimension, uniform in [−shift, shift]
+/// (normalized units), to the actions. Drawn from a generator seeded by (seed, step), so a
+/// resumed run draws the same offsets. Teaches the codec to represent levels it has not seen
+/// instead of memorizing the training poses.
+void augment_shift(ChunkTensors& batch, double shift, uint64_t seed, int64_t step) {
+  at::Generator gen = at::detail::createCPUGenerator(
+      seed * 0x9E3779B97F4A7C15ULL + static_cast<uint64_t>(step) + 1);
+  const int64_t B = batch.actions.size(0), D = batch.actions.size(2);
+  at::Tensor offset = (at::rand({B, 1, D}, gen, at::kFloat) * 2.0 - 1.0) * shift;
+  batch.actions = batch.actions + offset;
+}
+
+json validation_json(const std::vector<ReconMetrics>& metrics) {
+  json per_rate = json::array();
+  for (const auto& m : metrics) per_rate.push_back(m.to_json());
+  return per_rate;
+}
+
+/// The options that must not change between a run and its resumption.
+json identity_of(const CatTrainOptions& o) {
+  json j = o.to_json();
+  for (const char* volatile_key : {"resume", "stop_at", "threads", "quiet", "checkpoint_every",
+                                   "val_every", "out"}) {
+    j.erase(volatile_key);
+  }
+  return j;
+}
+
+}  // namespace
+
+void CatTrainOptions::validate() const {
+  TRAJCAT_CHECK(!data.empty(), "no training data given (--data PATH...)");
+  TRAJCAT_CHECK(!out.empty(), "no output checkpoint given (--out)");
+  TRAJCAT_CHECK(chunk > 0 || (std::isfinite(window_s) && window_s > 0),
+                "--window {} s: the window must be a positive number of seconds", window_s);
+  TRAJCAT_CHECK(chunk >= 0, "--chunk {}: must be positive", chunk);
+  for (double fs : fs_mix) {
+    TRAJCAT_CHECK(std::isfinite(fs) && fs > 0, "--fs-mix: rate {} Hz is not a positive number",
+                  fs);
+  }
+  TRAJCAT_CHECK(input_fs == 0.0 || (std::isfinite(input_fs) && input_fs > 0),
+                "--fs {}: impossible rate", input_fs);
+  TRAJCAT_CHECK(steps >= 1, "--steps {}: must be at least 1", steps);
+  TRAJCAT_CHECK(batch >= 1, "--batch {}: must be at least 1", batch);
+  TRAJCAT_CHECK(std::isfinite(lr) && lr > 0, "--lr {}: must be positive", lr);
+  TRAJCAT_CHECK(std::isfinite(lr_min) && lr_min >= 0 && lr_min <= lr,
+                "--lr-min {}: must be in [0, lr = {}]", lr_min, lr);
+  TRAJCAT_CHECK(warmup >= 0, "--warmup {}: must be ≥ 0", warmup);
+  TRAJCAT_CHECK(grad_clip > 0, "gradient clip {} must be positive", grad_clip);
+  TRAJCAT_CHECK(std::isfinite(augment_shift) && augment_shift >= 0,
+                "--augment-shift {}: must be ≥ 0", augment_shift);
+  TRAJCAT_CHECK(checkpoint_every >= 1, "--checkpoint-every {}: must be at least 1",
+                checkpoint_every);
+  TRAJCAT_CHECK(val_every >= 1, "--val-every {}: must be at least 1", val_every);
+  TRAJCAT_CHECK(stop_at >= 0, "--stop-at {}: must be ≥ 0", stop_at);
+  TRAJCAT_CHECK(threads >= 0, "--threads {}: must be ≥ 0", threads);
+  TRAJCAT_CHECK(config_overrides.is_object(), "config overrides must be a JSON object");
+}
+
+json CatTrainOptions::to_json() const {
+  return {{"data", data},
+          {"out", out},
+          {"preset", preset},
+          {"config_overrides", config_overrides},
+          {"window_s", window_s},
+          {"chunk", chunk},
+          {"fs_mix", fs_mix},
+          {"input_fs", input_fs},
+          {"episodes", episodes},
+          {"val_episodes", val_episodes},
+          {"steps", steps},
+          {"batch", batch},
+          {"lr", lr},
+          {"lr_min", lr_min},
+          {"warmup", warmup},
+          {"weight_decay", weight_decay},
+          {"grad_clip", grad_clip},
+          {"augment_shift", augment_shift},
+          {"seed", seed},
+          {"threads", threads},
+          {"resume", resume},
+          {"checkpoint_every", checkpoint_every},
+          {"val_every", val_every},
+          {"val_stride", val_stride},
+          {"stop_at", stop_at},
+          {"quiet", quiet}};
+}
+
+std::string metrics_path_for(const std::string& checkpoint_path) {
+  std::filesystem::path p(checkpoint_path);
+  return (p.parent_path() / (p.stem().string() + ".metrics.jsonl")).string();
+}
+
+double cat_learning_rate(const CatTrainOptions& o, int64_t step) {
+  if (o.warmup > 0 && step < o.warmup) {
+    return o.lr * static_cast<double>(step + 1) / static_cast<double>(o.warmup);
+  }
+  const double span = static_cast<double>(std::max<int64_t>(1, o.steps - o.warmup));
+  const double progress = std::min(1.0, static_cast<double>(step - o.warmup) / span);
+  return o.lr_min + 0.5 * (o.lr - o.lr_min) * (1.0 + std::cos(M_PI * progress));
+}
+
+CatTrainResult train_cat(const CatTrainOptions& o) {
+  o.validate();
+  const int threads = o.threads > 0 ? o.threads
+                                    : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  at::set_num_threads(threads);
+  auto wall_start = std::chrono::steady_clock::now();
+
+  data::Dataset train = load_training_set(o, o.episodes);
+  std::vector<double> rates = train.rates();
+  const int64_t action_dim = train.action_dim();
+  data::Dataset val;
+  if (!o.val_episodes.empty()) val = load_training_set(o, o.val_episodes);
+  if (!o.quiet) {
+    spdlog::info("training data: {} episodes, {} frames, action dim {}, rates {}; held out: {}",
+                 train.episodes.size(), train.num_frames(), action_dim, fmt::join(rates, "/"),
+                 val.episodes.empty() ? std::string("none") :
+                 fmt::format("{} episodes", val.episodes.size()));
+  }
+
+  const data::ChunkSpec spec = chunk_spec(o);
+  CatConfig config = build_config(o, action_dim);
+  data::Normalizer normalizer = data::Normalizer::fit(train);
+  torch::manual_seed(o.seed);
+  CatModel model(config);
+  torch::optim::AdamW optimizer(model->parameters(),
+                                torch::optim::AdamWOptions(o.lr).weight_decay(o.weight_decay));
+  data::ChunkSampler sampler(std::move(train), spec, o.seed);
+
+  int64_t step = 0;
+  json history = json::array();
+  const std::string metrics_path = metrics_path_for(o.out);
+  if (o.resume) {
+    LoadedCat loaded = load_cat_checkpoint(o.out);
+    TRAJCAT_CHECK(loaded.training.contains("options") &&
+                      identity_of(o) == loaded.training["identity"],
+                  "--resume: '{}' was trained with other data or settings ({}); rerun without "
+                  "--resume or with the same flags", o.out,
+                  loaded.training.value("identity", json()).dump());
+    TRAJCAT_CHECK(loaded.config.to_json() == config.to_json(),
+                  "--resume: '{}' has another model config", o.out);
+    torch::NoGradGuard no_grad;
+    auto src = loaded.model->named_parameters();
+    for (auto& p : model->named_parameters()) p.value().copy_(src[p.key()]);
+    load_optimizer_state(loaded, optimizer, o.out);
+    sampler.set_state(loaded.training.at("sampler_state").get<std::string>());
+    step = loaded.training.at("step").get<int64_t>();
+    normalizer = loaded.normalizer;
+    if (!o.quiet) spdlog::info("resumed '{}' at step {}", o.out, step);
+  }
+  JsonlWriter metrics(metrics_path, o.resume);
+
+  int64_t parameters = 0;
+  for (const auto& p : model->parameters()) parameters += p.numel();
+  auto training_json = [&](const json& last_val) {
+    return json{{"step", step},
+                {"options", o.to_json()},
+                {"identity", identity_of(o)},
+                {"sampler_state", sampler.state()},
+                {"rates", rates},
+                {"window_s", o.window_s},
+                {"chunk", o.chunk},
+                {"train_episodes", sampler.dataset().episodes.size()},
+                {"train_frames", sampler.dataset().num_frames()},
+                {"parameters", parameters},
+                {"last_validation", last_val}};
+  };
+
+  auto validate_now = [&]() -> json {
+    if (val.episodes.empty()) return nullptr;
+    std::vector<ReconMetrics> per_rate;
+    for (double fs : val.rates()) {
+      data::Dataset at = at_rate(val, fs);
+      const int64_t n = spec.steps_at(fs);
+      per_rate.push_back(evaluate_reconstruction(model, normalizer, at, spec,
+                                                 o.val_stride > 0 ? o.val_stride
+                                                                  : std::max<int64_t>(1, n / 2)));
+    }
+    return validation_json(per_rate);
+  };
+
+  const int64_t last = o.stop_at > 0 ? std::min(o.stop_at, o.steps) : o.steps;
+  ProgressLine progress("train-tokenizer", o.steps, 5.0);
+  json last_val = nullptr;
+  model->train();
+  while (step < last) {
+    const double lr = cat_learning_rate(o, step);
+    for (auto& group : optimizer.param_groups()) {
+      static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
+    }
+    ChunkTensors batch = to_tensors(sampler.sample_batch(o.batch), normalizer);
+    if (o.augment_shift > 0) augment_shift(batch, o.augment_shift, o.seed, step);
+    CatOutput out = model->forward(batch.actions, batch.fs, batch.mask);
+    CatLoss loss = cat_loss(config, out.reconstruction, out.latents, batch.actions, batch.mask);
+    optimizer.zero_grad();
+    loss.total.backward();
+    const double grad_norm = torch::nn::utils::clip_grad_norm_(model->parameters(), o.grad_clip);
+    optimizer.step();
+    ++step;
+
+    const double total = loss.total.item<double>();
+    TRAJCAT_CHECK(std::isfinite(total), "training diverged at step {}: loss is {}", step, total);
+    const double rec = loss.reconstruction.item<double>();
+    const double reg = loss.dispersive.item<double>();
+    json record = {{"step", step},     {"loss", total}, {"rec", rec},
+                   {"reg", reg},       {"lr", lr},      {"grad_norm", grad_norm},
+                   {"fs", batch.fs[0].item<double>()}};
+    if (step % o.val_every == 0 || step == o.steps) {
+      last_val = validate_now();
+      if (!last_val.is_null()) {
+        record["val"] = last_val;
+        if (!o.quiet) {
+          std::string summary;
+          for (const auto& m : last_val) {
+            summary += fmt::format(" {:g}Hz {:.5f}", m["fs"].get<double>(), m["nmse"].get<double>());
+          }
+          spdlog::info("step {} validation nmse:{}", step, summary);
+        }
+      }
+    }
+    metrics.write(record);
+    if (!o.quiet) progress.update(step, {{"loss", total}, {"rec", rec}, {"reg", reg}, {"lr", lr}});
+    if (step % o.checkpoint_every == 0 || step == last) {
+      save_cat_checkpoint(o.out, config, normalizer, model, &optimizer, training_json(last_val));
+    }
+  }
+  if (!o.quiet) progress.finish();
+
+  CatTrainResult result;
+  result.step = step;
+  result.wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  result.last_validation = last_val;
+  result.metrics_path = metrics_path;
+  return result;
+}
+
+}  // namespace trajcat::codec

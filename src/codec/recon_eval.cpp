@@ -1,0 +1,55 @@
+#include "trajcat/codec/recon_eval.h"
+
+#include <ATen/ATen.h>
+#include <nlohmann/json.hpp>
+#include <torch/csrc/autograd/grad_mode.h>
+
+#include "trajcat/codec/chunk_tensors.h"
+#include "trajcat/core/error.h"
+
+namespace trajcat::codec {
+
+nlohmann::json ReconMetrics::to_json() const {
+  return {{"fs", fs},   {"chunks", chunks},   {"values", values},  {"nmse", nmse},
+          {"mae", mae}, {"max_abs", max_abs}, {"dim_mse", dim_mse}};
+}
+
+ReconMetrics evaluate_reconstruction(CatModel& model, const data::Normalizer& normalizer,
+                                     const data::Dataset& dataset, const data::ChunkSpec& spec,
+                                     int64_t stride, int64_t batch_size) {
+  torch::NoGradGuard no_grad;
+  const bool was_training = model->is_training();
+  model->eval();
+  ReconMetrics m;
+  std::vector<double> rates = dataset.rates();
+  m.fs = rates.size() == 1 ? rates.front() : 0.0;
+  const int64_t D = dataset.action_dim();
+  at::Tensor sq_sum = at::zeros({D}, at::kDouble);
+  double abs_sum = 0.0;
+  for (const data::ChunkBatch& batch : evaluation_batches(dataset, spec, stride, batch_size)) {
+    ChunkTensors t = to_tensors(batch, normalizer);
+    at::Tensor recon = model->forward(t.actions, t.fs, t.mask).reconstruction;
+    at::Tensor real = t.mask.unsqueeze(-1).to(at::kDouble);  // [B, N, 1]
+    at::Tensor diff = (recon.to(at::kDouble) - t.actions.to(at::kDouble)) * real;
+    sq_sum += diff.pow(2).sum(at::IntArrayRef{0, 1});
+    at::Tensor decoded = recon.to(at::kFloat).contiguous().clone();
+    normalizer.denormalize(decoded.data_ptr<float>(), batch.batch * batch.steps);
+    at::Tensor raw = at::from_blob(const_cast<float*>(batch.actions.data()),
+                                   {batch.batch, batch.steps, batch.dim}, at::kFloat);
+    at::Tensor abs_err = (decoded.to(at::kDouble) - raw.to(at::kDouble)).abs() * real;
+    abs_sum += abs_err.sum().item<double>();
+    m.max_abs = std::max(m.max_abs, abs_err.max().item<double>());
+    m.chunks += batch.batch;
+    m.values += t.mask.sum().item<int64_t>() * D;
+  }
+  TRAJCAT_CHECK(m.values > 0, "{}: no chunk to evaluate", dataset.source);
+  const double per_dim = static_cast<double>(m.values / D);
+  at::Tensor dim_mse = sq_sum / per_dim;
+  m.dim_mse.assign(dim_mse.data_ptr<double>(), dim_mse.data_ptr<double>() + D);
+  m.nmse = dim_mse.mean().item<double>();
+  m.mae = abs_sum / static_cast<double>(m.values);
+  if (was_training) model->train();
+  return m;
+}
+
+}  // namespace trajcat::codec

@@ -1,0 +1,95 @@
+// trajcat train-tokenizer: trains the CAT tokenizer (codec/cat_trainer.h) on any datasets.
+
+#include <memory>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "commands.h"
+#include "list_flags.h"
+#include "trajcat/codec/cat_trainer.h"
+#include "trajcat/core/error.h"
+
+namespace trajcat::cli {
+namespace {
+
+struct TrainTokenizerArgs {
+  codec::CatTrainOptions options;
+  std::string fs_mix;
+  double window = 1.0;
+  std::vector<std::string> sets;
+  int64_t k = 0;
+  double lambda = -1.0;
+};
+
+/// "--set key=value": value parsed as JSON when it parses (numbers, true/false), else a string.
+nlohmann::json parse_overrides(const std::vector<std::string>& sets) {
+  nlohmann::json out = nlohmann::json::object();
+  for (const std::string& s : sets) {
+    size_t eq = s.find('=');
+    TRAJCAT_CHECK(eq != std::string::npos && eq > 0, "--set '{}': expected key=value", s);
+    std::string key = s.substr(0, eq), value = s.substr(eq + 1);
+    nlohmann::json parsed = nlohmann::json::parse(value, nullptr, /*allow_exceptions=*/false);
+    out[key] = parsed.is_discarded() ? nlohmann::json(value) : parsed;
+  }
+  return out;
+}
+
+}  // namespace
+
+void add_train_tokenizer_command(CLI::App& app) {
+  auto a = std::make_shared<TrainTokenizerArgs>();
+  auto& o = a->options;
+  CLI::App* cmd = app.add_subcommand("train-tokenizer", "Train the CAT action tokenizer");
+  cmd->add_option("--data", o.data, "dataset paths (LeRobot, zarr, HDF5, CSV)")->required();
+  cmd->add_option("--out", o.out, "checkpoint to write (atomic, checksummed)")->capture_default_str();
+  cmd->add_option("--preset", o.preset, "tiny | small | paper")->capture_default_str();
+  auto* window = cmd->add_option("--window", a->window, "chunk window in seconds")->capture_default_str();
+  cmd->add_option("--chunk", o.chunk, "fixed chunk size N instead of a window")->excludes(window);
+  cmd->add_option("--fs-mix", a->fs_mix,
+                  "rates (Hz) to resample every episode to, e.g. 10,16.7,25,50 (default: native)");
+  cmd->add_option("--fs", o.input_fs, "rate of sources that record none");
+  cmd->add_option("--steps", o.steps, "optimizer steps")->capture_default_str();
+  cmd->add_option("--batch", o.batch, "chunks per step")->capture_default_str();
+  cmd->add_option("--lr", o.lr, "peak learning rate")->capture_default_str();
+  cmd->add_option("--lr-min", o.lr_min, "final learning rate of the cosine schedule")->capture_default_str();
+  cmd->add_option("--warmup", o.warmup, "linear warmup steps")->capture_default_str();
+  cmd->add_option("--weight-decay", o.weight_decay, "AdamW weight decay")->capture_default_str();
+  cmd->add_option("--augment-shift", o.augment_shift,
+                  "random per-chunk offset (normalized units, ±value) added to training chunks")
+      ->capture_default_str();
+  cmd->add_option("--lambda-reg", a->lambda, "weight λ of the dispersive regularizer (default: preset, 0.1)");
+  cmd->add_option("--K", a->k, "number of latent tokens (default: preset, 4)");
+  cmd->add_option("--set", a->sets,
+                  "config field override key=value, e.g. decoder_mask=full, pos_encoding=learned, "
+                  "freq_conditioning=off, latent_norm=none, dispersive_distance=l2, eta=0.5");
+  cmd->add_option("--episodes", o.episodes, "training episodes, e.g. 0-89 (default all)");
+  cmd->add_option("--val-episodes", o.val_episodes, "held-out episodes, e.g. 90-99");
+  cmd->add_option("--val-every", o.val_every, "steps between validations")->capture_default_str();
+  cmd->add_option("--val-stride", o.val_stride, "validation window stride (default N/2)");
+  cmd->add_option("--checkpoint-every", o.checkpoint_every, "steps between checkpoints")->capture_default_str();
+  cmd->add_option("--seed", o.seed, "random seed")->capture_default_str();
+  cmd->add_option("--threads", o.threads, "CPU threads (default: all cores)");
+  cmd->add_flag("--resume", o.resume, "continue from the checkpoint at --out");
+  cmd->add_option("--stop-at", o.stop_at, "stop after this step, as if interrupted (then --resume)");
+  cmd->add_flag("--quiet", o.quiet, "no progress output");
+  cmd->callback([a] {
+    auto& o = a->options;
+    o.window_s = a->window;
+    if (!a->fs_mix.empty()) o.fs_mix = parse_number_list(a->fs_mix, "--fs-mix");
+    o.config_overrides = parse_overrides(a->sets);
+    if (a->k != 0) o.config_overrides["num_latents"] = a->k;
+    if (a->lambda >= 0) o.config_overrides["lambda"] = a->lambda;
+    codec::CatTrainResult r = codec::train_cat(o);
+    fmt::print("trained {} steps in {:.1f} s → {} (metrics: {})\n", r.step, r.wall_s, o.out,
+               r.metrics_path);
+    if (!r.last_validation.is_null()) {
+      for (const auto& m : r.last_validation) {
+        fmt::print("  held-out {:g} Hz: nmse {:.5f}, mae {:.5g}\n", m["fs"].get<double>(),
+                   m["nmse"].get<double>(), m["mae"].get<double>());
+      }
+    }
+  });
+}
+
+}  // namespace trajcat::cli
