@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
 # trajcat's main job on the example data beside the project (../shared/data): inspect every
 # set, convert each to robomimic HDF5, check the converted file reports the same statistics,
-# and resample the G1 set to 10 and 60 Hz. Outputs go to out/demo/.
+# resample the G1 set to 10 and 60 Hz, then train a small CAT tokenizer on G1 at mixed rates
+# (a short budget: a few minutes on 2 cores), evaluate its reconstruction on held-out episodes
+# at rates it saw and did not see, and round-trip a held-out episode: encode at 30 Hz, decode
+# at 60 Hz. Outputs go to out/demo/. DEMO_STEPS sets the tokenizer's training steps.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh >/dev/null
@@ -43,4 +46,18 @@ for task in lift stack nut-assembly pick-place door wipe; do
   $T convert "$f" "$OUT/robosuite-$task.hdf5" --fs 20
 done
 $T inspect "$OUT/robosuite-lift.hdf5" | head -10
+
+step "train a CAT tokenizer on G1 (episodes 0-89, rates 10/30/60 Hz; held out 90-99)"
+export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-passive}
+$T train-tokenizer --data "$G1" --episodes 0-89 --val-episodes 90-99 --preset small \
+  --fs-mix 10,30,60 --set latent_norm=none --steps "${DEMO_STEPS:-300}" --batch 32 --lr 1e-3 \
+  --warmup 50 --augment-shift 0.5 --val-every 100 --out "$OUT/cat.ckpt"
+$T info "$OUT/cat.ckpt"
+step "held-out reconstruction at trained (10, 30, 60 Hz) and unseen (20, 45 Hz) rates"
+$T eval-recon --ckpt "$OUT/cat.ckpt" --data "$G1" --episodes 90-99 --fs 10,20,30,45,60 \
+  --stride 10 --json "$OUT/eval-recon.json"
+step "encode held-out episode 95 at 30 Hz, decode the latents at 60 Hz"
+$T encode --ckpt "$OUT/cat.ckpt" --data "$G1" --episodes 95 --out "$OUT/ep95.latents.json"
+$T decode --ckpt "$OUT/cat.ckpt" --latents "$OUT/ep95.latents.json" --fs 60 \
+  --out "$OUT/ep95-60hz.csv"
 printf '\ndemo finished: outputs in %s\n' "$OUT"

@@ -18,8 +18,8 @@ struct TrainTokenizerArgs {
   std::string fs_mix;
   double window = 1.0;
   std::vector<std::string> sets;
-  int64_t k = 0;
-  double lambda = -1.0;
+  int64_t k = -1;  // -1: from the preset
+  double lambda = -1.0;  // -1: from the preset
 };
 
 /// "--set key=value": value parsed as JSON when it parses (numbers, true/false), else a string.
@@ -78,7 +78,7 @@ void add_train_tokenizer_command(CLI::App& app) {
     o.window_s = a->window;
     if (!a->fs_mix.empty()) o.fs_mix = parse_number_list(a->fs_mix, "--fs-mix");
     o.config_overrides = parse_overrides(a->sets);
-    if (a->k != 0) o.config_overrides["num_latents"] = a->k;
+    if (a->k >= 0) o.config_overrides["num_latents"] = a->k;
     if (a->lambda >= 0) o.config_overrides["lambda"] = a->lambda;
     codec::CatTrainResult r = codec::train_cat(o);
     fmt::print("trained {} steps in {:.1f} s → {} (metrics: {})\n", r.step, r.wall_s, o.out,

@@ -1,0 +1,108 @@
+// The tokenizer commands end to end through the binary: train-tokenizer, info, encode,
+// decode, eval-recon, and their errors.
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+#include "support/test_support.h"
+
+namespace trajcat {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::run_command;
+using testing::ScratchDir;
+
+std::string trajcat(const std::string& args) { return testing::trajcat_binary() + " " + args; }
+
+/// A tiny mixed-rate CSV dataset: two episodes of smooth 2-D motion at 20 Hz.
+std::string write_csv(const ScratchDir& dir) {
+  std::ofstream out(dir.file("demo.csv"));
+  out << "episode,time,action_0,action_1\n";
+  for (int e = 0; e < 3; ++e) {
+    for (int t = 0; t < 50; ++t) {
+      double s = t / 20.0;
+      out << e << "," << s << "," << std::sin(s + e) << "," << std::cos(0.5 * s) * (1 + e) << "\n";
+    }
+  }
+  return dir.file("demo.csv");
+}
+
+TEST(TokenizerCliTest, TrainInfoEncodeDecodeEval) {
+  ScratchDir dir;
+  std::string csv = write_csv(dir);
+  std::string ckpt = dir.file("cat.ckpt");
+  auto train = run_command(trajcat("train-tokenizer --data " + csv + " --out " + ckpt +
+                                   " --preset tiny --fs-mix 10,20 --steps 12 --batch 4 "
+                                   "--episodes 0-1 --val-episodes 2 --val-every 6 --threads 1"));
+  ASSERT_EQ(train.exit_code, 0) << train.output;
+  EXPECT_NE(train.output.find("held-out 10 Hz"), std::string::npos) << train.output;
+  EXPECT_TRUE(fs::exists(dir.file("cat.metrics.jsonl")));
+
+  auto info = run_command(trajcat("info " + ckpt));
+  ASSERT_EQ(info.exit_code, 0) << info.output;
+  EXPECT_NE(info.output.find("K = 4"), std::string::npos) << info.output;
+  EXPECT_NE(info.output.find("12 steps"), std::string::npos) << info.output;
+
+  auto enc = run_command(trajcat("encode --ckpt " + ckpt + " --data " + csv + " --episodes 2 --out " +
+                                 dir.file("z.json")));
+  ASSERT_EQ(enc.exit_code, 0) << enc.output;
+  std::ifstream zin(dir.file("z.json"));
+  auto z = nlohmann::json::parse(zin);
+  EXPECT_EQ(z["K"], 4);
+  EXPECT_EQ(z["chunks"].size(), 3u);  // 50 steps at 20 Hz, window 20 steps, no overlap
+
+  auto dec = run_command(trajcat("decode --ckpt " + ckpt + " --latents " + dir.file("z.json") +
+                                 " --fs 40 --out " + dir.file("a.csv")));
+  ASSERT_EQ(dec.exit_code, 0) << dec.output;
+  std::ifstream ain(dir.file("a.csv"));
+  int lines = 0;
+  for (std::string l; std::getline(ain, l);) ++lines;
+  EXPECT_EQ(lines, 1 + 3 * 40);  // header + 3 chunks × 40 steps at 40 Hz
+
+  auto eval = run_command(trajcat("eval-recon --ckpt " + ckpt + " --data " + csv +
+                                  " --episodes 2 --fs 10,15 --json " + dir.file("e.json")));
+  ASSERT_EQ(eval.exit_code, 0) << eval.output;
+  EXPECT_NE(eval.output.find("| 15 | no |"), std::string::npos) << eval.output;
+  std::ifstream ein(dir.file("e.json"));
+  auto e = nlohmann::json::parse(ein);
+  EXPECT_EQ(e["results"].size(), 2u);
+  EXPECT_EQ(e["results"][0]["dim_mse"].size(), 2u);
+}
+
+TEST(TokenizerCliTest, ErrorsAreOneLineAndNonZero) {
+  ScratchDir dir;
+  std::string csv = write_csv(dir);
+  auto missing = run_command(trajcat("info " + dir.file("none.ckpt")));
+  EXPECT_NE(missing.exit_code, 0);
+  EXPECT_NE(missing.output.find("none.ckpt"), std::string::npos) << missing.output;
+
+  std::ofstream(dir.file("junk.ckpt")) << "not a checkpoint";
+  auto junk = run_command(trajcat("info " + dir.file("junk.ckpt")));
+  EXPECT_NE(junk.exit_code, 0);
+  EXPECT_NE(junk.output.find("not a trajcat checkpoint"), std::string::npos) << junk.output;
+
+  auto k0 = run_command(trajcat("train-tokenizer --data " + csv + " --out " + dir.file("c.ckpt") +
+                                " --preset tiny --steps 2 --K 0"));
+  EXPECT_NE(k0.exit_code, 0);
+  EXPECT_NE(k0.output.find("num_latents"), std::string::npos) << k0.output;
+  EXPECT_FALSE(fs::exists(dir.file("c.ckpt")));
+
+  auto rate = run_command(trajcat("train-tokenizer --data " + csv + " --out " + dir.file("c.ckpt") +
+                                  " --preset tiny --steps 2 --fs-mix 10,0"));
+  EXPECT_NE(rate.exit_code, 0);
+  EXPECT_NE(rate.output.find("--fs-mix"), std::string::npos) << rate.output;
+
+  auto l2 = run_command(trajcat("train-tokenizer --data " + csv + " --out " + dir.file("c.ckpt") +
+                                " --preset tiny --steps 2 --set latent_norm=none "
+                                "--set dispersive_distance=l2"));
+  EXPECT_NE(l2.exit_code, 0);
+  EXPECT_NE(l2.output.find("unbounded"), std::string::npos) << l2.output;
+}
+
+}  // namespace
+}  // namespace trajcat
