@@ -30,10 +30,11 @@ namespace {
 using nlohmann::json;
 
 /// Loads every path with `selection`, resampled to each rate of fs_mix (or native).
-data::Dataset load_training_set(const CatTrainOptions& o, const std::string& selection) {
+data::Dataset load_training_set(const CatTrainOptions& o, const std::vector<std::string>& paths,
+                                const std::string& selection) {
   data::Dataset all;
   all.format = "mixed";
-  for (const std::string& path : o.data) {
+  for (const std::string& path : paths) {
     data::LoadOptions lo;
     lo.fs = o.input_fs;
     lo.episodes = data::EpisodeSelection::parse(selection);
@@ -48,7 +49,7 @@ data::Dataset load_training_set(const CatTrainOptions& o, const std::string& sel
       }
     }
   }
-  all.source = o.data.size() == 1 ? o.data.front() : "training data";
+  all.source = paths.size() == 1 ? paths.front() : "training data";
   all.validate();
   return all;
 }
@@ -146,6 +147,7 @@ void CatTrainOptions::validate() const {
 
 json CatTrainOptions::to_json() const {
   return {{"data", data},
+          {"val_data", val_data},
           {"out", out},
           {"preset", preset},
           {"config_overrides", config_overrides},
@@ -194,11 +196,15 @@ CatTrainResult train_cat(const CatTrainOptions& o) {
   at::set_num_threads(threads);
   auto wall_start = std::chrono::steady_clock::now();
 
-  data::Dataset train = load_training_set(o, o.episodes);
+  data::Dataset train = load_training_set(o, o.data, o.episodes);
   std::vector<double> rates = train.rates();
   const int64_t action_dim = train.action_dim();
   data::Dataset val;
-  if (!o.val_episodes.empty()) val = load_training_set(o, o.val_episodes);
+  if (!o.val_data.empty()) {
+    val = load_training_set(o, o.val_data, o.val_episodes);
+  } else if (!o.val_episodes.empty()) {
+    val = load_training_set(o, o.data, o.val_episodes);
+  }
   if (!o.quiet) {
     spdlog::info("training data: {} episodes, {} frames, action dim {}, rates {}; held out: {}",
                  train.episodes.size(), train.num_frames(), action_dim, fmt::join(rates, "/"),

@@ -92,6 +92,21 @@ TEST(CatTrainerTest, TrainsWritesCheckpointMetricsAndLoads) {
   EXPECT_GT(loaded.parameter_count, 1000);
 }
 
+TEST(CatTrainerTest, HeldOutDataCanBeOtherFiles) {
+  testing::ScratchDir dir;
+  CatTrainOptions o = tiny_options(dir);
+  o.steps = 4;
+  o.val_every = 4;
+  o.val_data = {write_synthetic_dataset(dir.file("other.hdf5"))};
+  o.val_episodes = "0-2";
+  o.fs_mix = {};
+  CatTrainResult r = train_cat(o);
+  ASSERT_TRUE(r.last_validation.is_array());
+  ASSERT_EQ(r.last_validation.size(), 1u);  // native 20 Hz only
+  EXPECT_EQ(r.last_validation[0]["fs"], 20.0);
+  EXPECT_GT(r.last_validation[0]["chunks"].get<int64_t>(), 0);
+}
+
 TEST(CatTrainerTest, CorruptedCheckpointIsRejected) {
   testing::ScratchDir dir;
   CatTrainOptions o = tiny_options(dir);

@@ -65,6 +65,8 @@ void add_train_tokenizer_command(CLI::App& app) {
                   "freq_conditioning=off, latent_norm=none, dispersive_distance=l2, eta=0.5");
   cmd->add_option("--episodes", o.episodes, "training episodes, e.g. 0-89 (default all)");
   cmd->add_option("--val-episodes", o.val_episodes, "held-out episodes, e.g. 90-99");
+  cmd->add_option("--val-data", o.val_data,
+                  "held-out datasets (other files); --val-episodes selects inside them");
   cmd->add_option("--val-every", o.val_every, "steps between validations")->capture_default_str();
   cmd->add_option("--val-stride", o.val_stride, "validation window stride (default N/2)");
   cmd->add_option("--checkpoint-every", o.checkpoint_every, "steps between checkpoints")->capture_default_str();

@@ -3,7 +3,8 @@
 ///
 /// Data: every path is loaded (format detected) with the `episodes` selection; with `fs_mix`
 /// each episode is resampled to every listed rate (default: native rates only). Held-out
-/// episodes (`val_episodes`) are loaded the same way. A quantile normalizer is fitted on the
+/// episodes (`val_episodes` of `data`, or of the separate `val_data` files) are loaded the
+/// same way. A quantile normalizer is fitted on the
 /// training actions. Chunks are windows of `window_s` seconds (N = round(fs · window_s) per
 /// rate) or a fixed `chunk`, sampled uniformly at random (one rate per batch).
 /// Optimization: AdamW, linear warmup then cosine decay lr → lr_min, gradient clipping, loss
@@ -32,6 +33,9 @@ struct CatTrainOptions {
   double input_fs = 0.0;          ///< rate for sources that record none (0 = none)
   std::string episodes;           ///< training selection, e.g. "0-89" ("" = all)
   std::string val_episodes;       ///< held-out selection, e.g. "90-99" ("" = no validation)
+  /// Held-out datasets (other files, e.g. another task); `val_episodes` selects inside them
+  /// ("" = all). Empty: held-out episodes come from `data`.
+  std::vector<std::string> val_data;
   int64_t steps = 2000;
   int64_t batch = 64;
   double lr = 1e-4;
