@@ -28,6 +28,11 @@ if [ ${#missing[@]} -gt 0 ]; then
   $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
+# ccache: paths below the checkout are hashed relative to it, so another clone (CI) reuses the
+# cache; sloppiness lets it cache the translation units that use precompiled headers.
+export CCACHE_BASEDIR="$PWD"
+export CCACHE_SLOPPINESS=${CCACHE_SLOPPINESS:-pch_defines,time_macros,include_file_mtime,include_file_ctime}
+
 BUILD_TYPE=${TRAJCAT_BUILD_TYPE:-Release}
 BUILD_DIR=${TRAJCAT_BUILD_DIR:-build}
 if [ ! -f "$BUILD_DIR/CMakeCache.txt" ]; then
