@@ -10,6 +10,7 @@ void add_inspect_command(CLI::App& app);
 void add_convert_command(CLI::App& app);
 void add_resample_command(CLI::App& app);
 /// tasks, collect, replay, render, expert-eval.
+void add_sim_command(CLI::App& app);
 void add_train_tokenizer_command(CLI::App& app);
 /// info, encode, decode, eval-recon.
 void add_tokenizer_commands(CLI::App& app);

@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   trajcat::cli::add_inspect_command(app);
   trajcat::cli::add_convert_command(app);
   trajcat::cli::add_resample_command(app);
+  trajcat::cli::add_sim_command(app);
 #ifdef TRAJCAT_WITH_TORCH
   trajcat::cli::add_train_tokenizer_command(app);
   trajcat::cli::add_tokenizer_commands(app);

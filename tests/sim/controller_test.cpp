@@ -1,0 +1,139 @@
+// The delta end-effector controller: rate → substeps, reaching random targets within 5 mm / 3°,
+// and the same motion at a higher rate being a sequence of smaller per-step actions.
+
+#include "trajcat/sim/controller.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "../../src/sim/pose_math.h"
+#include "trajcat/core/error.h"
+#include "trajcat/sim/mujoco_model.h"
+#include "trajcat/sim/random.h"
+#include "trajcat/sim/scene_mjcf.h"
+
+namespace trajcat::sim {
+namespace {
+
+struct Arm {
+  explicit Arm(double fs)
+      : model(compile_mjcf(scene_mjcf("empty", {}), "empty")),
+        data(make_data(model.get())),
+        controller(model.get(), ControllerConfig{}, fs) {
+    const RobotIndex& r = controller.robot();
+    for (int i = 0; i < kArmDof; ++i) data->qpos[r.qpos[i]] = kHomePosture[i];
+    for (int i = 0; i < 2; ++i) data->qpos[r.finger_qpos[i]] = kFingerTravel;
+    mj_forward(model.get(), data.get());
+  }
+  Vec3 pos() const {
+    const double* p = data->site_xpos + 3 * controller.robot().eef_site;
+    return {p[0], p[1], p[2]};
+  }
+  Quat quat() const { return quat_from_mat(data->site_xmat + 9 * controller.robot().eef_site); }
+
+  ModelPtr model;
+  DataPtr data;
+  DeltaEeController controller;
+};
+
+TEST(ControllerTest, SubstepsFollowTheRate) {
+  EXPECT_EQ(substeps_for_rate(10), 50);
+  EXPECT_EQ(substeps_for_rate(16.7), 30);
+  EXPECT_EQ(substeps_for_rate(25), 20);
+  EXPECT_EQ(substeps_for_rate(50), 10);
+  EXPECT_EQ(substeps_for_rate(500), 1);
+  EXPECT_THROW(substeps_for_rate(0), Error);
+  EXPECT_THROW(substeps_for_rate(-5), Error);
+  EXPECT_THROW(substeps_for_rate(std::nan("")), Error);
+  EXPECT_THROW(substeps_for_rate(1000), Error);  // faster than the 2 ms physics
+}
+
+class ControllerRateTest : public ::testing::TestWithParam<double> {};
+
+TEST_P(ControllerRateTest, ReachesRandomTargetsWithin5mmAnd3Degrees) {
+  const double fs = GetParam();
+  Arm arm(fs);
+  const ControllerConfig& c = arm.controller.config();
+  Rng rng(7);
+  for (int trial = 0; trial < 6; ++trial) {
+    const Vec3 target = {rng.uniform(-0.15, 0.15), rng.uniform(-0.2, 0.2), rng.uniform(0.03, 0.3)};
+    const Vec3 tilt = {rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2), 0.0};
+    const Quat goal = quat_mul(quat_from_rotvec(tilt), quat_from_yaw(rng.uniform(-1.5, 1.5)));
+    for (int k = 0; k < static_cast<int>(3 * fs); ++k) {
+      const Vec3 p = arm.pos();
+      const Vec3 rot = rotation_error(goal, arm.quat());
+      std::array<double, kActionDim> a{};
+      for (int i = 0; i < 3; ++i) {
+        a[i] = std::clamp(0.8 * (target[i] - p[i]) * fs / c.max_linear_speed, -1.0, 1.0);
+        a[3 + i] = std::clamp(0.8 * rot[i] * fs / c.max_angular_speed, -1.0, 1.0);
+      }
+      a[6] = -1;
+      arm.controller.step(arm.data.get(), a);
+    }
+    const Vec3 p = arm.pos();
+    const double pos_err =
+        std::hypot(std::hypot(target[0] - p[0], target[1] - p[1]), target[2] - p[2]);
+    const double rot_err = norm3(rotation_error(goal, arm.quat())) * 180.0 / M_PI;
+    EXPECT_LT(pos_err, 0.005) << "trial " << trial << " at " << fs << " Hz";
+    EXPECT_LT(rot_err, 3.0) << "trial " << trial << " at " << fs << " Hz";
+  }
+}
+
+TEST_P(ControllerRateTest, ConstantActionMovesAtItsVelocity) {
+  // A constant action a for 1 s moves a · v_max metres at any rate.
+  const double fs = GetParam();
+  Arm arm(fs);
+  const Vec3 start = arm.pos();
+  const double a = 0.3;
+  for (int k = 0; k < static_cast<int>(std::lround(fs)); ++k) {
+    arm.controller.step(arm.data.get(), {a, 0, 0, 0, 0, 0, -1});
+  }
+  const double moved = arm.pos()[0] - start[0];
+  const double expected = a * arm.controller.config().max_linear_speed * std::lround(fs) / fs;
+  EXPECT_NEAR(moved, expected, 0.1 * expected) << fs << " Hz";
+}
+
+INSTANTIATE_TEST_SUITE_P(Rates, ControllerRateTest, ::testing::Values(10.0, 50.0));
+
+TEST(ControllerTest, SameActionAtHigherRateMeansSmallerPerStepDeltas) {
+  // The action is a velocity fraction: one step of a at fs Hz moves a · v_max / fs, so a step at
+  // 50 Hz moves a fifth as far as a step at 10 Hz (measured once the arm is moving steadily).
+  auto per_step = [](double fs) {
+    Arm arm(fs);
+    const int warmup = static_cast<int>(0.4 * fs);
+    for (int k = 0; k < warmup; ++k) arm.controller.step(arm.data.get(), {0.3, 0, 0, 0, 0, 0, -1});
+    const double x0 = arm.pos()[0];
+    arm.controller.step(arm.data.get(), {0.3, 0, 0, 0, 0, 0, -1});
+    return arm.pos()[0] - x0;
+  };
+  const double slow = per_step(10);
+  const double fast = per_step(50);
+  const double v_max = ControllerConfig{}.max_linear_speed;
+  EXPECT_NEAR(slow, 0.3 * v_max / 10, 0.15 * 0.3 * v_max / 10);
+  EXPECT_NEAR(fast, 0.3 * v_max / 50, 0.15 * 0.3 * v_max / 50);
+  EXPECT_NEAR(slow / fast, 5.0, 0.75);
+}
+
+TEST(ControllerTest, GripperActionOpensAndCloses) {
+  Arm arm(20);
+  for (int k = 0; k < 20; ++k) arm.controller.step(arm.data.get(), {0, 0, 0, 0, 0, 0, 1});
+  EXPECT_LT(arm.controller.robot().gripper_opening(arm.data.get()), 0.002);
+  for (int k = 0; k < 20; ++k) arm.controller.step(arm.data.get(), {0, 0, 0, 0, 0, 0, -1});
+  EXPECT_GT(arm.controller.robot().gripper_opening(arm.data.get()), 0.078);
+}
+
+TEST(ControllerTest, ConfigRoundTripsThroughJson) {
+  ControllerConfig c;
+  c.max_linear_speed = 0.3;
+  c.max_angular_speed = 2.0;
+  nlohmann::json j = c;
+  ControllerConfig back = j.get<ControllerConfig>();
+  EXPECT_DOUBLE_EQ(back.max_linear_speed, 0.3);
+  EXPECT_DOUBLE_EQ(back.max_angular_speed, 2.0);
+  EXPECT_EQ(j["type"], "delta_eef_dls_ik");
+}
+
+}  // namespace
+}  // namespace trajcat::sim
