@@ -13,6 +13,7 @@ void to_json(nlohmann::json& j, const ControllerConfig& c) {
   j = {{"type", "delta_eef_dls_ik"},
        {"max_linear_speed", c.max_linear_speed},
        {"max_angular_speed", c.max_angular_speed},
+       {"reference_rate", c.reference_rate},
        {"ik_damping", c.ik_damping},
        {"nullspace_gain", c.nullspace_gain},
        {"velocity_feedforward", c.velocity_feedforward}};
@@ -21,6 +22,7 @@ void to_json(nlohmann::json& j, const ControllerConfig& c) {
 void from_json(const nlohmann::json& j, ControllerConfig& c) {
   c.max_linear_speed = j.value("max_linear_speed", c.max_linear_speed);
   c.max_angular_speed = j.value("max_angular_speed", c.max_angular_speed);
+  c.reference_rate = j.value("reference_rate", c.reference_rate);
   c.ik_damping = j.value("ik_damping", c.ik_damping);
   c.nullspace_gain = j.value("nullspace_gain", c.nullspace_gain);
   c.velocity_feedforward = j.value("velocity_feedforward", c.velocity_feedforward);
@@ -39,10 +41,15 @@ DeltaEeController::DeltaEeController(const mjModel* model, ControllerConfig conf
       config_(config),
       fs_(fs),
       substeps_(substeps_for_rate(fs, model->opt.timestep)),
+      speed_limit_(std::min(1.0, config.reference_rate / fs)),
       robot_(model) {
   TRAJCAT_CHECK(config_.max_linear_speed > 0 && config_.max_angular_speed > 0,
                 "controller: max_linear_speed {} m/s and max_angular_speed {} rad/s must be > 0",
                 config_.max_linear_speed, config_.max_angular_speed);
+  TRAJCAT_CHECK(std::isfinite(config_.reference_rate) && config_.reference_rate > 0,
+                "controller: reference_rate {} Hz (f_ref, where an action of 1 is full speed) "
+                "must be a positive number",
+                config_.reference_rate);
   TRAJCAT_CHECK(config_.ik_damping > 0, "controller: ik_damping {} must be > 0",
                 config_.ik_damping);
   TRAJCAT_CHECK(config_.velocity_feedforward >= 0 && config_.velocity_feedforward <= 1,
@@ -58,11 +65,11 @@ void DeltaEeController::hold(mjData* data) const {
 }
 
 void DeltaEeController::step(mjData* data, const std::array<double, kActionDim>& action) {
-  const double per_step_linear = config_.max_linear_speed / fs_;
-  const double per_step_angular = config_.max_angular_speed / fs_;
+  const double per_step_linear = max_step_linear();
+  const double per_step_angular = max_step_angular();
   for (int i = 0; i < 3; ++i) {
-    delta_pos_[i] = action[i] * per_step_linear;
-    delta_rot_[i] = action[3 + i] * per_step_angular;
+    delta_pos_[i] = std::clamp(action[i], -speed_limit_, speed_limit_) * per_step_linear;
+    delta_rot_[i] = std::clamp(action[3 + i], -speed_limit_, speed_limit_) * per_step_angular;
   }
   gripper_target_ = kFingerTravel * 0.5 * (1.0 - action[6]);
   for (int k = 0; k < substeps_; ++k) physics_substep(data, k);

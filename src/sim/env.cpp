@@ -96,6 +96,7 @@ void Env::set_state(const std::vector<float>& state) {
   mj_forward(m, d);
   step_ = 0;
   clipped_total_ = 0;
+  speed_clipped_total_ = 0;
 }
 
 Observation Env::observe() const {
@@ -122,6 +123,8 @@ bool Env::success() const { return task_->success(data_.get()); }
 StepResult Env::step(const Action& action) {
   std::array<double, kActionDim> clipped{};
   int n_clipped = 0;
+  int n_speed_clipped = 0;
+  const double speed_limit = controller_->speed_limit();
   for (int i = 0; i < kActionDim; ++i) {
     TRAJCAT_CHECK(std::isfinite(action[i]),
                   "task '{}' step {}: action component {} ({}) is {}; expected a finite number "
@@ -132,17 +135,25 @@ StepResult Env::step(const Action& action) {
       ++n_clipped;
       a = std::clamp(a, -1.0, 1.0);
     }
+    if (i < 6) {
+      // Counted beyond float32 rounding of the limit (0.2f is 0.2 + 3e-9, not a clip).
+      if (std::fabs(a) > speed_limit * (1.0 + 1e-6)) ++n_speed_clipped;
+      a = std::clamp(a, -speed_limit, speed_limit);
+    }
     clipped[i] = a;
   }
   controller_->step(data_.get(), clipped);
   ++step_;
   clipped_total_ += n_clipped;
+  speed_clipped_total_ += n_speed_clipped;
 
   StepResult result;
   result.info.success = success();
   result.info.time_limit = step_ >= max_steps();
   result.info.clipped = n_clipped;
   result.info.clipped_total = clipped_total_;
+  result.info.speed_clipped = n_speed_clipped;
+  result.info.speed_clipped_total = speed_clipped_total_;
   result.info.step = step_;
   result.info.time_s = static_cast<double>(step_) / config_.fs;
   result.reward = result.info.success ? 1.0 : 0.0;
@@ -154,6 +165,9 @@ StepResult Env::step(const Action& action) {
 nlohmann::json Env::env_args() const {
   nlohmann::json controller = config_.controller;
   controller["control_delta"] = true;
+  // Derived, for readers of the file: d_max, the per-step displacement of an arm action of 1.
+  controller["max_step_linear"] = controller_->max_step_linear();
+  controller["max_step_angular"] = controller_->max_step_angular();
   controller["action_names"] = std::vector<std::string>(kActionNames.begin(), kActionNames.end());
   return {{"env_name", task_->info().name},
           {"type", "trajcat.sim"},

@@ -57,14 +57,13 @@ Rollout record_expert_episode(Env& env, Expert& expert, uint64_t seed) {
   r.success = step.info.success;
   r.duration_s = step.info.time_s;
   r.clipped = step.info.clipped_total;
+  r.speed_clipped = step.info.speed_clipped_total;
   e.fs = env.fs();
   e.task = env.task().info().name;
-  // The arm components are rate-normalized commands (a velocity fraction, controller.h): the
-  // same motion has the same values at every rate. Resampling must interpolate them, which is
-  // the data layer's "absolute" rule; its "delta" rule (integrate, re-difference) is for
-  // per-step displacements and would scale them by the rate ratio. Padded chunk steps are
-  // masked, so absolute's repeat-last padding is harmless.
-  e.action_kinds.assign(6, data::ActionKind::kAbsolute);
+  // The arm components are per-step displacements (in units of d_max, controller.h): the same
+  // motion at a higher rate has proportionally smaller values, which is the data layer's
+  // "delta" rule (resampling integrates and re-differences them).
+  e.action_kinds.assign(6, data::ActionKind::kDelta);
   e.action_kinds.push_back(data::ActionKind::kGripper);
   e.action_names.assign(kActionNames.begin(), kActionNames.end());
   e.metadata["env_args"] = env.env_args().dump();
@@ -72,6 +71,7 @@ Rollout record_expert_episode(Env& env, Expert& expert, uint64_t seed) {
   e.metadata["success"] = r.success ? "true" : "false";
   e.metadata["duration_s"] = fmt::format("{}", r.duration_s);
   e.metadata["clipped_actions"] = std::to_string(r.clipped);
+  e.metadata["speed_clipped_actions"] = std::to_string(r.speed_clipped);
   return r;
 }
 
@@ -87,6 +87,7 @@ Rollout run_expert_episode(Env& env, Expert& expert, uint64_t seed) {
   r.success = step.info.success;
   r.duration_s = step.info.time_s;
   r.clipped = step.info.clipped_total;
+  r.speed_clipped = step.info.speed_clipped_total;
   return r;
 }
 
@@ -133,11 +134,22 @@ EnvConfig env_config_from_episode(const data::Episode& episode, std::string* tas
   const nlohmann::json& kw = args["env_kwargs"];
   EnvConfig config;
   *task = args["env_name"].get<std::string>();
-  config.fs = kw.value("control_freq", episode.fs);
+  // The episode's own rate decides: after `trajcat resample` it differs from the recorded
+  // control_freq, and the resampled delta actions are meant for the new rate.
+  const bool own_rate = std::isfinite(episode.fs) && episode.fs > 0;
+  config.fs = own_rate ? episode.fs : kw.value("control_freq", 0.0);
   config.time_limit_s = kw.value("time_limit_s", 0.0);
   config.terminate_on_success = kw.value("terminate_on_success", true);
   config.joint_init_noise = kw.value("joint_init_noise", config.joint_init_noise);
-  if (kw.contains("controller_configs")) config.controller = kw["controller_configs"];
+  if (kw.contains("controller_configs")) {
+    const nlohmann::json& controller = kw["controller_configs"];
+    TRAJCAT_CHECK(controller.is_object(), "{}: env_args controller_configs is not an object",
+                  episode.where());
+    config.controller = controller;
+    // Files written before reference_rate existed scaled an action by v_max / fs (a velocity
+    // fraction), which is f_ref = fs.
+    if (!controller.contains("reference_rate")) config.controller.reference_rate = config.fs;
+  }
   return config;
 }
 

@@ -17,11 +17,11 @@ double min_jerk(double tau) {
   return tau * tau * tau * (10.0 - 15.0 * tau + 6.0 * tau * tau);
 }
 
-/// Scales a triplet so its largest component is within [-1, 1] (keeps the direction).
-void limit(float* a) {
+/// Scales a triplet so its largest component is within [-bound, bound] (keeps the direction).
+void limit(float* a, float bound) {
   float m = std::max({std::fabs(a[0]), std::fabs(a[1]), std::fabs(a[2])});
-  if (m > 1.0f) {
-    for (int i = 0; i < 3; ++i) a[i] = std::clamp(a[i] / m, -1.0f, 1.0f);
+  if (m > bound) {
+    for (int i = 0; i < 3; ++i) a[i] = std::clamp(a[i] / m * bound, -bound, bound);
   }
 }
 
@@ -31,6 +31,14 @@ ScriptedExpert::ScriptedExpert(double fs, const ControllerConfig& controller,
                                const ExpertConfig& config)
     : fs_(fs), controller_(controller), config_(config) {
   TRAJCAT_CHECK(std::isfinite(fs) && fs > 0, "expert: control rate {} Hz must be positive", fs);
+  TRAJCAT_CHECK(std::isfinite(controller.reference_rate) && controller.reference_rate > 0,
+                "expert: controller reference_rate {} Hz must be positive",
+                controller.reference_rate);
+  // The controller's velocity limit in action units, rounded down to a float so that the
+  // float32 action never exceeds it (and is never counted as speed-clipped).
+  const double speed_limit = std::min(1.0, controller.reference_rate / fs);
+  speed_limit_ = static_cast<float>(speed_limit);
+  if (speed_limit_ > speed_limit) speed_limit_ = std::nextafter(speed_limit_, 0.0f);
   TRAJCAT_CHECK(config.speed_scale > 0 && config.speed_scale <= 1.3,
                 "expert: speed_scale {} must be in (0, 1.3]", config.speed_scale);
 }
@@ -273,13 +281,15 @@ Action ScriptedExpert::act(const Observation& obs) {
   reference(m, t_next, ref, ref_yaw);
   Vec3 shake = tremor(t_next);
   Action a{};
-  const double linear = controller_.max_linear_speed / fs_;
-  const double angular = controller_.max_angular_speed / fs_;
+  // An action is the desired per-step displacement in units of d_max = v_max / f_ref (w_max /
+  // f_ref): the same motion at a higher rate gives proportionally smaller actions.
+  const double linear = controller_.max_linear_speed / controller_.reference_rate;
+  const double angular = controller_.max_angular_speed / controller_.reference_rate;
   for (int i = 0; i < 3; ++i) a[i] = static_cast<float>((ref[i] + shake[i] - pos[i]) / linear);
   Vec3 rot = rotation_error(quat_from_yaw(ref_yaw), q);
   for (int i = 0; i < 3; ++i) a[3 + i] = static_cast<float>(rot[i] / angular);
-  limit(a.data());
-  limit(a.data() + 3);
+  limit(a.data(), speed_limit_);
+  limit(a.data() + 3, speed_limit_);
   gripper_ = m.gripper;
   a[6] = static_cast<float>(gripper_);
   ++steps_;

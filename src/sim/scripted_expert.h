@@ -109,6 +109,7 @@ class ScriptedExpert : public Expert {
 
   double fs_;
   ControllerConfig controller_;
+  float speed_limit_ = 1.0f;  // largest |arm action| the controller's velocity limit allows
   ExpertConfig config_;
   Rng rng_{0};
   int64_t steps_ = 0;

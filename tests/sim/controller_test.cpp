@@ -1,5 +1,6 @@
 // The delta end-effector controller: rate → substeps, reaching random targets within 5 mm / 3°,
-// and the same motion at a higher rate being a sequence of smaller per-step actions.
+// an action being a per-step displacement in units of d_max = v_max / f_ref (so the same motion
+// at a higher rate needs smaller actions), and the velocity limit v_max / fs per step.
 
 #include "trajcat/sim/controller.h"
 
@@ -55,7 +56,6 @@ class ControllerRateTest : public ::testing::TestWithParam<double> {};
 TEST_P(ControllerRateTest, ReachesRandomTargetsWithin5mmAnd3Degrees) {
   const double fs = GetParam();
   Arm arm(fs);
-  const ControllerConfig& c = arm.controller.config();
   Rng rng(7);
   for (int trial = 0; trial < 6; ++trial) {
     const Vec3 target = {rng.uniform(-0.15, 0.15), rng.uniform(-0.2, 0.2), rng.uniform(0.03, 0.3)};
@@ -65,9 +65,11 @@ TEST_P(ControllerRateTest, ReachesRandomTargetsWithin5mmAnd3Degrees) {
       const Vec3 p = arm.pos();
       const Vec3 rot = rotation_error(goal, arm.quat());
       std::array<double, kActionDim> a{};
+      const double limit = arm.controller.speed_limit();
       for (int i = 0; i < 3; ++i) {
-        a[i] = std::clamp(0.8 * (target[i] - p[i]) * fs / c.max_linear_speed, -1.0, 1.0);
-        a[3 + i] = std::clamp(0.8 * rot[i] * fs / c.max_angular_speed, -1.0, 1.0);
+        a[i] =
+            std::clamp(0.8 * (target[i] - p[i]) / arm.controller.max_step_linear(), -limit, limit);
+        a[3 + i] = std::clamp(0.8 * rot[i] / arm.controller.max_step_angular(), -limit, limit);
       }
       a[6] = -1;
       arm.controller.step(arm.data.get(), a);
@@ -81,39 +83,63 @@ TEST_P(ControllerRateTest, ReachesRandomTargetsWithin5mmAnd3Degrees) {
   }
 }
 
-TEST_P(ControllerRateTest, ConstantActionMovesAtItsVelocity) {
-  // A constant action a for 1 s moves a · v_max metres at any rate.
+TEST_P(ControllerRateTest, ConstantActionMovesItsDisplacementEveryStep) {
+  // A constant action a moves a · d_max per step, a · d_max · fs per second: a = 0.3 · f_ref / fs
+  // is 0.3 · v_max at any rate.
   const double fs = GetParam();
   Arm arm(fs);
   const Vec3 start = arm.pos();
-  const double a = 0.3;
-  for (int k = 0; k < static_cast<int>(std::lround(fs)); ++k) {
-    arm.controller.step(arm.data.get(), {a, 0, 0, 0, 0, 0, -1});
-  }
+  const double a = 0.3 * ControllerConfig{}.reference_rate / fs;
+  const long steps = std::lround(fs);
+  for (long k = 0; k < steps; ++k) arm.controller.step(arm.data.get(), {a, 0, 0, 0, 0, 0, -1});
   const double moved = arm.pos()[0] - start[0];
-  const double expected = a * arm.controller.config().max_linear_speed * std::lround(fs) / fs;
+  const double expected = a * arm.controller.max_step_linear() * static_cast<double>(steps);
+  EXPECT_NEAR(expected, 0.3 * arm.controller.config().max_linear_speed * steps / fs, 1e-12);
   EXPECT_NEAR(moved, expected, 0.1 * expected) << fs << " Hz";
 }
 
 INSTANTIATE_TEST_SUITE_P(Rates, ControllerRateTest, ::testing::Values(10.0, 50.0));
 
-TEST(ControllerTest, SameActionAtHigherRateMeansSmallerPerStepDeltas) {
-  // The action is a velocity fraction: one step of a at fs Hz moves a · v_max / fs, so a step at
-  // 50 Hz moves a fifth as far as a step at 10 Hz (measured once the arm is moving steadily).
-  auto per_step = [](double fs) {
+TEST(ControllerTest, SameMotionAtHigherRateMeansSmallerActions) {
+  // An action is a per-step displacement in units of d_max = v_max / f_ref (f_ref = 10 Hz): the
+  // same 0.15 m/s is a = 0.3 at 10 Hz and a = 0.06 at 50 Hz, and each step moves a · d_max
+  // (measured once the arm is moving steadily).
+  const ControllerConfig c;
+  EXPECT_DOUBLE_EQ(c.reference_rate, 10.0);
+  auto per_step = [](double fs, double a) {
     Arm arm(fs);
     const int warmup = static_cast<int>(0.4 * fs);
-    for (int k = 0; k < warmup; ++k) arm.controller.step(arm.data.get(), {0.3, 0, 0, 0, 0, 0, -1});
+    for (int k = 0; k < warmup; ++k) arm.controller.step(arm.data.get(), {a, 0, 0, 0, 0, 0, -1});
     const double x0 = arm.pos()[0];
-    arm.controller.step(arm.data.get(), {0.3, 0, 0, 0, 0, 0, -1});
+    arm.controller.step(arm.data.get(), {a, 0, 0, 0, 0, 0, -1});
     return arm.pos()[0] - x0;
   };
-  const double slow = per_step(10);
-  const double fast = per_step(50);
-  const double v_max = ControllerConfig{}.max_linear_speed;
-  EXPECT_NEAR(slow, 0.3 * v_max / 10, 0.15 * 0.3 * v_max / 10);
-  EXPECT_NEAR(fast, 0.3 * v_max / 50, 0.15 * 0.3 * v_max / 50);
+  const double speed = 0.15;  // m/s
+  const double d_max = c.max_linear_speed / c.reference_rate;
+  const double a_slow = speed / 10 / d_max;
+  const double a_fast = speed / 50 / d_max;
+  EXPECT_NEAR(a_slow, 0.3, 1e-12);
+  EXPECT_NEAR(a_fast, 0.06, 1e-12);
+  const double slow = per_step(10, a_slow);
+  const double fast = per_step(50, a_fast);
+  EXPECT_NEAR(slow, a_slow * d_max, 0.15 * a_slow * d_max);
+  EXPECT_NEAR(fast, a_fast * d_max, 0.15 * a_fast * d_max);
   EXPECT_NEAR(slow / fast, 5.0, 0.75);
+}
+
+TEST(ControllerTest, VelocityLimitCapsThePerStepDisplacement) {
+  // |a| · d_max is limited to v_max / fs (w_max / fs): at 10 Hz (= f_ref) an action of 1 is full
+  // speed; at 50 Hz anything beyond 0.2 acts as 0.2, at 5 Hz the [-1, 1] range binds first.
+  EXPECT_DOUBLE_EQ(Arm(10).controller.speed_limit(), 1.0);
+  EXPECT_DOUBLE_EQ(Arm(50).controller.speed_limit(), 0.2);
+  EXPECT_DOUBLE_EQ(Arm(5).controller.speed_limit(), 1.0);
+  Arm fast(50), capped(50);
+  for (int k = 0; k < 5; ++k) {
+    fast.controller.step(fast.data.get(), {1.0, -0.5, 0, 0, 0, 1.0, -1});
+    capped.controller.step(capped.data.get(), {0.2, -0.2, 0, 0, 0, 0.2, -1});
+  }
+  EXPECT_EQ(fast.pos(), capped.pos());
+  EXPECT_EQ(fast.quat(), capped.quat());
 }
 
 TEST(ControllerTest, GripperActionOpensAndCloses) {
@@ -128,11 +154,27 @@ TEST(ControllerTest, ConfigRoundTripsThroughJson) {
   ControllerConfig c;
   c.max_linear_speed = 0.3;
   c.max_angular_speed = 2.0;
+  c.reference_rate = 20.0;
   nlohmann::json j = c;
   ControllerConfig back = j.get<ControllerConfig>();
   EXPECT_DOUBLE_EQ(back.max_linear_speed, 0.3);
   EXPECT_DOUBLE_EQ(back.max_angular_speed, 2.0);
+  EXPECT_DOUBLE_EQ(back.reference_rate, 20.0);
   EXPECT_EQ(j["type"], "delta_eef_dls_ik");
+}
+
+TEST(ControllerTest, BadReferenceRateIsAnError) {
+  ModelPtr model = compile_mjcf(scene_mjcf("empty", {}), "empty");
+  ControllerConfig c;
+  c.reference_rate = 0;
+  try {
+    DeltaEeController controller(model.get(), c, 20);
+    FAIL() << "expected trajcat::Error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("reference_rate 0 Hz"), std::string::npos) << e.what();
+  }
+  c.reference_rate = std::nan("");
+  EXPECT_THROW(DeltaEeController(model.get(), c, 20), Error);
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 // The environment: observation streams, determinism for a seed, bad actions (NaN/Inf → error,
-// out of range → clipped and counted), time limits, state round trips.
+// out of range or faster than the velocity limit → clipped and counted), time limits, state
+// round trips.
 
 #include "trajcat/sim/env.h"
 
@@ -13,6 +14,12 @@
 
 namespace trajcat::sim {
 namespace {
+
+EnvConfig at_rate(double fs) {
+  EnvConfig config;
+  config.fs = fs;
+  return config;
+}
 
 std::vector<std::vector<float>> expert_trajectory(const std::string& task, double fs, uint64_t seed,
                                                   int max_steps) {
@@ -89,11 +96,12 @@ TEST(EnvTest, NonFiniteActionIsAnError) {
 }
 
 TEST(EnvTest, OutOfRangeActionsAreClippedAndCounted) {
-  Env env("lift");
+  Env env("lift", at_rate(10));  // f_ref: the velocity limit is the [-1, 1] range
   env.reset(0);
   StepResult r = env.step({2.0f, 0, 0, 0, 0, -3.0f, 0.5f});
   EXPECT_EQ(r.info.clipped, 2);
   EXPECT_EQ(r.info.clipped_total, 2);
+  EXPECT_EQ(r.info.speed_clipped, 0);
   r = env.step({0, 1.5f, 0, 0, 0, 0, 0});
   EXPECT_EQ(r.info.clipped, 1);
   EXPECT_EQ(r.info.clipped_total, 3);
@@ -103,6 +111,29 @@ TEST(EnvTest, OutOfRangeActionsAreClippedAndCounted) {
   b.reset(2);
   a.step({5.0f, 0, 0, 0, 0, 0, -1});
   b.step({1.0f, 0, 0, 0, 0, 0, -1});
+  EXPECT_EQ(a.state(), b.state());
+}
+
+TEST(EnvTest, FasterThanTheVelocityLimitIsClippedAndCounted) {
+  // At 50 Hz an arm component beyond f_ref / fs = 0.2 would move faster than v_max (w_max).
+  Env env("lift", at_rate(50));
+  EXPECT_DOUBLE_EQ(env.controller().speed_limit(), 0.2);
+  env.reset(0);
+  StepResult r = env.step({0.2f, 0.1f, -0.2f, 0, 0, 0, 1.0f});  // within the limit
+  EXPECT_EQ(r.info.clipped, 0);
+  EXPECT_EQ(r.info.speed_clipped, 0);
+  r = env.step({0.5f, 0, -2.0f, 0, 0.3f, 0, 1.0f});  // the gripper is not speed-limited
+  EXPECT_EQ(r.info.clipped, 1);
+  EXPECT_EQ(r.info.speed_clipped, 3);
+  EXPECT_EQ(r.info.speed_clipped_total, 3);
+  env.reset(0);
+  EXPECT_EQ(env.step({0, 0, 0, 0, 0, 0, -1}).info.speed_clipped_total, 0);  // reset clears it
+  // A speed-clipped component acts like the limit.
+  Env a("lift", at_rate(50)), b("lift", at_rate(50));
+  a.reset(2);
+  b.reset(2);
+  a.step({0.9f, 0, 0, 0, 0, -0.4f, -1});
+  b.step({0.2f, 0, 0, 0, 0, -0.2f, -1});
   EXPECT_EQ(a.state(), b.state());
 }
 
@@ -150,7 +181,12 @@ TEST(EnvTest, EnvArgsDescribeTheEnvironment) {
   EXPECT_DOUBLE_EQ(args["env_kwargs"]["control_freq"].get<double>(), 16.7);
   EXPECT_EQ(args["env_kwargs"]["substeps"], 30);
   EXPECT_DOUBLE_EQ(args["env_kwargs"]["physics_timestep"].get<double>(), 0.002);
-  EXPECT_TRUE(args["env_kwargs"]["controller_configs"]["control_delta"].get<bool>());
+  const nlohmann::json& controller = args["env_kwargs"]["controller_configs"];
+  EXPECT_TRUE(controller["control_delta"].get<bool>());
+  EXPECT_DOUBLE_EQ(controller["reference_rate"].get<double>(), 10.0);
+  EXPECT_DOUBLE_EQ(controller["max_linear_speed"].get<double>(), 0.5);
+  EXPECT_DOUBLE_EQ(controller["max_step_linear"].get<double>(), 0.05);  // d_max = v_max / f_ref
+  EXPECT_DOUBLE_EQ(controller["max_step_angular"].get<double>(), 0.15);
 }
 
 TEST(EnvTest, UnknownTaskAndBadRateAreErrors) {

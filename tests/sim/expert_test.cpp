@@ -27,6 +27,7 @@ TEST_P(ExpertTaskTest, SucceedsOnAFewSeeds) {
     Rollout r = run_expert_episode(env, *expert, seed);
     EXPECT_TRUE(r.success) << task << " at " << fs << " Hz, seed " << seed;
     EXPECT_EQ(r.clipped, 0) << "the expert's actions stay within [-1, 1]";
+    EXPECT_EQ(r.speed_clipped, 0) << "the expert's actions stay within the velocity limit";
     EXPECT_LT(r.duration_s, env.time_limit_s());
   }
 }
@@ -45,9 +46,10 @@ INSTANTIATE_TEST_SUITE_P(Tasks, ExpertTaskTest,
                            return name;
                          });
 
-TEST(ExpertTest, SameMotionAtDifferentRatesWithSmallerPerStepDeltas) {
-  // The plan lives in seconds: the episode takes about as long at 10 and 50 Hz, the actions
-  // (velocity fractions) are about as large, and so each 50 Hz step moves about a fifth as far.
+TEST(ExpertTest, SameMotionAtFiveTimesTheRateHasFiveTimesSmallerActions) {
+  // The plan lives in seconds: the episode takes about as long at 10 and 50 Hz and each 50 Hz
+  // step moves about a fifth as far, so its arm actions (per-step displacement / d_max) are
+  // about five times smaller; action · d_max is the displacement the step achieves.
   double duration[2];
   double mean_action[2];
   double mean_step[2];
@@ -62,16 +64,22 @@ TEST(ExpertTest, SameMotionAtDifferentRatesWithSmallerPerStepDeltas) {
     duration[i] = r.duration_s;
     const data::Array2f& eef = r.episode.observations.at("eef_pos");
     double action = 0, step = 0;
+    int64_t count = 0;
     for (int64_t t = 0; t + 1 < r.episode.num_frames(); ++t) {
-      action += std::fabs(r.episode.actions.at(t, 2));  // dz
-      step += std::fabs(eef.at(t + 1, 2) - eef.at(t, 2));
+      for (int d = 0; d < 3; ++d) {
+        action += std::fabs(r.episode.actions.at(t, d));
+        step += std::fabs(eef.at(t + 1, d) - eef.at(t, d));
+      }
+      ++count;
     }
-    mean_action[i] = action / static_cast<double>(r.episode.num_frames() - 1);
-    mean_step[i] = step / static_cast<double>(r.episode.num_frames() - 1);
+    mean_action[i] = action / static_cast<double>(count);
+    mean_step[i] = step / static_cast<double>(count);
+    const double d_max = env.controller().max_step_linear();
+    EXPECT_NEAR(mean_action[i] * d_max, mean_step[i], 0.2 * mean_step[i]) << rates[i] << " Hz";
   }
   EXPECT_NEAR(duration[0], duration[1], 0.15 * duration[1]);
-  EXPECT_NEAR(mean_action[0] / mean_action[1], 1.0, 0.25);
-  EXPECT_NEAR(mean_step[0] / mean_step[1], 5.0, 1.25);
+  EXPECT_NEAR(mean_action[0] / mean_action[1], 5.0, 1.0);
+  EXPECT_NEAR(mean_step[0] / mean_step[1], 5.0, 1.0);
 }
 
 TEST(ExpertTest, SeedsVaryTheDemonstration) {

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include "support/test_support.h"
 #include "trajcat/core/error.h"
 #include "trajcat/data/dataset_io.h"
@@ -44,7 +46,9 @@ TEST(RolloutTest, CollectedFileLoadsWithRateAndDimensions) {
     EXPECT_EQ(e.num_frames(), written.episodes[i].num_frames());
     EXPECT_EQ(e.actions.values, written.episodes[i].actions.values);
     ASSERT_EQ(e.action_kinds.size(), 7u);
-    EXPECT_EQ(e.action_kinds[0], data::ActionKind::kAbsolute);  // rate-normalized commands
+    for (int d = 0; d < 6; ++d) {
+      EXPECT_EQ(e.action_kinds[d], data::ActionKind::kDelta);  // per-step displacements
+    }
     EXPECT_EQ(e.action_kinds[6], data::ActionKind::kGripper);
     EXPECT_EQ(e.action_names[6], "gripper");
     EXPECT_EQ(e.observations.at("states").cols, env.state_dim());
@@ -58,6 +62,8 @@ TEST(RolloutTest, CollectedFileLoadsWithRateAndDimensions) {
     EnvConfig config = env_config_from_episode(e, &task);
     EXPECT_EQ(task, "stack");
     EXPECT_DOUBLE_EQ(config.fs, 16.7);
+    EXPECT_DOUBLE_EQ(config.controller.reference_rate, 10.0);
+    EXPECT_EQ(e.metadata.at("speed_clipped_actions"), "0");
   }
 }
 
@@ -89,6 +95,28 @@ TEST(RolloutTest, ReplayDetectsATamperedAction) {
   ReplayReport report = replay_episode(env, r.episode);
   EXPECT_EQ(report.first_divergent_step, 6);
   EXPECT_GT(report.max_state_error, 0.0);
+}
+
+TEST(RolloutTest, TheEpisodeRateAndOlderControllerDescriptionsDecide) {
+  EnvConfig config;
+  config.fs = 10;
+  Env env("lift", config);
+  auto expert = make_expert("lift", 10, config.controller);
+  Rollout r = record_expert_episode(env, *expert, 4);
+  std::string task;
+  // A resampled episode carries its new rate; env_args still says 10 Hz.
+  r.episode.fs = 50;
+  EXPECT_DOUBLE_EQ(env_config_from_episode(r.episode, &task).fs, 50.0);
+  r.episode.fs = 0;  // no rate of its own: env_args' control_freq
+  EXPECT_DOUBLE_EQ(env_config_from_episode(r.episode, &task).fs, 10.0);
+  // Before reference_rate existed an action was scaled by v_max / fs, i.e. f_ref = fs.
+  nlohmann::json args = nlohmann::json::parse(r.episode.metadata.at("env_args"));
+  args["env_kwargs"]["control_freq"] = 25.0;
+  args["env_kwargs"]["controller_configs"].erase("reference_rate");
+  r.episode.metadata["env_args"] = args.dump();
+  EnvConfig old = env_config_from_episode(r.episode, &task);
+  EXPECT_DOUBLE_EQ(old.fs, 25.0);
+  EXPECT_DOUBLE_EQ(old.controller.reference_rate, 25.0);
 }
 
 TEST(RolloutTest, ForeignEpisodesAreRefused) {

@@ -11,9 +11,14 @@
 namespace trajcat::cli {
 
 void SimFlags::add_to(CLI::App& command) {
-  command.add_option("--v-max", v_max, "controller: max linear speed (m/s) of a full action")
+  command.add_option("--v-max", v_max, "controller: linear speed limit (m/s) per axis")
       ->capture_default_str();
-  command.add_option("--w-max", w_max, "controller: max angular speed (rad/s) of a full action")
+  command.add_option("--w-max", w_max, "controller: angular speed limit (rad/s) per axis")
+      ->capture_default_str();
+  command
+      .add_option("--reference-rate", reference_rate,
+                  "controller: f_ref (Hz); an arm action of 1 moves v_max / f_ref m (w_max / f_ref "
+                  "rad) per step")
       ->capture_default_str();
   command.add_flag("--no-variability", no_variability,
                    "expert: nominal speeds, no noise, pauses or misses");
@@ -25,6 +30,7 @@ sim::ControllerConfig SimFlags::controller() const {
   sim::ControllerConfig c;
   c.max_linear_speed = v_max;
   c.max_angular_speed = w_max;
+  c.reference_rate = reference_rate;
   return c;
 }
 

@@ -14,6 +14,7 @@ namespace trajcat::cli {
 struct SimFlags {
   double v_max = sim::ControllerConfig{}.max_linear_speed;
   double w_max = sim::ControllerConfig{}.max_angular_speed;
+  double reference_rate = sim::ControllerConfig{}.reference_rate;
   bool no_variability = false;
   double speed_scale = 1.0;
 

@@ -28,14 +28,16 @@ void run(const ReplayArgs& a) {
   options.require_rate = false;  // the environment description, not the rate, decides
   if (!a.episodes.empty()) options.episodes = data::EpisodeSelection::parse(a.episodes);
   data::Dataset dataset = data::load_dataset(a.input, options);
-  std::map<std::string, std::unique_ptr<sim::Env>> envs;  // one per distinct env_args
+  std::map<std::string, std::unique_ptr<sim::Env>> envs;
   nlohmann::json rows = nlohmann::json::array();
   int exact = 0, success = 0, recorded = 0;
   double worst = 0;
   for (const data::Episode& e : dataset.episodes) {
     std::string task;
     sim::EnvConfig config = sim::env_config_from_episode(e, &task);
-    std::unique_ptr<sim::Env>& env = envs[e.metadata.at("env_args")];
+    // One environment per distinct description and rate (a resampled file replays at its rate).
+    std::unique_ptr<sim::Env>& env =
+        envs[fmt::format("{}@{}", e.metadata.at("env_args"), config.fs)];
     if (!env) env = std::make_unique<sim::Env>(task, config);
     sim::ReplayReport r = sim::replay_episode(*env, e);
     exact += r.first_divergent_step < 0;

@@ -37,8 +37,12 @@ struct StepInfo {
   bool time_limit = false;    ///< the episode reached its step limit
   int clipped = 0;            ///< action components clipped to [-1, 1] in this step
   int64_t clipped_total = 0;  ///< ... since reset
-  int64_t step = 0;           ///< steps taken since reset (this one included)
-  double time_s = 0.0;        ///< simulated time since reset (s)
+  /// Arm components clipped to the velocity limit ±speed_limit() = ±min(1, f_ref / fs) in this
+  /// step (a per-step displacement faster than v_max or w_max; controller.h).
+  int speed_clipped = 0;
+  int64_t speed_clipped_total = 0;  ///< ... since reset
+  int64_t step = 0;                 ///< steps taken since reset (this one included)
+  double time_s = 0.0;              ///< simulated time since reset (s)
 };
 
 struct StepResult {
@@ -56,8 +60,9 @@ class Env {
   /// Randomizes the initial state from `seed` and returns the first observation.
   Observation reset(uint64_t seed);
   /// Applies one action. NaN/Inf → trajcat::Error naming the step and component; components
-  /// outside [-1, 1] are clipped and counted in info. Stepping after done is allowed (the
-  /// time-limit flag stays set).
+  /// outside [-1, 1] are clipped and counted in info (clipped), and so are arm components beyond
+  /// the velocity limit ±controller().speed_limit() (speed_clipped). Stepping after done is allowed
+  /// (the time-limit flag stays set).
   StepResult step(const Action& action);
 
   /// Flat simulator state [qpos (nq), qvel (nv), act (na), task parameters] as float32, for
@@ -94,6 +99,7 @@ class Env {
   std::unique_ptr<DeltaEeController> controller_;
   int64_t step_ = 0;
   int64_t clipped_total_ = 0;
+  int64_t speed_clipped_total_ = 0;
 };
 
 }  // namespace trajcat::sim

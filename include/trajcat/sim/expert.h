@@ -25,12 +25,15 @@ class Expert {
   virtual ~Expert() = default;
   /// Starts an episode; `seed` drives the variability (independent of the scene's stream).
   virtual void reset(uint64_t seed) = 0;
-  /// The action for the current observation (every component within [-1, 1]).
+  /// The action for the current observation: arm components are the desired per-step
+  /// displacement / d_max (controller.h), within the velocity limit ±speed_limit() so never
+  /// clipped; the gripper within [-1, 1].
   virtual Action act(const Observation& obs) = 0;
 };
 
 /// The expert for `task` at control rate `fs` with the environment's controller settings
-/// (it scales its deltas by the same v_max / w_max). Throws trajcat::Error for an unknown task.
+/// (it divides its per-step displacements by the same d_max = v_max / f_ref, w_max / f_ref and
+/// keeps them within the same velocity limit). Throws trajcat::Error for an unknown task.
 std::unique_ptr<Expert> make_expert(const std::string& task, double fs,
                                     const ControllerConfig& controller,
                                     const ExpertConfig& config = {});
