@@ -2,7 +2,8 @@
 //   build/bench/trajcat_codec_bench      (bench/run_codec_bench.sh prints the table)
 // Training throughput (samples/s: forward + backward + AdamW step on a batch of chunks) and
 // batch-1 latency of encode and decode, for the small and paper presets at N = 16 and 50,
-// action dim 7, K = 4, on all cores (at::set_num_threads(hardware_concurrency)).
+// action dim 7, K = 4, on all cores (at::set_num_threads(hardware_concurrency)). Wall-clock
+// time (UseRealTime): OpenMP worker threads make per-thread CPU time meaningless here.
 
 #include <benchmark/benchmark.h>
 
@@ -74,11 +75,11 @@ void BM_Decode(benchmark::State& state) {
 
 // Args: preset (0 small, 1 paper), N, batch.
 BENCHMARK(BM_TrainStep)->Args({0, 16, 64})->Args({0, 50, 64})->Args({1, 16, 64})->Args({1, 50, 64})
-    ->Unit(benchmark::kMillisecond)->MinTime(3.0);
+    ->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
 BENCHMARK(BM_Encode)->Args({0, 16})->Args({0, 50})->Args({1, 16})->Args({1, 50})
-    ->Unit(benchmark::kMillisecond)->MinTime(2.0);
+    ->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
 BENCHMARK(BM_Decode)->Args({0, 16})->Args({0, 50})->Args({1, 16})->Args({1, 50})
-    ->Unit(benchmark::kMillisecond)->MinTime(2.0);
+    ->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
 
 }  // namespace
 
