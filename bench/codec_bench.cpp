@@ -12,7 +12,9 @@
 #include <ATen/ATen.h>
 #include <ATen/Parallel.h>
 #include <torch/csrc/autograd/grad_mode.h>
+// clip_grad.h uses torch::Tensor without including its definition: types.h first.
 #include <torch/types.h>
+
 #include <torch/nn/utils/clip_grad.h>
 #include <torch/optim/adamw.h>
 
@@ -74,12 +76,30 @@ void BM_Decode(benchmark::State& state) {
 }
 
 // Args: preset (0 small, 1 paper), N, batch.
-BENCHMARK(BM_TrainStep)->Args({0, 16, 64})->Args({0, 50, 64})->Args({1, 16, 64})->Args({1, 50, 64})
-    ->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
-BENCHMARK(BM_Encode)->Args({0, 16})->Args({0, 50})->Args({1, 16})->Args({1, 50})
-    ->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
-BENCHMARK(BM_Decode)->Args({0, 16})->Args({0, 50})->Args({1, 16})->Args({1, 50})
-    ->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
+BENCHMARK(BM_TrainStep)
+    ->Args({0, 16, 64})
+    ->Args({0, 50, 64})
+    ->Args({1, 16, 64})
+    ->Args({1, 50, 64})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(3.0)
+    ->UseRealTime();
+BENCHMARK(BM_Encode)
+    ->Args({0, 16})
+    ->Args({0, 50})
+    ->Args({1, 16})
+    ->Args({1, 50})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2.0)
+    ->UseRealTime();
+BENCHMARK(BM_Decode)
+    ->Args({0, 16})
+    ->Args({0, 50})
+    ->Args({1, 16})
+    ->Args({1, 50})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2.0)
+    ->UseRealTime();
 
 }  // namespace
 

@@ -49,8 +49,8 @@ void load_loop(benchmark::State& state, const std::vector<std::string>& paths, d
       benchmark::DoNotOptimize(ds.episodes.data());
     }
   }
-  state.counters["frames/s"] = benchmark::Counter(static_cast<double>(frames),
-                                                  benchmark::Counter::kIsRate);
+  state.counters["frames/s"] =
+      benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
   state.SetBytesProcessed(bytes * state.iterations());
 }
 

@@ -80,8 +80,10 @@ at::Tensor CatTokenizer::encode_batch(const at::Tensor& actions, const at::Tenso
 
 at::Tensor CatTokenizer::encode(const data::Array2f& chunk, double fs) const {
   TRAJCAT_CHECK(chunk.rows >= 1, "encode: the chunk has no steps");
-  TRAJCAT_CHECK(chunk.cols == action_dim(), "encode: chunk has {} action dimensions, the "
-                "tokenizer was trained on {}", chunk.cols, action_dim());
+  TRAJCAT_CHECK(chunk.cols == action_dim(),
+                "encode: chunk has {} action dimensions, the "
+                "tokenizer was trained on {}",
+                chunk.cols, action_dim());
   return encode_batch(to_tensor(chunk).unsqueeze(0), rate_tensor(fs, "encode")).squeeze(0);
 }
 

@@ -91,8 +91,8 @@ CatConfig build_config(const CatTrainOptions& o, int64_t action_dim) {
 /// resumed run draws the same offsets. Teaches the codec to represent levels it has not seen
 /// instead of memorizing the training poses.
 void augment_shift(ChunkTensors& batch, double shift, uint64_t seed, int64_t step) {
-  at::Generator gen = at::detail::createCPUGenerator(
-      seed * 0x9E3779B97F4A7C15ULL + static_cast<uint64_t>(step) + 1);
+  at::Generator gen = at::detail::createCPUGenerator(seed * 0x9E3779B97F4A7C15ULL +
+                                                     static_cast<uint64_t>(step) + 1);
   const int64_t B = batch.actions.size(0), D = batch.actions.size(2);
   at::Tensor offset = (at::rand({B, 1, D}, gen, at::kFloat) * 2.0 - 1.0) * shift;
   batch.actions = batch.actions + offset;
@@ -107,8 +107,8 @@ json validation_json(const std::vector<ReconMetrics>& metrics) {
 /// The options that must not change between a run and its resumption.
 json identity_of(const CatTrainOptions& o) {
   json j = o.to_json();
-  for (const char* volatile_key : {"resume", "stop_at", "threads", "quiet", "checkpoint_every",
-                                   "val_every", "out"}) {
+  for (const char* volatile_key :
+       {"resume", "stop_at", "threads", "quiet", "checkpoint_every", "val_every", "out"}) {
     j.erase(volatile_key);
   }
   return j;
@@ -123,8 +123,7 @@ void CatTrainOptions::validate() const {
                 "--window {} s: the window must be a positive number of seconds", window_s);
   TRAJCAT_CHECK(chunk >= 0, "--chunk {}: must be positive", chunk);
   for (double fs : fs_mix) {
-    TRAJCAT_CHECK(std::isfinite(fs) && fs > 0, "--fs-mix: rate {} Hz is not a positive number",
-                  fs);
+    TRAJCAT_CHECK(std::isfinite(fs) && fs > 0, "--fs-mix: rate {} Hz is not a positive number", fs);
   }
   TRAJCAT_CHECK(input_fs == 0.0 || (std::isfinite(input_fs) && input_fs > 0),
                 "--fs {}: impossible rate", input_fs);
@@ -191,8 +190,9 @@ double cat_learning_rate(const CatTrainOptions& o, int64_t step) {
 
 CatTrainResult train_cat(const CatTrainOptions& o) {
   o.validate();
-  const int threads = o.threads > 0 ? o.threads
-                                    : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int threads = o.threads > 0
+                          ? o.threads
+                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   at::set_num_threads(threads);
   auto wall_start = std::chrono::steady_clock::now();
 
@@ -208,8 +208,8 @@ CatTrainResult train_cat(const CatTrainOptions& o) {
   if (!o.quiet) {
     spdlog::info("training data: {} episodes, {} frames, action dim {}, rates {}; held out: {}",
                  train.episodes.size(), train.num_frames(), action_dim, fmt::join(rates, "/"),
-                 val.episodes.empty() ? std::string("none") :
-                 fmt::format("{} episodes", val.episodes.size()));
+                 val.episodes.empty() ? std::string("none")
+                                      : fmt::format("{} episodes", val.episodes.size()));
   }
 
   const data::ChunkSpec spec = chunk_spec(o);
@@ -226,11 +226,11 @@ CatTrainResult train_cat(const CatTrainOptions& o) {
   const std::string metrics_path = metrics_path_for(o.out);
   if (o.resume) {
     LoadedCat loaded = load_cat_checkpoint(o.out);
-    TRAJCAT_CHECK(loaded.training.contains("options") &&
-                      identity_of(o) == loaded.training["identity"],
-                  "--resume: '{}' was trained with other data or settings ({}); rerun without "
-                  "--resume or with the same flags", o.out,
-                  loaded.training.value("identity", json()).dump());
+    TRAJCAT_CHECK(
+        loaded.training.contains("options") && identity_of(o) == loaded.training["identity"],
+        "--resume: '{}' was trained with other data or settings ({}); rerun without "
+        "--resume or with the same flags",
+        o.out, loaded.training.value("identity", json()).dump());
     TRAJCAT_CHECK(loaded.config.to_json() == config.to_json(),
                   "--resume: '{}' has another model config", o.out);
     torch::NoGradGuard no_grad;
@@ -266,9 +266,9 @@ CatTrainResult train_cat(const CatTrainOptions& o) {
     for (double fs : val.rates()) {
       data::Dataset at = at_rate(val, fs);
       const int64_t n = spec.steps_at(fs);
-      per_rate.push_back(evaluate_reconstruction(model, normalizer, at, spec,
-                                                 o.val_stride > 0 ? o.val_stride
-                                                                  : std::max<int64_t>(1, n / 2)));
+      per_rate.push_back(
+          evaluate_reconstruction(model, normalizer, at, spec,
+                                  o.val_stride > 0 ? o.val_stride : std::max<int64_t>(1, n / 2)));
     }
     return validation_json(per_rate);
   };
@@ -296,8 +296,12 @@ CatTrainResult train_cat(const CatTrainOptions& o) {
     TRAJCAT_CHECK(std::isfinite(total), "training diverged at step {}: loss is {}", step, total);
     const double rec = loss.reconstruction.item<double>();
     const double reg = loss.dispersive.item<double>();
-    json record = {{"step", step},     {"loss", total}, {"rec", rec},
-                   {"reg", reg},       {"lr", lr},      {"grad_norm", grad_norm},
+    json record = {{"step", step},
+                   {"loss", total},
+                   {"rec", rec},
+                   {"reg", reg},
+                   {"lr", lr},
+                   {"grad_norm", grad_norm},
                    {"fs", batch.fs[0].item<double>()}};
     if (step % o.val_every == 0 || step == o.steps) {
       last_val = validate_now();
@@ -306,7 +310,8 @@ CatTrainResult train_cat(const CatTrainOptions& o) {
         if (!o.quiet) {
           std::string summary;
           for (const auto& m : last_val) {
-            summary += fmt::format(" {:g}Hz {:.5f}", m["fs"].get<double>(), m["nmse"].get<double>());
+            summary +=
+                fmt::format(" {:g}Hz {:.5f}", m["fs"].get<double>(), m["nmse"].get<double>());
           }
           spdlog::info("step {} validation nmse:{}", step, summary);
         }

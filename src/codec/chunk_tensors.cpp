@@ -15,9 +15,9 @@ ChunkTensors to_tensors(const data::ChunkBatch& batch, const data::Normalizer& n
                             {batch.batch, batch.steps, batch.dim}, at::kFloat)
                   .clone();
   normalizer.normalize(t.actions.data_ptr<float>(), batch.batch * batch.steps);
-  t.mask = at::from_blob(const_cast<uint8_t*>(batch.mask.data()), {batch.batch, batch.steps},
-                         at::kByte)
-               .to(at::kBool);
+  t.mask =
+      at::from_blob(const_cast<uint8_t*>(batch.mask.data()), {batch.batch, batch.steps}, at::kByte)
+          .to(at::kBool);
   t.fs = at::from_blob(const_cast<float*>(batch.fs.data()), {batch.batch}, at::kFloat).clone();
   return t;
 }
@@ -42,9 +42,8 @@ std::vector<data::ChunkBatch> evaluation_batches(const data::Dataset& dataset,
   for (auto& [n, chunks] : by_steps) {
     for (size_t i = 0; i < chunks.size(); i += static_cast<size_t>(batch_size)) {
       size_t end = std::min(chunks.size(), i + static_cast<size_t>(batch_size));
-      batches.push_back(data::make_batch(
-          std::vector<data::Chunk>(chunks.begin() + static_cast<long>(i),
-                                   chunks.begin() + static_cast<long>(end))));
+      batches.push_back(data::make_batch(std::vector<data::Chunk>(
+          chunks.begin() + static_cast<long>(i), chunks.begin() + static_cast<long>(end))));
     }
   }
   return batches;

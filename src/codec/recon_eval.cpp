@@ -1,8 +1,8 @@
 #include "trajcat/codec/recon_eval.h"
 
 #include <ATen/ATen.h>
-#include <nlohmann/json.hpp>
 #include <torch/csrc/autograd/grad_mode.h>
+#include <nlohmann/json.hpp>
 
 #include "trajcat/codec/chunk_tensors.h"
 #include "trajcat/core/error.h"

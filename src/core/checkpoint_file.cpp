@@ -23,12 +23,14 @@ void append_u32(std::string& out, uint32_t v) {
 }
 uint64_t read_u64(const std::string& in, size_t at) {
   uint64_t v = 0;
-  for (int i = 0; i < 8; ++i) v |= static_cast<uint64_t>(static_cast<uint8_t>(in[at + i])) << (8 * i);
+  for (int i = 0; i < 8; ++i)
+    v |= static_cast<uint64_t>(static_cast<uint8_t>(in[at + i])) << (8 * i);
   return v;
 }
 uint32_t read_u32(const std::string& in, size_t at) {
   uint32_t v = 0;
-  for (int i = 0; i < 4; ++i) v |= static_cast<uint32_t>(static_cast<uint8_t>(in[at + i])) << (8 * i);
+  for (int i = 0; i < 4; ++i)
+    v |= static_cast<uint32_t>(static_cast<uint8_t>(in[at + i])) << (8 * i);
   return v;
 }
 
@@ -70,7 +72,8 @@ std::string CheckpointWriter::serialize() const {
   };
   for (const auto& [name, value] : json_) add(name, "json", value.dump());
   for (const auto& [name, bytes] : blobs_) add(name, "blob", bytes);
-  std::string index = nlohmann::json{{"format_version", kFormatVersion}, {"sections", sections}}.dump();
+  std::string index =
+      nlohmann::json{{"format_version", kFormatVersion}, {"sections", sections}}.dump();
 
   std::string out(kMagic, kMagicSize);
   append_u64(out, index.size());
@@ -106,8 +109,7 @@ CheckpointReader CheckpointReader::from_bytes(std::string bytes, const std::stri
   uint64_t index_size = read_u64(bytes, kMagicSize);
   const size_t payload_start = kMagicSize + 8 + index_size;
   TRAJCAT_CHECK(index_size <= body && payload_start <= body,
-                "checkpoint '{}' is corrupt: index of {} bytes exceeds the file", name,
-                index_size);
+                "checkpoint '{}' is corrupt: index of {} bytes exceeds the file", name, index_size);
   nlohmann::json index;
   try {
     index = nlohmann::json::parse(bytes.begin() + kMagicSize + 8, bytes.begin() + payload_start);

@@ -34,10 +34,14 @@ bool has_hdf5_signature(const std::string& path) {
 
 const char* to_string(Format format) {
   switch (format) {
-    case Format::kLeRobot: return "lerobot";
-    case Format::kZarr: return "zarr";
-    case Format::kHdf5: return "hdf5";
-    case Format::kCsv: return "csv";
+    case Format::kLeRobot:
+      return "lerobot";
+    case Format::kZarr:
+      return "zarr";
+    case Format::kHdf5:
+      return "hdf5";
+    case Format::kCsv:
+      return "csv";
   }
   return "unknown";
 }
@@ -52,8 +56,10 @@ Format detect_format(const std::string& path) {
         lower_extension(p) == ".zarr") {
       return Format::kZarr;
     }
-    fail("'{}': unknown dataset format: a directory without meta/info.json (LeRobot) or "
-         ".zgroup (zarr)", path);
+    fail(
+        "'{}': unknown dataset format: a directory without meta/info.json (LeRobot) or "
+        ".zgroup (zarr)",
+        path);
   }
   std::string ext = lower_extension(p);
   if (ext == ".hdf5" || ext == ".h5" || has_hdf5_signature(path)) return Format::kHdf5;
@@ -67,10 +73,18 @@ Dataset load_dataset(const std::string& path, const LoadOptions& options) {
                 "impossible rate {} Hz: a rate must be a positive number", options.fs);
   Dataset ds;
   switch (detect_format(path)) {
-    case Format::kLeRobot: ds = read_lerobot(path, options); break;
-    case Format::kZarr: ds = read_zarr(path, options); break;
-    case Format::kHdf5: ds = read_hdf5(path, options); break;
-    case Format::kCsv: ds = read_csv(path, options); break;
+    case Format::kLeRobot:
+      ds = read_lerobot(path, options);
+      break;
+    case Format::kZarr:
+      ds = read_zarr(path, options);
+      break;
+    case Format::kHdf5:
+      ds = read_hdf5(path, options);
+      break;
+    case Format::kCsv:
+      ds = read_csv(path, options);
+      break;
   }
   if (ds.source.empty()) ds.source = path;
   ds.validate(options.require_rate, options.check_finite);

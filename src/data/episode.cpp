@@ -9,9 +9,12 @@ namespace trajcat::data {
 
 const char* to_string(ActionKind kind) {
   switch (kind) {
-    case ActionKind::kAbsolute: return "absolute";
-    case ActionKind::kDelta: return "delta";
-    case ActionKind::kGripper: return "gripper";
+    case ActionKind::kAbsolute:
+      return "absolute";
+    case ActionKind::kDelta:
+      return "delta";
+    case ActionKind::kGripper:
+      return "gripper";
   }
   return "absolute";
 }
@@ -33,13 +36,13 @@ std::string Episode::where() const {
 }
 
 void Episode::validate(bool require_rate, bool check_finite) const {
-  TRAJCAT_CHECK((!require_rate && fs == 0.0) || (std::isfinite(fs) && fs > 0), "{}: rate must be a positive number of Hz, got {}",
-                where(), fs);
+  TRAJCAT_CHECK((!require_rate && fs == 0.0) || (std::isfinite(fs) && fs > 0),
+                "{}: rate must be a positive number of Hz, got {}", where(), fs);
   TRAJCAT_CHECK(actions.rows >= 1, "{}: has no frames", where());
   TRAJCAT_CHECK(actions.cols >= 1, "{}: action dimension is 0", where());
   TRAJCAT_CHECK(actions.values.size() == static_cast<size_t>(actions.rows * actions.cols),
-                "{}: action buffer holds {} values, expected {}x{}", where(),
-                actions.values.size(), actions.rows, actions.cols);
+                "{}: action buffer holds {} values, expected {}x{}", where(), actions.values.size(),
+                actions.rows, actions.cols);
   TRAJCAT_CHECK(action_kinds.empty() || static_cast<int64_t>(action_kinds.size()) == actions.cols,
                 "{}: {} action kinds for action dimension {}", where(), action_kinds.size(),
                 actions.cols);
@@ -48,8 +51,8 @@ void Episode::validate(bool require_rate, bool check_finite) const {
                 actions.cols);
   for (const auto& [name, stream] : observations) {
     TRAJCAT_CHECK(stream.rows == actions.rows,
-                  "{}: observation '{}' has {} frames, actions have {}", where(), name,
-                  stream.rows, actions.rows);
+                  "{}: observation '{}' has {} frames, actions have {}", where(), name, stream.rows,
+                  actions.rows);
     TRAJCAT_CHECK(stream.values.size() == static_cast<size_t>(stream.rows * stream.cols),
                   "{}: observation '{}' buffer size mismatch", where(), name);
   }

@@ -31,8 +31,8 @@ EpisodeSelection EpisodeSelection::parse(const std::string& text) {
   size_t start = 0;
   while (start <= text.size()) {
     size_t comma = text.find(',', start);
-    std::string item = trim(text.substr(start, comma == std::string::npos ? std::string::npos
-                                                                           : comma - start));
+    std::string item =
+        trim(text.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
     size_t dash = item.find('-');
     int64_t a, b;
     if (dash == std::string::npos) {

@@ -17,7 +17,8 @@ DatasetStats compute_stats(const Dataset& dataset) {
   const Episode& first = dataset.episodes.front();
   s.action_names = first.action_names;
   for (int64_t d = 0; d < s.action_dim; ++d) s.action_kinds.push_back(to_string(first.kind(d)));
-  for (const auto& [name, stream] : first.observations) s.observations.emplace_back(name, stream.cols);
+  for (const auto& [name, stream] : first.observations)
+    s.observations.emplace_back(name, stream.cols);
 
   const auto D = static_cast<size_t>(s.action_dim);
   std::vector<double> sum(D, 0.0), lo(D, std::numeric_limits<double>::infinity()),

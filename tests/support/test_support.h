@@ -41,9 +41,9 @@ CommandResult run_command(const std::string& command);
 }  // namespace trajcat::testing
 
 /// Skips the current test when ../shared/data is absent.
-#define TRAJCAT_REQUIRE_SHARED_DATA()                                             \
-  do {                                                                            \
-    if (::trajcat::testing::shared_data_dir().empty()) {                          \
+#define TRAJCAT_REQUIRE_SHARED_DATA()                                              \
+  do {                                                                             \
+    if (::trajcat::testing::shared_data_dir().empty()) {                           \
       GTEST_SKIP() << "../shared/data is absent beside the project root; skipped"; \
-    }                                                                             \
+    }                                                                              \
   } while (false)

@@ -29,13 +29,11 @@ void expect_one_line_error(const testing::CommandResult& r, const std::string& n
   EXPECT_NE(r.exit_code, 0) << r.output;
   EXPECT_EQ(count_lines(r.output), 1) << r.output;
   EXPECT_NE(r.output.find("error"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find(needle), std::string::npos) << "expected '" << needle << "' in: "
-                                                       << r.output;
+  EXPECT_NE(r.output.find(needle), std::string::npos)
+      << "expected '" << needle << "' in: " << r.output;
 }
 
-bool directory_is_empty(const std::string& dir) {
-  return fs::is_empty(dir);
-}
+bool directory_is_empty(const std::string& dir) { return fs::is_empty(dir); }
 
 TEST(CliTest, HelpOnEverySubcommand) {
   for (const char* sub : {"inspect", "convert", "resample"}) {
@@ -75,8 +73,8 @@ TEST(CliTest, InspectWorksOnEverySharedSet) {
     EXPECT_EQ(r.exit_code, 0) << set << ": " << r.output;
     EXPECT_NE(r.output.find("episodes:"), std::string::npos) << r.output;
   }
-  auto pusht = run_command(
-      trajcat("inspect --json --fs 10 " + testing::shared_data("pusht-zarr/pusht_cchi_v7_replay.zarr")));
+  auto pusht = run_command(trajcat("inspect --json --fs 10 " +
+                                   testing::shared_data("pusht-zarr/pusht_cchi_v7_replay.zarr")));
   ASSERT_EQ(pusht.exit_code, 0) << pusht.output;
   auto j = nlohmann::json::parse(pusht.output);
   EXPECT_EQ(j["episodes"], 206);
@@ -105,8 +103,8 @@ TEST(CliTest, ResampleChangesTheRate) {
   TRAJCAT_REQUIRE_SHARED_DATA();
   ScratchDir dir;
   std::string g1 = testing::shared_data("lerobot-g1-pick-bottle");
-  auto c = run_command(trajcat("resample " + g1 + " " + dir.file("g1-10.hdf5") +
-                               " --fs 10 --episodes 0-4"));
+  auto c = run_command(
+      trajcat("resample " + g1 + " " + dir.file("g1-10.hdf5") + " --fs 10 --episodes 0-4"));
   ASSERT_EQ(c.exit_code, 0) << c.output;
   auto b = run_command(trajcat("inspect --json " + dir.file("g1-10.hdf5")));
   ASSERT_EQ(b.exit_code, 0) << b.output;
@@ -184,8 +182,9 @@ TEST(CliTest, RateMissingForRobosuiteConvertAsksForFs) {
                                " " + dir.file("lift.hdf5")));
   expect_one_line_error(r, "--fs");
   EXPECT_FALSE(fs::exists(dir.file("lift.hdf5")));
-  auto ok = run_command(trajcat("convert " + testing::shared_data("robosuite-demos/lift/demo.hdf5") +
-                                " " + dir.file("lift.hdf5") + " --fs 20"));
+  auto ok =
+      run_command(trajcat("convert " + testing::shared_data("robosuite-demos/lift/demo.hdf5") +
+                          " " + dir.file("lift.hdf5") + " --fs 20"));
   EXPECT_EQ(ok.exit_code, 0) << ok.output;
 }
 

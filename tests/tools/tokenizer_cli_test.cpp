@@ -48,8 +48,8 @@ TEST(TokenizerCliTest, TrainInfoEncodeDecodeEval) {
   EXPECT_NE(info.output.find("K = 4"), std::string::npos) << info.output;
   EXPECT_NE(info.output.find("12 steps"), std::string::npos) << info.output;
 
-  auto enc = run_command(trajcat("encode --ckpt " + ckpt + " --data " + csv + " --episodes 2 --out " +
-                                 dir.file("z.json")));
+  auto enc = run_command(trajcat("encode --ckpt " + ckpt + " --data " + csv +
+                                 " --episodes 2 --out " + dir.file("z.json")));
   ASSERT_EQ(enc.exit_code, 0) << enc.output;
   std::ifstream zin(dir.file("z.json"));
   auto z = nlohmann::json::parse(zin);

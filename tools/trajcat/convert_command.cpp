@@ -33,7 +33,8 @@ void report(const data::Dataset& ds, const std::string& output) {
 void add_convert_command(CLI::App& app) {
   auto args = std::make_shared<ConvertArgs>();
   CLI::App* cmd = app.add_subcommand("convert", "Convert any supported dataset to robomimic HDF5");
-  cmd->add_option("input", args->input, "dataset: LeRobot dir, zarr dir, .hdf5 or .csv")->required();
+  cmd->add_option("input", args->input, "dataset: LeRobot dir, zarr dir, .hdf5 or .csv")
+      ->required();
   cmd->add_option("output", args->output, "output .hdf5 (robomimic layout, written atomically)")
       ->required();
   args->load.add_to(*cmd);
@@ -49,7 +50,8 @@ void add_resample_command(CLI::App& app) {
   auto args = std::make_shared<ConvertArgs>();
   CLI::App* cmd = app.add_subcommand(
       "resample", "Resample a dataset to another control rate and write robomimic HDF5");
-  cmd->add_option("input", args->input, "dataset: LeRobot dir, zarr dir, .hdf5 or .csv")->required();
+  cmd->add_option("input", args->input, "dataset: LeRobot dir, zarr dir, .hdf5 or .csv")
+      ->required();
   cmd->add_option("output", args->output, "output .hdf5 (robomimic layout, written atomically)")
       ->required();
   cmd->add_option("--fs", args->target_fs, "target control rate in Hz")->required();

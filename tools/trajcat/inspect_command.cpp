@@ -83,8 +83,8 @@ void print_table(const std::string& path, const data::DatasetStats& s) {
   for (size_t d = 0; d < s.action.size(); ++d) {
     const auto& a = s.action[d];
     fmt::print("{:>4}  {:<26} {:<8} {:>12.6g} {:>12.6g} {:>12.6g} {:>12.6g} {:>9}\n", d,
-               d < s.action_names.size() ? s.action_names[d] : "", s.action_kinds[d], a.min,
-               a.max, a.mean, a.std, a.nonfinite);
+               d < s.action_names.size() ? s.action_names[d] : "", s.action_kinds[d], a.min, a.max,
+               a.mean, a.std, a.nonfinite);
   }
 }
 
@@ -94,8 +94,7 @@ void add_inspect_command(CLI::App& app) {
   auto args = std::make_shared<InspectArgs>();
   CLI::App* cmd = app.add_subcommand(
       "inspect", "Show a dataset's format, episodes, frames, rate and action statistics");
-  cmd->add_option("path", args->path, "dataset: LeRobot dir, zarr dir, .hdf5 or .csv")
-      ->required();
+  cmd->add_option("path", args->path, "dataset: LeRobot dir, zarr dir, .hdf5 or .csv")->required();
   args->load.add_to(*cmd);
   cmd->add_flag("--json", args->json, "machine-readable output on stdout");
   cmd->callback([args] {
@@ -110,8 +109,8 @@ void add_inspect_command(CLI::App& app) {
     std::fflush(stdout);
     // The report is complete; non-finite actions still make the data unusable, so say where
     // and exit non-zero like every other command would on them.
-    TRAJCAT_CHECK(stats.nonfinite == 0, "{} non-finite action values; first at {}",
-                  stats.nonfinite, stats.first_nonfinite);
+    TRAJCAT_CHECK(stats.nonfinite == 0, "{} non-finite action values; first at {}", stats.nonfinite,
+                  stats.first_nonfinite);
   });
 }
 

@@ -11,12 +11,12 @@ std::vector<double> parse_number_list(const std::string& text, const std::string
   size_t start = 0;
   while (start <= text.size()) {
     size_t comma = text.find(',', start);
-    std::string item = text.substr(start, comma == std::string::npos ? std::string::npos
-                                                                      : comma - start);
+    std::string item =
+        text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
     char* end = nullptr;
     double v = std::strtod(item.c_str(), &end);
-    TRAJCAT_CHECK(!item.empty() && end && *end == '\0', "{} '{}': '{}' is not a number", flag,
-                  text, item);
+    TRAJCAT_CHECK(!item.empty() && end && *end == '\0', "{} '{}': '{}' is not a number", flag, text,
+                  item);
     out.push_back(v);
     if (comma == std::string::npos) break;
     start = comma + 1;

@@ -8,8 +8,10 @@ void LoadFlags::add_to(CLI::App& command, const std::string& fs_flag) {
   command.add_option(fs_flag, fs,
                      "control rate in Hz of the input, for sources that record none "
                      "(old robosuite HDF5, zarr, CSV without a time column)");
-  command.add_option("--episodes", episodes, "episodes to read, e.g. 0-89 or 0,3,7-9 (default all)");
-  command.add_option("--action-key", action_key, "name of the action column/dataset (default: action)");
+  command.add_option("--episodes", episodes,
+                     "episodes to read, e.g. 0-89 or 0,3,7-9 (default all)");
+  command.add_option("--action-key", action_key,
+                     "name of the action column/dataset (default: action)");
   command.add_option("--action-kinds", action_kinds,
                      "per-dimension semantics, e.g. 'delta*6,gripper' (default: from the file, "
                      "else absolute)");
@@ -25,8 +27,7 @@ data::LoadOptions LoadFlags::options() const {
   return o;
 }
 
-data::Dataset LoadFlags::load(const std::string& path, bool require_rate,
-                              bool check_finite) const {
+data::Dataset LoadFlags::load(const std::string& path, bool require_rate, bool check_finite) const {
   data::LoadOptions o = options();
   o.require_rate = require_rate;
   o.check_finite = check_finite;
@@ -43,8 +44,8 @@ std::vector<data::ActionKind> parse_action_kinds(const std::string& text, int64_
   size_t start = 0;
   while (start <= text.size()) {
     size_t comma = text.find(',', start);
-    std::string item = text.substr(start, comma == std::string::npos ? std::string::npos
-                                                                      : comma - start);
+    std::string item =
+        text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
     int64_t repeat = 1;
     size_t star = item.find('*');
     if (star != std::string::npos) {

@@ -4,15 +4,16 @@
 #include <cstdio>
 #include <exception>
 
-#include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
 
 #include "commands.h"
 #include "trajcat/core/error.h"
 
 int main(int argc, char** argv) {
-  CLI::App app{"trajcat: trajectory-level continuous action representations (CAT) for robot "
-               "learning"};
+  CLI::App app{
+      "trajcat: trajectory-level continuous action representations (CAT) for robot "
+      "learning"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "trajcat 0.1.0");
   spdlog::set_pattern("[%H:%M:%S] %v");

@@ -24,8 +24,8 @@ namespace {
 using nlohmann::json;
 
 void set_threads(int threads) {
-  at::set_num_threads(threads > 0 ? threads
-                                  : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+  at::set_num_threads(
+      threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
 }
 
 struct TokenizerArgs {
@@ -59,7 +59,8 @@ void print_info(const std::string& path, const codec::CatTokenizer& cat) {
                o.value("lr", 0.0), o.value("lr_min", 0.0), o.value("warmup", 0),
                o.value("seed", 0));
   }
-  if (t.contains("rates")) fmt::print("rates:        {} Hz\n", fmt::join(t["rates"].get<std::vector<double>>(), ", "));
+  if (t.contains("rates"))
+    fmt::print("rates:        {} Hz\n", fmt::join(t["rates"].get<std::vector<double>>(), ", "));
   if (t.value("chunk", 0) > 0) {
     fmt::print("chunk:        {} steps\n", t["chunk"].get<int64_t>());
   } else {
@@ -68,7 +69,8 @@ void print_info(const std::string& path, const codec::CatTokenizer& cat) {
   fmt::print("config:       {}\n", cat.config().to_json().dump());
   if (t.contains("last_validation") && !t["last_validation"].is_null()) {
     for (const auto& m : t["last_validation"]) {
-      fmt::print("held-out:     {:g} Hz nmse {:.5f}\n", m["fs"].get<double>(), m["nmse"].get<double>());
+      fmt::print("held-out:     {:g} Hz nmse {:.5f}\n", m["fs"].get<double>(),
+                 m["nmse"].get<double>());
     }
   }
 }
@@ -94,14 +96,23 @@ void encode_dataset(const TokenizerArgs& a) {
       json rows = json::array();
       for (int64_t k = 0; k < z.size(0); ++k) {
         at::Tensor row = z[k].contiguous();
-        rows.push_back(std::vector<float>(row.data_ptr<float>(), row.data_ptr<float>() + row.numel()));
+        rows.push_back(
+            std::vector<float>(row.data_ptr<float>(), row.data_ptr<float>() + row.numel()));
       }
-      chunks.push_back({{"episode", e.index}, {"start", start}, {"fs", e.fs}, {"n", n},
-                        {"valid", len}, {"latents", rows}});
+      chunks.push_back({{"episode", e.index},
+                        {"start", start},
+                        {"fs", e.fs},
+                        {"n", n},
+                        {"valid", len},
+                        {"latents", rows}});
     }
   }
-  json out = {{"format", "trajcat.latents"}, {"version", 1}, {"tokenizer", a.ckpt},
-              {"source", a.data}, {"K", cat.num_latents()}, {"latent_dim", cat.latent_dim()},
+  json out = {{"format", "trajcat.latents"},
+              {"version", 1},
+              {"tokenizer", a.ckpt},
+              {"source", a.data},
+              {"K", cat.num_latents()},
+              {"latent_dim", cat.latent_dim()},
               {"chunks", chunks}};
   write_file_atomic(a.out, out.dump());
   fmt::print("encoded {} chunks of {} episodes → {} (K = {}, D_z = {})\n", chunks.size(),
@@ -126,8 +137,8 @@ void decode_latents(const TokenizerArgs& a) {
     auto rows = c.at("latents").get<std::vector<std::vector<float>>>();
     TRAJCAT_CHECK(static_cast<int64_t>(rows.size()) == cat.num_latents() &&
                       static_cast<int64_t>(rows.front().size()) == cat.latent_dim(),
-                  "'{}' chunk {}: latents are {}×{}, the tokenizer expects {}×{}", a.latents,
-                  count, rows.size(), rows.empty() ? 0 : rows.front().size(), cat.num_latents(),
+                  "'{}' chunk {}: latents are {}×{}, the tokenizer expects {}×{}", a.latents, count,
+                  rows.size(), rows.empty() ? 0 : rows.front().size(), cat.num_latents(),
                   cat.latent_dim());
     at::Tensor z = at::empty({cat.num_latents(), cat.latent_dim()}, at::kFloat);
     for (size_t k = 0; k < rows.size(); ++k) {
@@ -138,8 +149,8 @@ void decode_latents(const TokenizerArgs& a) {
     data::Array2f actions = cat.decode(z, fs, n);
     const double t0 = c.at("start").get<double>() / c.at("fs").get<double>();
     for (int64_t t = 0; t < n; ++t) {
-      csv += fmt::format("{},{},{:.6f}", c.at("episode").get<int64_t>(), c.at("start").get<int64_t>(),
-                         t0 + static_cast<double>(t) / fs);
+      csv += fmt::format("{},{},{:.6f}", c.at("episode").get<int64_t>(),
+                         c.at("start").get<int64_t>(), t0 + static_cast<double>(t) / fs);
       for (int64_t d = 0; d < actions.cols; ++d) csv += fmt::format(",{:.9g}", actions.at(t, d));
       csv += "\n";
     }
@@ -171,15 +182,18 @@ void eval_recon(const TokenizerArgs& a) {
     codec::ReconMetrics m =
         codec::evaluate_reconstruction(cat.model(), cat.normalizer(), ds, spec, stride);
     bool seen = std::find(trained.begin(), trained.end(), fs) != trained.end();
-    fmt::print("| {:g} | {} | {} | {:.5f} | {:.5g} | {:.5g} |\n", fs, seen ? "yes" : "no",
-               m.chunks, m.nmse, m.mae, m.max_abs);
+    fmt::print("| {:g} | {} | {} | {:.5f} | {:.5g} | {:.5g} |\n", fs, seen ? "yes" : "no", m.chunks,
+               m.nmse, m.mae, m.max_abs);
     json j = m.to_json();
     j["seen_in_training"] = seen;
     results.push_back(j);
   }
   if (!a.json_out.empty()) {
-    json out = {{"tokenizer", a.ckpt}, {"data", a.data}, {"episodes", a.load.episodes},
-                {"stride", a.stride > 0 ? a.stride : 1}, {"results", results}};
+    json out = {{"tokenizer", a.ckpt},
+                {"data", a.data},
+                {"episodes", a.load.episodes},
+                {"stride", a.stride > 0 ? a.stride : 1},
+                {"results", results}};
     write_file_atomic(a.json_out, out.dump(2));
   }
 }
@@ -189,13 +203,15 @@ void eval_recon(const TokenizerArgs& a) {
 void add_tokenizer_commands(CLI::App& app) {
   {
     auto a = std::make_shared<TokenizerArgs>();
-    CLI::App* cmd = app.add_subcommand("info", "Show a CAT checkpoint: config, size, training data, rates");
+    CLI::App* cmd =
+        app.add_subcommand("info", "Show a CAT checkpoint: config, size, training data, rates");
     cmd->add_option("ckpt", a->ckpt, "CAT checkpoint")->required();
     cmd->callback([a] { print_info(a->ckpt, codec::CatTokenizer::load(a->ckpt)); });
   }
   {
     auto a = std::make_shared<TokenizerArgs>();
-    CLI::App* cmd = app.add_subcommand("encode", "Encode a dataset's chunks into CAT latents (JSON)");
+    CLI::App* cmd =
+        app.add_subcommand("encode", "Encode a dataset's chunks into CAT latents (JSON)");
     cmd->add_option("--ckpt", a->ckpt, "CAT checkpoint")->required();
     cmd->add_option("--data", a->data, "dataset")->required();
     cmd->add_option("--out", a->out, "latents JSON to write")->required();
@@ -209,7 +225,8 @@ void add_tokenizer_commands(CLI::App& app) {
   }
   {
     auto a = std::make_shared<TokenizerArgs>();
-    CLI::App* cmd = app.add_subcommand("decode", "Decode CAT latents (from encode) at any rate to CSV");
+    CLI::App* cmd =
+        app.add_subcommand("decode", "Decode CAT latents (from encode) at any rate to CSV");
     cmd->add_option("--ckpt", a->ckpt, "CAT checkpoint")->required();
     cmd->add_option("--latents", a->latents, "latents JSON from trajcat encode")->required();
     cmd->add_option("--out", a->out, "CSV to write (episode, start, time, action_*)")->required();
@@ -217,8 +234,8 @@ void add_tokenizer_commands(CLI::App& app) {
     cmd->add_option("--n", a->n, "steps per chunk (default: the window at that rate)");
     cmd->add_option("--threads", a->threads, "CPU threads (default: all cores)");
     cmd->callback([a] {
-      TRAJCAT_CHECK(a->fs == 0.0 || (std::isfinite(a->fs) && a->fs > 0),
-                    "--fs {}: impossible rate", a->fs);
+      TRAJCAT_CHECK(a->fs == 0.0 || (std::isfinite(a->fs) && a->fs > 0), "--fs {}: impossible rate",
+                    a->fs);
       TRAJCAT_CHECK(a->n >= 0, "--n {}: must be positive", a->n);
       set_threads(a->threads);
       decode_latents(*a);

@@ -18,7 +18,7 @@ struct TrainTokenizerArgs {
   std::string fs_mix;
   double window = 1.0;
   std::vector<std::string> sets;
-  int64_t k = -1;  // -1: from the preset
+  int64_t k = -1;        // -1: from the preset
   double lambda = -1.0;  // -1: from the preset
 };
 
@@ -42,9 +42,11 @@ void add_train_tokenizer_command(CLI::App& app) {
   auto& o = a->options;
   CLI::App* cmd = app.add_subcommand("train-tokenizer", "Train the CAT action tokenizer");
   cmd->add_option("--data", o.data, "dataset paths (LeRobot, zarr, HDF5, CSV)")->required();
-  cmd->add_option("--out", o.out, "checkpoint to write (atomic, checksummed)")->capture_default_str();
+  cmd->add_option("--out", o.out, "checkpoint to write (atomic, checksummed)")
+      ->capture_default_str();
   cmd->add_option("--preset", o.preset, "tiny | small | paper")->capture_default_str();
-  auto* window = cmd->add_option("--window", a->window, "chunk window in seconds")->capture_default_str();
+  auto* window =
+      cmd->add_option("--window", a->window, "chunk window in seconds")->capture_default_str();
   cmd->add_option("--chunk", o.chunk, "fixed chunk size N instead of a window")->excludes(window);
   cmd->add_option("--fs-mix", a->fs_mix,
                   "rates (Hz) to resample every episode to, e.g. 10,16.7,25,50 (default: native)");
@@ -52,13 +54,15 @@ void add_train_tokenizer_command(CLI::App& app) {
   cmd->add_option("--steps", o.steps, "optimizer steps")->capture_default_str();
   cmd->add_option("--batch", o.batch, "chunks per step")->capture_default_str();
   cmd->add_option("--lr", o.lr, "peak learning rate")->capture_default_str();
-  cmd->add_option("--lr-min", o.lr_min, "final learning rate of the cosine schedule")->capture_default_str();
+  cmd->add_option("--lr-min", o.lr_min, "final learning rate of the cosine schedule")
+      ->capture_default_str();
   cmd->add_option("--warmup", o.warmup, "linear warmup steps")->capture_default_str();
   cmd->add_option("--weight-decay", o.weight_decay, "AdamW weight decay")->capture_default_str();
   cmd->add_option("--augment-shift", o.augment_shift,
                   "random per-chunk offset (normalized units, ±value) added to training chunks")
       ->capture_default_str();
-  cmd->add_option("--lambda-reg", a->lambda, "weight λ of the dispersive regularizer (default: preset, 0.1)");
+  cmd->add_option("--lambda-reg", a->lambda,
+                  "weight λ of the dispersive regularizer (default: preset, 0.1)");
   cmd->add_option("--K", a->k, "number of latent tokens (default: preset, 4)");
   cmd->add_option("--set", a->sets,
                   "config field override key=value, e.g. decoder_mask=full, pos_encoding=learned, "
@@ -69,11 +73,13 @@ void add_train_tokenizer_command(CLI::App& app) {
                   "held-out datasets (other files); --val-episodes selects inside them");
   cmd->add_option("--val-every", o.val_every, "steps between validations")->capture_default_str();
   cmd->add_option("--val-stride", o.val_stride, "validation window stride (default N/2)");
-  cmd->add_option("--checkpoint-every", o.checkpoint_every, "steps between checkpoints")->capture_default_str();
+  cmd->add_option("--checkpoint-every", o.checkpoint_every, "steps between checkpoints")
+      ->capture_default_str();
   cmd->add_option("--seed", o.seed, "random seed")->capture_default_str();
   cmd->add_option("--threads", o.threads, "CPU threads (default: all cores)");
   cmd->add_flag("--resume", o.resume, "continue from the checkpoint at --out");
-  cmd->add_option("--stop-at", o.stop_at, "stop after this step, as if interrupted (then --resume)");
+  cmd->add_option("--stop-at", o.stop_at,
+                  "stop after this step, as if interrupted (then --resume)");
   cmd->add_flag("--quiet", o.quiet, "no progress output");
   cmd->callback([a] {
     auto& o = a->options;

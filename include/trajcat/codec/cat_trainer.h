@@ -27,12 +27,12 @@ struct CatTrainOptions {
   std::string out = "cat.ckpt";
   std::string preset = "small";
   nlohmann::json config_overrides = nlohmann::json::object();  ///< CatConfig fields to set
-  double window_s = 1.0;          ///< chunk window in seconds (used when chunk == 0)
-  int64_t chunk = 0;              ///< fixed chunk size N (0 = use window_s)
-  std::vector<double> fs_mix;     ///< rates to resample every episode to (empty = native)
-  double input_fs = 0.0;          ///< rate for sources that record none (0 = none)
-  std::string episodes;           ///< training selection, e.g. "0-89" ("" = all)
-  std::string val_episodes;       ///< held-out selection, e.g. "90-99" ("" = no validation)
+  double window_s = 1.0;       ///< chunk window in seconds (used when chunk == 0)
+  int64_t chunk = 0;           ///< fixed chunk size N (0 = use window_s)
+  std::vector<double> fs_mix;  ///< rates to resample every episode to (empty = native)
+  double input_fs = 0.0;       ///< rate for sources that record none (0 = none)
+  std::string episodes;        ///< training selection, e.g. "0-89" ("" = all)
+  std::string val_episodes;    ///< held-out selection, e.g. "90-99" ("" = no validation)
   /// Held-out datasets (other files, e.g. another task); `val_episodes` selects inside them
   /// ("" = all). Empty: held-out episodes come from `data`.
   std::vector<std::string> val_data;
@@ -47,13 +47,13 @@ struct CatTrainOptions {
   /// added to the training chunks (0 = off). Validation is never augmented.
   double augment_shift = 0.0;
   uint64_t seed = 0;
-  int threads = 0;                ///< 0 = all cores
+  int threads = 0;  ///< 0 = all cores
   bool resume = false;
   int64_t checkpoint_every = 500;
   int64_t val_every = 250;
-  int64_t val_stride = 0;         ///< validation window stride (0 = N/2)
-  int64_t stop_at = 0;            ///< stop after this step as if interrupted (0 = run to steps)
-  bool quiet = false;             ///< no progress line
+  int64_t val_stride = 0;  ///< validation window stride (0 = N/2)
+  int64_t stop_at = 0;     ///< stop after this step as if interrupted (0 = run to steps)
+  bool quiet = false;      ///< no progress line
 
   /// Throws trajcat::Error naming the option on impossible values.
   void validate() const;

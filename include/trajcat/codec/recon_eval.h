@@ -18,12 +18,12 @@
 namespace trajcat::codec {
 
 struct ReconMetrics {
-  double fs = 0.0;             ///< Hz (0 when the set mixes rates)
+  double fs = 0.0;  ///< Hz (0 when the set mixes rates)
   int64_t chunks = 0;
-  int64_t values = 0;          ///< real steps × D compared
-  double nmse = 0.0;           ///< mean squared error, normalized space
-  double mae = 0.0;            ///< mean absolute error, data units
-  double max_abs = 0.0;        ///< largest absolute error, data units
+  int64_t values = 0;           ///< real steps × D compared
+  double nmse = 0.0;            ///< mean squared error, normalized space
+  double mae = 0.0;             ///< mean absolute error, data units
+  double max_abs = 0.0;         ///< largest absolute error, data units
   std::vector<double> dim_mse;  ///< per dimension, normalized space
   nlohmann::json to_json() const;
 };

@@ -23,11 +23,11 @@ template <typename... Args>
 }
 
 /// Throws trajcat::Error(fmt::format(...)) when `condition` is false.
-#define TRAJCAT_CHECK(condition, ...)      \
-  do {                                     \
-    if (!(condition)) {                    \
-      ::trajcat::fail(__VA_ARGS__);        \
-    }                                      \
+#define TRAJCAT_CHECK(condition, ...) \
+  do {                                \
+    if (!(condition)) {               \
+      ::trajcat::fail(__VA_ARGS__);   \
+    }                                 \
   } while (false)
 
 }  // namespace trajcat

@@ -33,9 +33,9 @@ struct LoadOptions {
   bool require_rate = true;
   /// When false, NaN/Inf actions load as they are (for inspect, which counts them).
   bool check_finite = true;
-  EpisodeSelection episodes;       ///< which episodes to load (default: all)
-  bool load_observations = true;   ///< read observation streams too
-  std::string action_key;          ///< override the action column/dataset name ("" = default)
+  EpisodeSelection episodes;      ///< which episodes to load (default: all)
+  bool load_observations = true;  ///< read observation streams too
+  std::string action_key;         ///< override the action column/dataset name ("" = default)
 };
 
 /// Reads a dataset and validates it (Dataset::validate): non-finite actions, inconsistent

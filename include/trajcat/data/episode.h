@@ -24,14 +24,14 @@ ActionKind parse_action_kind(const std::string& text);
 
 /// One demonstration.
 struct Episode {
-  Array2f actions;                            ///< [T, D] float32
+  Array2f actions;                              ///< [T, D] float32
   std::map<std::string, Array2f> observations;  ///< name → [T, k] float32, same T as actions
-  double fs = 0.0;                            ///< control rate in Hz (> 0)
-  std::vector<ActionKind> action_kinds;       ///< size D; empty means all absolute
-  std::vector<std::string> action_names;      ///< size D or empty
-  std::string task;                           ///< task description / name, may be empty
-  std::string source;                         ///< file the episode came from
-  int64_t index = 0;                          ///< episode index in its source
+  double fs = 0.0;                              ///< control rate in Hz (> 0)
+  std::vector<ActionKind> action_kinds;         ///< size D; empty means all absolute
+  std::vector<std::string> action_names;        ///< size D or empty
+  std::string task;                             ///< task description / name, may be empty
+  std::string source;                           ///< file the episode came from
+  int64_t index = 0;                            ///< episode index in its source
   std::map<std::string, std::string> metadata;  ///< free-form (e.g. env_args JSON, demo name)
 
   int64_t num_frames() const { return actions.rows; }

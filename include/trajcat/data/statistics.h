@@ -32,7 +32,7 @@ struct DatasetStats {
   std::vector<std::string> action_kinds;  ///< "absolute" | "delta" | "gripper" per dimension
   std::vector<DimensionStats> action;     ///< per dimension, size action_dim
   std::vector<std::pair<std::string, int64_t>> observations;  ///< stream name → width
-  int64_t nonfinite = 0;       ///< NaN/Inf action values in total
+  int64_t nonfinite = 0;                                      ///< NaN/Inf action values in total
   std::string first_nonfinite;  ///< "<episode> step t dimension d" of the first one, or ""
 };
 
