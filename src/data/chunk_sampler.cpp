@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "trajcat/core/error.h"
+#include "trajcat/data/timestamps.h"
 
 namespace trajcat::data {
 
@@ -35,6 +36,9 @@ Chunk extract_chunk(const Episode& episode, int64_t start, int64_t steps) {
   Chunk c;
   c.fs = episode.fs;
   c.start = start;
+  if (episode.has_timestamps()) {
+    c.times = relative_times(episode.timestamps, episode.fs, start, steps);
+  }
   c.actions = Array2f(steps, D);
   c.mask.assign(static_cast<size_t>(steps), 0);
   const int64_t real = std::min(steps, T - start);
@@ -66,11 +70,24 @@ ChunkBatch make_batch(const std::vector<Chunk>& chunks) {
     TRAJCAT_CHECK(static_cast<int64_t>(c.mask.size()) == c.steps(),
                   "make_batch: chunk {} mask has {} entries for {} steps", i, c.mask.size(),
                   c.steps());
+    TRAJCAT_CHECK(c.times.empty() || static_cast<int64_t>(c.times.size()) == c.steps(),
+                  "make_batch: chunk {} has {} times for {} steps", i, c.times.size(), c.steps());
     b.actions.insert(b.actions.end(), c.actions.values.begin(), c.actions.values.end());
     b.mask.insert(b.mask.end(), c.mask.begin(), c.mask.end());
     b.fs.push_back(static_cast<float>(c.fs));
     b.episode.push_back(c.episode);
     b.start.push_back(c.start);
+  }
+  const bool timed =
+      std::any_of(chunks.begin(), chunks.end(), [](const Chunk& c) { return !c.times.empty(); });
+  if (timed) {
+    b.times.reserve(static_cast<size_t>(b.batch * b.steps));
+    for (const Chunk& c : chunks) {
+      for (int64_t t = 0; t < b.steps; ++t) {
+        b.times.push_back(static_cast<float>(c.times.empty() ? static_cast<double>(t) / c.fs
+                                                             : c.times[static_cast<size_t>(t)]));
+      }
+    }
   }
   return b;
 }

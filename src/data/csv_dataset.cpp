@@ -12,6 +12,7 @@
 
 #include "trajcat/core/atomic_file.h"
 #include "trajcat/core/error.h"
+#include "trajcat/data/timestamps.h"
 
 namespace trajcat::data {
 namespace {
@@ -297,43 +298,49 @@ std::vector<std::vector<size_t>> split_episodes(const Table& table, const Layout
   return episodes;
 }
 
-/// 1 / median time step of one episode; nullopt for a single row. Steps must increase and stay
-/// within 1% of the median.
-std::optional<double> rate_from_time(const Table& table, const std::vector<size_t>& rows,
-                                     size_t column) {
-  if (rows.size() < 2) return std::nullopt;
-  std::vector<double> steps;
-  double previous = number_at<double>(table, table.rows[rows[0]], column);
-  for (size_t i = 1; i < rows.size(); ++i) {
-    double t = number_at<double>(table, table.rows[rows[i]], column);
-    TRAJCAT_CHECK(t > previous, "{}: time {} does not increase (previous row {})",
-                  table.cell(table.rows[rows[i]], column), t, previous);
-    steps.push_back(t - previous);
-    previous = t;
+/// What the time column says about one episode.
+struct EpisodeTime {
+  std::optional<double> fs;        ///< 1 / median step when regular, else the nominal rate
+  std::vector<double> timestamps;  ///< the column's seconds when irregular, else empty
+};
+
+/// The times of one episode's rows: they must be finite and increase. Regular steps (all within
+/// 1% of the median) give fs = 1 / median and no timestamps; irregular ones keep the timestamps
+/// and give the nominal rate (data/timestamps.h). A single row gives nothing.
+EpisodeTime time_of_episode(const Table& table, const std::vector<size_t>& rows, size_t column) {
+  EpisodeTime out;
+  if (rows.size() < 2) return out;
+  std::vector<double> times;
+  times.reserve(rows.size());
+  for (size_t i = 0; i < rows.size(); ++i) {
+    const Row& row = table.rows[rows[i]];
+    double t = number_at<double>(table, row, column);
+    TRAJCAT_CHECK(std::isfinite(t), "{}: time {} is not a finite number of seconds",
+                  table.cell(row, column), row.fields[column]);
+    TRAJCAT_CHECK(times.empty() || t > times.back(),
+                  "{}: time {} does not increase (previous row {})", table.cell(row, column), t,
+                  times.back());
+    times.push_back(t);
   }
-  std::vector<double> sorted = steps;
-  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-  const double median = sorted[sorted.size() / 2];
-  for (size_t i = 0; i < steps.size(); ++i) {
-    TRAJCAT_CHECK(std::abs(steps[i] - median) <= 0.01 * median,
-                  "{}: time step {:.6g} s differs from the median step {:.6g} s by more than 1% "
-                  "(non-uniform sampling; resample the file first)",
-                  table.cell(table.rows[rows[i + 1]], column), steps[i], median);
-  }
-  double fs = 1.0 / median;
-  double whole = std::round(fs);
-  return whole > 0 && std::abs(fs - whole) <= 1e-4 * fs ? whole : fs;  // printed-time rounding
+  out.fs = rate_from_timestamps(times);
+  if (!is_regular(times, 1.0 / step_stats(times).median)) out.timestamps = std::move(times);
+  return out;
 }
 
-/// The rate of every episode: from the time column, else LoadOptions::fs.
+/// The rate of every episode: from the time column, else LoadOptions::fs. Irregular episodes
+/// also get their timestamps (`timestamps[e]`, empty when regular).
 std::vector<double> episode_rates(const Table& table, const Layout& layout,
                                   const std::vector<std::vector<size_t>>& episodes,
-                                  const LoadOptions& options) {
+                                  const LoadOptions& options,
+                                  std::vector<std::vector<double>>& timestamps) {
   std::vector<std::optional<double>> from_time(episodes.size());
+  timestamps.assign(episodes.size(), {});
   std::vector<double> known;
   if (layout.time) {
     for (size_t e = 0; e < episodes.size(); ++e) {
-      from_time[e] = rate_from_time(table, episodes[e], *layout.time);
+      EpisodeTime time = time_of_episode(table, episodes[e], *layout.time);
+      from_time[e] = time.fs;
+      timestamps[e] = std::move(time.timestamps);
       if (from_time[e]) known.push_back(*from_time[e]);
     }
   }
@@ -346,9 +353,13 @@ std::vector<double> episode_rates(const Table& table, const Layout& layout,
   for (size_t e = 0; e < episodes.size(); ++e) {
     std::optional<double> recorded = from_time[e] ? from_time[e] : fallback;
     if (recorded) {
-      TRAJCAT_CHECK(options.fs == 0.0 || std::abs(options.fs - *recorded) <= 0.01 * *recorded,
-                    "'{}' episode {}: the time column gives {} Hz but {} Hz was given (--fs)",
-                    table.path, e, *recorded, options.fs);
+      // A jittered log's nominal rate may be given within 10% of its mean rate (a "1 kHz" log
+      // with stalls averages below 1 kHz); a regular one's must match its step within 1%.
+      const double tolerance = timestamps[e].empty() ? 0.01 : 0.1;
+      TRAJCAT_CHECK(options.fs == 0.0 || std::abs(options.fs - *recorded) <= tolerance * *recorded,
+                    "'{}' episode {}: the time column gives {} Hz{} but {} Hz was given (--fs)",
+                    table.path, e, *recorded,
+                    timestamps[e].empty() ? "" : " on average (irregular steps)", options.fs);
       rates[e] = options.fs > 0 ? options.fs : *recorded;
     } else if (options.fs > 0) {
       rates[e] = options.fs;
@@ -382,7 +393,8 @@ Dataset read_csv(const std::string& path, const LoadOptions& options) {
   std::vector<std::string> keys;
   std::vector<std::vector<size_t>> episodes = split_episodes(table, layout, keys);
   options.episodes.check_within(static_cast<int64_t>(episodes.size()), path);
-  std::vector<double> rates = episode_rates(table, layout, episodes, options);
+  std::vector<std::vector<double>> timestamps;
+  std::vector<double> rates = episode_rates(table, layout, episodes, options, timestamps);
 
   Dataset dataset;
   dataset.source = path;
@@ -394,6 +406,7 @@ Dataset read_csv(const std::string& path, const LoadOptions& options) {
     episode.source = path;
     episode.index = static_cast<int64_t>(e);
     episode.fs = rates[e];
+    episode.timestamps = std::move(timestamps[e]);
     episode.actions = read_columns(table, rows, layout.actions);
     episode.action_names = layout.action_names;
     if (options.load_observations) {

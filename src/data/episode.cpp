@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "trajcat/core/error.h"
+#include "trajcat/data/timestamps.h"
 
 namespace trajcat::data {
 
@@ -31,6 +32,19 @@ ActionKind Episode::kind(int64_t d) const {
   return action_kinds.at(static_cast<size_t>(d));
 }
 
+double Episode::duration_s() const {
+  if (!(fs > 0)) return 0.0;
+  if (timestamps.size() >= 2) return timestamps.back() - timestamps.front() + 1.0 / fs;
+  return static_cast<double>(num_frames()) / fs;
+}
+
+double Episode::time_of(int64_t t) const {
+  if (!timestamps.empty()) {
+    return timestamps.at(static_cast<size_t>(t)) - timestamps.front();
+  }
+  return fs > 0 ? static_cast<double>(t) / fs : 0.0;
+}
+
 std::string Episode::where() const {
   return fmt::format("{} episode {}", source.empty() ? std::string("<memory>") : source, index);
 }
@@ -56,6 +70,7 @@ void Episode::validate(bool require_rate, bool check_finite) const {
     TRAJCAT_CHECK(stream.values.size() == static_cast<size_t>(stream.rows * stream.cols),
                   "{}: observation '{}' buffer size mismatch", where(), name);
   }
+  if (!timestamps.empty()) check_timestamps(timestamps, actions.rows, where());
   if (!check_finite) return;
   for (int64_t t = 0; t < actions.rows; ++t) {
     const float* r = actions.row(t);

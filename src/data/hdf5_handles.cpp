@@ -279,6 +279,42 @@ void write_floats(hid_t location, const std::string& name, const std::vector<int
   }
 }
 
+std::vector<double> read_doubles(hid_t dataset) {
+  Datatype type(check(H5Dget_type(dataset), dataset, "", "cannot read the datatype"));
+  H5T_class_t type_class = H5Tget_class(type.get());
+  if (type_class != H5T_INTEGER && type_class != H5T_FLOAT) {
+    fail("{}: expected a numeric dataset (integer or float), got {}", describe(dataset),
+         class_name(type_class));
+  }
+  Dataspace space(check(H5Dget_space(dataset), dataset, "", "cannot read the dataspace"));
+  int64_t n = element_count(space.get(), dataset, "");
+  std::vector<double> values;
+  try {
+    values.resize(static_cast<size_t>(n));
+  } catch (const std::exception&) {
+    fail("{}: cannot allocate {} values (corrupt dimensions?)", describe(dataset), n);
+  }
+  if (n > 0) {
+    check(H5Dread(dataset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()),
+          dataset, "", "cannot read dataset values (truncated or corrupt file?)");
+  }
+  return values;
+}
+
+void write_doubles(hid_t location, const std::string& name, const std::vector<int64_t>& shape,
+                   const double* values) {
+  std::vector<hsize_t> dims(shape.begin(), shape.end());
+  Dataspace space(check(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr),
+                        location, name, "cannot create a dataspace"));
+  Dataset dataset(check(H5Dcreate2(location, name.c_str(), H5T_IEEE_F64LE, space.get(), H5P_DEFAULT,
+                                   H5P_DEFAULT, H5P_DEFAULT),
+                        location, name, "cannot create dataset"));
+  if (element_count(space.get(), location, name) > 0) {
+    check(H5Dwrite(dataset.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values),
+          location, name, "cannot write dataset");
+  }
+}
+
 bool has_attribute(hid_t object, const std::string& name) {
   return check(H5Aexists(object, name.c_str()), object, "",
                ("cannot look up attribute '" + name + "'").c_str()) > 0;

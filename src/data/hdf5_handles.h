@@ -93,6 +93,12 @@ std::vector<int64_t> dataset_shape(hid_t dataset);
 bool is_numeric(hid_t dataset);
 /// Reads a whole integer or floating-point dataset converted to float32 (row-major).
 std::vector<float> read_floats(hid_t dataset);
+/// Reads a whole integer or floating-point dataset converted to float64 (row-major), e.g.
+/// timestamps, which float32 cannot hold at millisecond resolution over long logs.
+std::vector<double> read_doubles(hid_t dataset);
+/// Writes a float64 dataset of the given shape (row-major values, product(shape) of them).
+void write_doubles(hid_t location, const std::string& name, const std::vector<int64_t>& shape,
+                   const double* values);
 /// Writes a float32 dataset of the given shape (row-major values, product(shape) of them).
 void write_floats(hid_t location, const std::string& name, const std::vector<int64_t>& shape,
                   const float* values);

@@ -8,6 +8,7 @@
 #include "data/lerobot_meta.h"
 #include "trajcat/core/error.h"
 #include "trajcat/data/parquet.h"
+#include "trajcat/data/timestamps.h"
 
 namespace fs = std::filesystem;
 
@@ -32,6 +33,7 @@ struct DataFile {
   Array2f actions;
   std::map<std::string, Array2f> observations;
   std::vector<int64_t> episode_index, frame_index, task_index, index;
+  std::vector<double> timestamp;  ///< the `timestamp` column (seconds), empty when absent
 };
 
 // A list<float> column as [rows, width], or a scalar float column as [rows, 1].
@@ -133,6 +135,7 @@ class Reader {
     file_.frame_index = f.read_int64_column("frame_index");
     if (f.has_column("task_index")) file_.task_index = f.read_int64_column("task_index");
     if (f.has_column("index")) file_.index = f.read_int64_column("index");
+    if (f.has_column("timestamp")) file_.timestamp = f.read_double_column("timestamp");
     file_.path = path;
     return file_;
   }
@@ -177,6 +180,7 @@ class Reader {
       ep.observations[key] = slice_rows(obs, begin, meta.length);
     }
     ep.fs = info_.fps;
+    ep.timestamps = irregular_timestamps(data, begin, meta);
     ep.action_names = action_names_;
     ep.task = task_of(meta, data, begin);
     ep.source = data.path;
@@ -184,6 +188,23 @@ class Reader {
     ep.metadata["lerobot_version"] = info_.codebase_version;
     if (!info_.robot_type.empty()) ep.metadata["robot_type"] = info_.robot_type;
     return ep;
+  }
+
+  /// The episode's `timestamp` values when they are irregular at fps (data/timestamps.h), else
+  /// empty. Non-finite or non-increasing timestamps are errors naming the file, episode, frame.
+  std::vector<double> irregular_timestamps(const DataFile& data, int64_t begin,
+                                           const EpisodeMeta& meta) const {
+    if (data.timestamp.empty()) return {};
+    if (static_cast<int64_t>(data.timestamp.size()) < begin + meta.length) {
+      fail("'{}': column 'timestamp' has {} rows, episode {} needs rows [{}, {})", data.path,
+           data.timestamp.size(), meta.index, begin, begin + meta.length);
+    }
+    auto first = data.timestamp.begin() + begin;
+    std::vector<double> times(first, first + meta.length);
+    check_timestamps(times, meta.length,
+                     fmt::format("'{}': episode {} column 'timestamp'", data.path, meta.index));
+    if (is_regular(times, info_.fps)) return {};
+    return times;
   }
 
   std::string task_of(const EpisodeMeta& meta, const DataFile& data, int64_t begin) {

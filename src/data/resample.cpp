@@ -24,6 +24,27 @@ GridPos source_pos(int64_t k, double fs, double target_fs) {
   return {static_cast<int64_t>(whole), u - whole};
 }
 
+/// Source positions of the M output rows k / target_fs on irregular source times (seconds after
+/// step 0, strictly increasing): the step at or before each time plus the fraction of that step,
+/// snapped onto a source time within 1e-9 s (relative to the time, at least 1 s).
+std::vector<GridPos> timestamp_grid(const std::vector<double>& times, int64_t M, double target_fs) {
+  const auto T = static_cast<int64_t>(times.size());
+  std::vector<GridPos> grid(static_cast<size_t>(M));
+  int64_t i = 0;
+  for (int64_t k = 0; k < M; ++k) {
+    const double s = static_cast<double>(k) / target_fs;
+    const double tolerance = 1e-9 * std::max(1.0, s);
+    while (i + 1 < T && times[static_cast<size_t>(i + 1)] <= s + tolerance) ++i;
+    const double lo = times[static_cast<size_t>(i)];
+    double frac = 0.0;
+    if (i + 1 < T && std::abs(s - lo) > tolerance) {
+      frac = (s - lo) / (times[static_cast<size_t>(i + 1)] - lo);
+    }
+    grid[static_cast<size_t>(k)] = {i, std::clamp(frac, 0.0, 1.0 - 1e-12)};
+  }
+  return grid;
+}
+
 /// Linear interpolation of column c of a [T, k] array at `pos` (clamped to the last row).
 double lerp_at(const Array2f& a, int64_t c, GridPos pos) {
   if (pos.index >= a.rows - 1) return a.at(a.rows - 1, c);
@@ -71,6 +92,16 @@ void resample_delta(const Array2f& src, int64_t d, const std::vector<GridPos>& g
 
 }  // namespace
 
+int64_t resampled_length(const Episode& episode, double target_fs) {
+  if (!episode.has_timestamps()) {
+    return resampled_length(episode.num_frames(), episode.fs, target_fs);
+  }
+  TRAJCAT_CHECK(std::isfinite(target_fs) && target_fs > 0,
+                "resample: target rate must be a positive finite number of Hz, got {}", target_fs);
+  double span_steps = episode.time_of(episode.num_frames() - 1) * target_fs;
+  return static_cast<int64_t>(std::floor(span_steps + 1e-9 * std::max(1.0, span_steps))) + 1;
+}
+
 int64_t resampled_length(int64_t num_frames, double fs, double target_fs) {
   TRAJCAT_CHECK(num_frames >= 1, "resample: need at least one frame, got {}", num_frames);
   TRAJCAT_CHECK(std::isfinite(fs) && fs > 0 && std::isfinite(target_fs) && target_fs > 0,
@@ -86,15 +117,22 @@ Episode resample(const Episode& episode, double target_fs) {
                 "resample: {}: source rate must be a positive finite number of Hz, got {}",
                 episode.where(), episode.fs);
   episode.validate(/*require_rate=*/true, /*check_finite=*/false);
-  if (target_fs == episode.fs) return episode;
+  if (target_fs == episode.fs && !episode.has_timestamps()) return episode;
 
-  const int64_t M = resampled_length(episode.num_frames(), episode.fs, target_fs);
+  const int64_t M = resampled_length(episode, target_fs);
   std::vector<GridPos> grid(static_cast<size_t>(M));
-  for (int64_t k = 0; k < M; ++k)
-    grid[static_cast<size_t>(k)] = source_pos(k, episode.fs, target_fs);
+  if (episode.has_timestamps()) {
+    std::vector<double> times(episode.timestamps.size());
+    for (size_t t = 0; t < times.size(); ++t) times[t] = episode.time_of(static_cast<int64_t>(t));
+    grid = timestamp_grid(times, M, target_fs);
+  } else {
+    for (int64_t k = 0; k < M; ++k)
+      grid[static_cast<size_t>(k)] = source_pos(k, episode.fs, target_fs);
+  }
 
   Episode out = episode;
   out.fs = target_fs;
+  out.timestamps.clear();
   out.actions = resample_linear(episode.actions, grid);
   for (int64_t d = 0; d < episode.action_dim(); ++d) {
     switch (episode.kind(d)) {

@@ -12,6 +12,7 @@
 #include "data/hdf5_handles.h"
 #include "trajcat/core/atomic_file.h"
 #include "trajcat/core/error.h"
+#include "trajcat/data/timestamps.h"
 
 namespace trajcat::data {
 namespace {
@@ -244,6 +245,22 @@ void read_observations(Episode& episode, hid_t demo, const std::string& where) {
   }
 }
 
+/// A demo's own `timestamps` (or `timestamp`) dataset, [T] or [T, 1] seconds, checked to be
+/// finite and strictly increasing; empty when there is none.
+std::vector<double> read_demo_timestamps(hid_t demo, const std::string& where) {
+  for (const char* name : {"timestamps", "timestamp"}) {
+    if (hdf5::object_kind(demo, name) != hdf5::ObjectKind::kDataset) continue;
+    hdf5::Dataset dataset = hdf5::open_dataset(demo, name);
+    std::vector<int64_t> shape = hdf5::dataset_shape(dataset.get());
+    TRAJCAT_CHECK(shape.size() == 1 || (shape.size() == 2 && shape[1] == 1),
+                  "{}: '{}' should be [T] seconds, got shape {}", where, name, shape_text(shape));
+    std::vector<double> times = hdf5::read_doubles(dataset.get());
+    check_timestamps(times, shape[0], fmt::format("{}/{}", where, name));
+    return times;
+  }
+  return {};
+}
+
 Episode read_demo(hid_t data, const std::string& name, int64_t index, const FileInfo& info,
                   const std::string& path, const LoadOptions& options) {
   hdf5::Group demo = hdf5::open_group(data, name);
@@ -252,7 +269,12 @@ Episode read_demo(hid_t data, const std::string& name, int64_t index, const File
   episode.source = path;
   episode.index = index;
   std::optional<double> demo_fs = hdf5::read_number_attribute(demo.get(), "fs");
-  episode.fs = resolve_rate(demo_fs ? demo_fs : info.fs, options, path, where);
+  std::optional<double> recorded = demo_fs ? demo_fs : info.fs;
+  std::vector<double> timestamps = read_demo_timestamps(demo.get(), where);
+  if (!recorded && options.fs == 0.0 && timestamps.size() >= 2) {
+    recorded = rate_from_timestamps(timestamps);
+  }
+  episode.fs = resolve_rate(recorded, options, path, where);
 
   const std::string action_key = options.action_key.empty() ? "actions" : options.action_key;
   TRAJCAT_CHECK(kind_at(demo.get(), action_key) == hdf5::ObjectKind::kDataset,
@@ -266,6 +288,14 @@ Episode read_demo(hid_t data, const std::string& name, int64_t index, const File
     TRAJCAT_CHECK(*num_samples == static_cast<double>(shape[0]),
                   "{}: attribute num_samples is {} but '{}' has {} rows", where, *num_samples,
                   action_key, shape[0]);
+  }
+  if (!timestamps.empty()) {
+    TRAJCAT_CHECK(static_cast<int64_t>(timestamps.size()) == shape[0],
+                  "{}: {} timestamps but '{}' has {} rows (expected one per step)", where,
+                  timestamps.size(), action_key, shape[0]);
+    if (episode.fs > 0 && !is_regular(timestamps, episode.fs)) {
+      episode.timestamps = std::move(timestamps);
+    }
   }
   episode.action_kinds = read_json_list<ActionKind>(demo.get(), data, "action_kinds", where,
                                                     shape[1], parse_action_kind);
@@ -354,6 +384,10 @@ void write_demo(hid_t data, const Episode& episode, int64_t position) {
     } else {
       hdf5::write_floats(obs.get(), name, {stream.rows, stream.cols}, stream.values.data());
     }
+  }
+  if (episode.has_timestamps()) {
+    hdf5::write_doubles(demo.get(), "timestamps", {episode.num_frames()},
+                        episode.timestamps.data());
   }
   hdf5::write_int_attribute(demo.get(), "num_samples", episode.num_frames());
   if (episode.fs > 0) hdf5::write_double_attribute(demo.get(), "fs", episode.fs);

@@ -5,8 +5,29 @@
 #include <limits>
 
 #include "trajcat/core/error.h"
+#include "trajcat/data/timestamps.h"
 
 namespace trajcat::data {
+
+namespace {
+
+/// Fills the timestamp fields of `s` from the timestamped episodes.
+void timestamp_stats(const Dataset& dataset, DatasetStats& s) {
+  std::vector<double> medians;
+  for (const Episode& e : dataset.episodes) {
+    if (e.timestamps.size() < 2) continue;
+    StepStats steps = step_stats(e.timestamps);
+    s.min_step_s = medians.empty() ? steps.min : std::min(s.min_step_s, steps.min);
+    s.max_step_s = medians.empty() ? steps.max : std::max(s.max_step_s, steps.max);
+    medians.push_back(steps.median);
+    ++s.timestamped_episodes;
+  }
+  if (medians.empty()) return;
+  std::nth_element(medians.begin(), medians.begin() + medians.size() / 2, medians.end());
+  s.median_step_s = medians[medians.size() / 2];
+}
+
+}  // namespace
 
 DatasetStats compute_stats(const Dataset& dataset) {
   DatasetStats s;
@@ -14,6 +35,7 @@ DatasetStats compute_stats(const Dataset& dataset) {
   s.episodes = static_cast<int64_t>(dataset.episodes.size());
   s.action_dim = dataset.action_dim();  // throws on empty / inconsistent
   s.rates = dataset.rates();
+  timestamp_stats(dataset, s);
   const Episode& first = dataset.episodes.front();
   s.action_names = first.action_names;
   for (int64_t d = 0; d < s.action_dim; ++d) s.action_kinds.push_back(to_string(first.kind(d)));

@@ -144,12 +144,13 @@ TEST_F(CsvDatasetTest, RateFromTimeColumn) {
 }
 
 TEST_F(CsvDatasetTest, RateErrors) {
+  // Uneven steps are an irregular log: it loads with its timestamps at the mean rate.
   std::string uneven = "time,action_0\n0,1\n0.1,2\n0.2,3\n0.35,4\n0.45,5\n";
-  std::string message = error_of(uneven);
-  EXPECT_CONTAINS(message, "'" + path_ + "' line 5 column 1 ('time'): time step 0.15");
-  EXPECT_CONTAINS(message, "more than 1%");
+  const Episode irregular = read_csv(write(uneven, "uneven.csv"), {}).episodes[0];
+  EXPECT_EQ(irregular.timestamps, (std::vector<double>{0, 0.1, 0.2, 0.35, 0.45}));
+  EXPECT_NEAR(irregular.fs, 4 / 0.45, 1e-12);
 
-  message = error_of("time,action_0\n0,1\n0.1,2\n0.1,3\n");
+  std::string message = error_of("time,action_0\n0,1\n0.1,2\n0.1,3\n");
   EXPECT_CONTAINS(message, "line 4 column 1 ('time'): time 0.1 does not increase");
 
   message = error_of("action_0\n1\n2\n");

@@ -197,6 +197,8 @@ struct V3Dataset {
   std::vector<int64_t> lengths{4, 5, 3};
   std::vector<std::string> tasks{"stack the cups", "open the drawer"};
   std::vector<int64_t> task_of{1, 0, 1};
+  /// Added to the timestamp of odd frames (seconds): 0 = regular 10 Hz timestamps.
+  double jitter = 0.0;
 
   float action(int64_t ep, int64_t t, int64_t d) const {
     return static_cast<float>(ep * 100 + t * 10 + d) * 0.5f;
@@ -212,7 +214,7 @@ struct V3Dataset {
       for (int64_t t = 0; t < lengths[static_cast<size_t>(ep)]; ++t) {
         for (int64_t d = 0; d < 2; ++d) act.push_back(action(ep, t, d));
         for (int64_t d = 0; d < 3; ++d) st.push_back(state(ep, t, d));
-        ts.push_back(static_cast<float>(t) / 10.0f);
+        ts.push_back(static_cast<float>(t) / 10.0f + static_cast<float>(t % 2 ? jitter : 0.0));
         frame.push_back(t);
         episode.push_back(ep);
         index.push_back((*global)++);
@@ -325,6 +327,30 @@ TEST(LeRobotTest, V3DatasetInOneFile) {
   }
   v3.expect(read_lerobot(dir.path(), select("1")), {1});
   v3.expect(read_lerobot(dir.path(), select("0,2")), {0, 2});
+}
+
+TEST(LeRobotTest, IrregularTimestampColumnIsKept) {
+  testing::ScratchDir dir;
+  V3Dataset v3;
+  v3.write(dir.path(), {0, 0, 0}, true);
+  for (const Episode& ep : read_lerobot(dir.path(), {}).episodes) {
+    EXPECT_FALSE(ep.has_timestamps());  // regular at fps: described by fs alone
+  }
+  v3.jitter = 0.03;  // odd frames 30 ms late: steps of 130 and 70 ms at 10 fps
+  v3.write(dir.path(), {0, 0, 0}, true);
+  Dataset ds = read_lerobot(dir.path(), {});
+  v3.expect(ds, {0, 1, 2});
+  for (const Episode& ep : ds.episodes) {
+    ASSERT_EQ(ep.timestamps.size(), static_cast<size_t>(ep.num_frames()));
+    for (int64_t t = 0; t < ep.num_frames(); ++t) {
+      EXPECT_NEAR(ep.timestamps[static_cast<size_t>(t)], t / 10.0 + (t % 2 ? 0.03 : 0.0), 1e-6);
+    }
+    EXPECT_EQ(ep.fs, 10.0);  // fps stays the nominal rate
+  }
+  v3.jitter = -0.2;  // odd frames before the previous frame
+  v3.write(dir.path(), {0, 0, 0}, true);
+  std::string e = error_of([&] { read_lerobot(dir.path(), {}); });
+  EXPECT_NE(e.find("episode 0 column 'timestamp': timestamp at step 1"), std::string::npos) << e;
 }
 
 TEST(LeRobotTest, V3DatasetAcrossFilesWithTasksFromTasksParquet) {

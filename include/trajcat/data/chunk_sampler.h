@@ -10,6 +10,10 @@
 /// train on normalized data, normalize after extraction (Normalizer::normalize on
 /// Chunk::actions or ChunkBatch::actions), so padded delta steps are raw zeros scaled like any
 /// other value. A chunk never mixes rates: it comes from one episode.
+/// Windows cut from a timestamped episode (Episode::timestamps) carry the times of their steps
+/// relative to the window's first step (Chunk::times; padded steps continue at the nominal step
+/// 1 / fs), so a codec can encode them at their actual times; other windows leave times empty
+/// (step t at t / fs).
 
 #include <cstdint>
 #include <optional>
@@ -39,6 +43,8 @@ struct Chunk {
   double fs = 0.0;            ///< rate of the episode (Hz); step t is at time t / fs
   int64_t episode = 0;        ///< index into Dataset::episodes
   int64_t start = 0;          ///< first step in the episode
+  /// [N] seconds after the window's first step when the episode has timestamps, else empty
+  std::vector<double> times;
 
   int64_t steps() const { return actions.rows; }
   int64_t num_valid() const;  ///< number of mask-1 steps
@@ -59,6 +65,9 @@ struct ChunkBatch {
   std::vector<float> fs;         ///< [B] Hz
   std::vector<int64_t> episode;  ///< [B]
   std::vector<int64_t> start;    ///< [B]
+  /// [B, N] seconds after each window's first step when some chunk has times (the others get
+  /// t / fs), else empty: every step at t / fs
+  std::vector<float> times;
 };
 
 /// Stacks `chunks`. Throws trajcat::Error when empty or when N or D differ (index named).

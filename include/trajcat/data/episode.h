@@ -33,10 +33,17 @@ struct Episode {
   std::string source;                           ///< file the episode came from
   int64_t index = 0;                            ///< episode index in its source
   std::map<std::string, std::string> metadata;  ///< free-form (e.g. env_args JSON, demo name)
+  /// [T] seconds, finite and strictly increasing, or empty: step t at t / fs. Irregular logs
+  /// only; fs is then their nominal rate (data/timestamps.h says how readers set both).
+  std::vector<double> timestamps;
 
   int64_t num_frames() const { return actions.rows; }
   int64_t action_dim() const { return actions.cols; }
-  double duration_s() const { return fs > 0 ? static_cast<double>(num_frames()) / fs : 0.0; }
+  /// T / fs: with timestamps, the span t_{T−1} − t_0 plus one nominal step.
+  double duration_s() const;
+  bool has_timestamps() const { return !timestamps.empty(); }
+  /// Seconds of step t after step 0: timestamps[t] − timestamps[0], else t / fs.
+  double time_of(int64_t t) const;
   /// Kind of dimension d (absolute when action_kinds is empty).
   ActionKind kind(int64_t d) const;
 
@@ -45,7 +52,8 @@ struct Episode {
 
   /// Checks the invariants and throws trajcat::Error naming the episode and the step/field:
   /// fs > 0 and finite, T ≥ 1, D ≥ 1, values.size() == T·D, action_kinds/names empty or size D,
-  /// every observation stream has T rows, no NaN/Inf in the actions (first bad step and dim named).
+  /// every observation stream has T rows, timestamps empty or T finite strictly increasing
+  /// seconds (first bad step named), no NaN/Inf in the actions (first bad step and dim named).
   /// With require_rate = false, fs = 0 ("unknown") is accepted; with check_finite = false,
   /// NaN/Inf values are left for the caller to report (trajcat inspect counts them).
   void validate(bool require_rate = true, bool check_finite = true) const;

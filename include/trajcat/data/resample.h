@@ -22,8 +22,18 @@
 ///   float rounding (accumulation is in double).
 /// - observation streams: linear, like absolute actions.
 ///
-/// Same rate (target_fs == fs) returns an exact copy. Everything else (kinds, names, task,
-/// source, index, metadata) is copied; fs becomes target_fs.
+/// Timestamped episodes (Episode::timestamps, irregular logs): source step t sits at
+/// τ_t = timestamps[t] − timestamps[0] instead of t / fs, and everything above holds with τ_t in
+/// place of t / fs: M = floor(τ_{T−1} · target_fs + 1e-9) + 1 rows at k / target_fs; absolute
+/// dims interpolate linearly in time between the neighbouring steps, gripper dims hold the
+/// latest step at or before the time, delta dims integrate P on the knots τ_0..τ_{T−1} and
+/// τ_T = τ_{T−1} + 1 / fs (the last step lasts one nominal step), interpolate and re-difference,
+/// so the trajectory and Σ_t a_t are preserved. Output times within 1e-9 s of a source time
+/// snap onto it. The output has no timestamps (it is uniform at target_fs), even when
+/// target_fs == fs: resample(e, e.fs) puts an irregular log on its nominal grid.
+///
+/// Same rate (target_fs == fs) without timestamps returns an exact copy. Everything else (kinds,
+/// names, task, source, index, metadata) is copied; fs becomes target_fs.
 
 #include "trajcat/data/episode.h"
 
@@ -39,5 +49,7 @@ Dataset resample(const Dataset& dataset, double target_fs);
 
 /// Number of output rows resample() produces for `num_frames` source steps at `fs` Hz.
 int64_t resampled_length(int64_t num_frames, double fs, double target_fs);
+/// Number of output rows resample(episode, target_fs) produces (timestamps respected).
+int64_t resampled_length(const Episode& episode, double target_fs);
 
 }  // namespace trajcat::data

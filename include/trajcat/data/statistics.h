@@ -34,6 +34,11 @@ struct DatasetStats {
   std::vector<std::pair<std::string, int64_t>> observations;  ///< stream name → width
   int64_t nonfinite = 0;                                      ///< NaN/Inf action values in total
   std::string first_nonfinite;  ///< "<episode> step t dimension d" of the first one, or ""
+  /// Episodes with (irregular) per-step timestamps; the others step uniformly at 1 / fs.
+  int64_t timestamped_episodes = 0;
+  double min_step_s = 0.0;     ///< shortest step over the timestamped episodes (seconds)
+  double max_step_s = 0.0;     ///< longest step over the timestamped episodes
+  double median_step_s = 0.0;  ///< median over those episodes' medians
 };
 
 /// Throws trajcat::Error when the dataset is empty or action dimensions disagree.
