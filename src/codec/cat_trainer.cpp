@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <optional>
 #include <thread>
 
 #include <ATen/ATen.h>
@@ -22,6 +23,7 @@
 #include "trajcat/core/error.h"
 #include "trajcat/core/progress.h"
 #include "trajcat/data/dataset_io.h"
+#include "trajcat/data/rate_range_sampler.h"
 #include "trajcat/data/resample.h"
 #include "trajcat/nn/lr_schedule.h"
 
@@ -30,9 +32,9 @@ namespace {
 
 using nlohmann::json;
 
-/// Loads every path with `selection`, resampled to each rate of fs_mix (or native).
+/// Loads every path with `selection`, resampled to each rate of `rates` (or native when empty).
 data::Dataset load_training_set(const CatTrainOptions& o, const std::vector<std::string>& paths,
-                                const std::string& selection) {
+                                const std::string& selection, const std::vector<double>& rates) {
   data::Dataset all;
   all.format = "mixed";
   for (const std::string& path : paths) {
@@ -41,10 +43,10 @@ data::Dataset load_training_set(const CatTrainOptions& o, const std::vector<std:
     lo.episodes = data::EpisodeSelection::parse(selection);
     lo.load_observations = false;
     data::Dataset ds = data::load_dataset(path, lo);
-    if (o.fs_mix.empty()) {
+    if (rates.empty()) {
       for (auto& e : ds.episodes) all.episodes.push_back(std::move(e));
     } else {
-      for (double fs : o.fs_mix) {
+      for (double fs : rates) {
         data::Dataset r = data::resample(ds, fs);
         for (auto& e : r.episodes) all.episodes.push_back(std::move(e));
       }
@@ -66,6 +68,54 @@ data::Dataset at_rate(const data::Dataset& ds, double fs) {
   return out;
 }
 
+bool uses_range(const CatTrainOptions& o) { return o.fs_range_low > 0 || o.fs_range_high > 0; }
+
+/// The rates the held-out episodes are validated at (see CatTrainOptions::val_fs).
+std::vector<double> validation_rates(const CatTrainOptions& o) {
+  if (!o.val_fs.empty()) return o.val_fs;
+  if (!o.fs_mix.empty()) return o.fs_mix;
+  if (uses_range(o)) {
+    return {o.fs_range_low, std::sqrt(o.fs_range_low * o.fs_range_high), o.fs_range_high};
+  }
+  return {};
+}
+
+/// Training batches: fixed windows of the (fs_mix) dataset, or continuous-rate windows.
+class BatchSource {
+ public:
+  BatchSource(const CatTrainOptions& o, const data::ChunkSpec& spec, data::Dataset train) {
+    if (uses_range(o)) {
+      range_.emplace(std::move(train), o.window_s,
+                     data::RateRange{o.fs_range_low, o.fs_range_high}, o.fs_range_per_batch,
+                     o.seed);
+    } else {
+      fixed_.emplace(std::move(train), spec, o.seed);
+    }
+  }
+  data::ChunkBatch next(int64_t batch) {
+    return range_ ? range_->sample_batch(batch) : fixed_->sample_batch(batch);
+  }
+  std::string state() const { return range_ ? range_->state() : fixed_->state(); }
+  void set_state(const std::string& s) { range_ ? range_->set_state(s) : fixed_->set_state(s); }
+  const data::Dataset& dataset() const { return range_ ? range_->dataset() : fixed_->dataset(); }
+
+ private:
+  std::optional<data::ChunkSampler> fixed_;
+  std::optional<data::RateRangeSampler> range_;
+};
+
+/// The normalizer of a fresh run: fitted on the training actions (with fs_range, on the
+/// episodes resampled to the range's ends and geometric middle).
+data::Normalizer fit_normalizer(const CatTrainOptions& o, const data::Dataset& train) {
+  if (!uses_range(o)) return data::Normalizer::fit(train);
+  data::Dataset spread;
+  for (double fs : {o.fs_range_low, std::sqrt(o.fs_range_low * o.fs_range_high),
+                    o.fs_range_high}) {
+    for (const auto& e : train.episodes) spread.episodes.push_back(data::resample(e, fs));
+  }
+  return data::Normalizer::fit(spread);
+}
+
 data::ChunkSpec chunk_spec(const CatTrainOptions& o) {
   data::ChunkSpec spec;
   spec.window_s = o.window_s;
@@ -75,6 +125,10 @@ data::ChunkSpec chunk_spec(const CatTrainOptions& o) {
 
 CatConfig build_config(const CatTrainOptions& o, int64_t action_dim) {
   json merged = CatConfig::preset(o.preset).to_json();
+  // The training recipe's default (docs/tokenizer.md): unit-RMS latents trained markedly worse
+  // on synthetic data and on G1 (docs/cat-model.md, docs/results.md); --set latent_norm=rms
+  // restores them.
+  merged["latent_norm"] = "none";
   for (const auto& [key, value] : o.config_overrides.items()) merged[key] = value;
   merged["action_dim"] = action_dim;
   CatConfig config = CatConfig::from_json(merged);
@@ -109,7 +163,7 @@ json validation_json(const std::vector<ReconMetrics>& metrics) {
 json identity_of(const CatTrainOptions& o) {
   json j = o.to_json();
   for (const char* volatile_key :
-       {"resume", "stop_at", "threads", "quiet", "checkpoint_every", "val_every", "out"}) {
+       {"resume", "stop_at", "threads", "quiet", "checkpoint_every", "val_every", "out", "val_fs"}) {
     j.erase(volatile_key);
   }
   return j;
@@ -125,6 +179,16 @@ void CatTrainOptions::validate(bool require_data) const {
   TRAJCAT_CHECK(chunk >= 0, "--chunk {}: must be positive", chunk);
   for (double fs : fs_mix) {
     TRAJCAT_CHECK(std::isfinite(fs) && fs > 0, "--fs-mix: rate {} Hz is not a positive number", fs);
+  }
+  if (fs_range_low > 0 || fs_range_high > 0) {
+    data::RateRange{fs_range_low, fs_range_high}.validate();
+    TRAJCAT_CHECK(fs_mix.empty(), "--fs-range and --fs-mix exclude each other: give one");
+    TRAJCAT_CHECK(chunk == 0, "--fs-range needs a window in seconds (--window), not --chunk");
+  }
+  TRAJCAT_CHECK(!fs_range_per_batch || fs_range_low > 0,
+                "--fs-range-per-batch needs --fs-range");
+  for (double fs : val_fs) {
+    TRAJCAT_CHECK(std::isfinite(fs) && fs > 0, "--val-fs: rate {} Hz is not a positive number", fs);
   }
   TRAJCAT_CHECK(input_fs == 0.0 || (std::isfinite(input_fs) && input_fs > 0),
                 "--fs {}: impossible rate", input_fs);
@@ -146,6 +210,18 @@ void CatTrainOptions::validate(bool require_data) const {
 }
 
 json CatTrainOptions::to_json() const {
+  json j = to_json_common();
+  // Only when set, so checkpoints written before these options existed still resume.
+  if (fs_range_low > 0 || fs_range_high > 0) {
+    j["fs_range"] = {fs_range_low, fs_range_high};
+    j["fs_range_per_batch"] = fs_range_per_batch;
+  }
+  if (!val_fs.empty()) j["val_fs"] = val_fs;
+  if (!init.empty()) j["init"] = init;
+  return j;
+}
+
+json CatTrainOptions::to_json_common() const {
   return {{"data", data},
           {"val_data", val_data},
           {"out", out},
@@ -154,6 +230,7 @@ json CatTrainOptions::to_json() const {
           {"window_s", window_s},
           {"chunk", chunk},
           {"fs_mix", fs_mix},
+
           {"input_fs", input_fs},
           {"episodes", episodes},
           {"val_episodes", val_episodes},
@@ -181,10 +258,30 @@ std::string metrics_path_for(const std::string& checkpoint_path) {
 }
 
 double cat_learning_rate(const CatTrainOptions& o, int64_t step) {
-  return nn::warmup_cosine_lr(step, o.steps, o.warmup, o.lr, o.lr_min);
+  // Warmup takes at most a fifth of the run, so the default 300 also suits short runs.
+  return nn::warmup_cosine_lr(step, o.steps, std::min(o.warmup, o.steps / 5), o.lr, o.lr_min);
 }
 
 namespace {
+
+void copy_parameters(const CatModel& from, CatModel& to) {
+  torch::NoGradGuard no_grad;
+  auto src = from->named_parameters();
+  for (auto& p : to->named_parameters()) p.value().copy_(src[p.key()]);
+}
+
+/// The checkpoint a fine-tuning run starts from, checked against the new data.
+LoadedCat load_init(const CatTrainOptions& o, int64_t action_dim) {
+  LoadedCat loaded = load_cat_checkpoint(o.init);
+  TRAJCAT_CHECK(loaded.config.action_dim == action_dim,
+                "--init '{}': the tokenizer has action dimension {}, the training data {}", o.init,
+                loaded.config.action_dim, action_dim);
+  TRAJCAT_CHECK(o.config_overrides.empty(),
+                "--init '{}': the architecture is the checkpoint's; drop --set/--K/--lambda-reg "
+                "({})",
+                o.init, o.config_overrides.dump());
+  return loaded;
+}
 
 int resolve_threads(int threads) {
   return threads > 0 ? threads
@@ -204,13 +301,17 @@ CatTrainResult run_training(const CatTrainOptions& o, data::Dataset train, const
   }
 
   const data::ChunkSpec spec = chunk_spec(o);
-  CatConfig config = build_config(o, action_dim);
-  data::Normalizer normalizer = data::Normalizer::fit(train);
+  std::optional<LoadedCat> init;
+  if (!o.init.empty()) init = load_init(o, action_dim);
+  CatConfig config = init ? init->config : build_config(o, action_dim);
+  data::Normalizer normalizer = init ? init->normalizer : fit_normalizer(o, train);
   torch::manual_seed(o.seed);
   CatModel model(config);
+  if (init) copy_parameters(init->model, model);
   torch::optim::AdamW optimizer(model->parameters(),
                                 torch::optim::AdamWOptions(o.lr).weight_decay(o.weight_decay));
-  data::ChunkSampler sampler(std::move(train), spec, o.seed);
+  if (uses_range(o)) rates.clear();  // every rate of the range, recorded as fs_range
+  BatchSource sampler(o, spec, std::move(train));
 
   int64_t step = 0;
   json history = json::array();
@@ -223,9 +324,7 @@ CatTrainResult run_training(const CatTrainOptions& o, data::Dataset train, const
                   o.out, loaded.training.value("identity", json()).dump());
     TRAJCAT_CHECK(loaded.config.to_json() == config.to_json(),
                   "--resume: '{}' has another model config", o.out);
-    torch::NoGradGuard no_grad;
-    auto src = loaded.model->named_parameters();
-    for (auto& p : model->named_parameters()) p.value().copy_(src[p.key()]);
+    copy_parameters(loaded.model, model);
     load_optimizer_state(loaded, optimizer, o.out);
     sampler.set_state(loaded.training.at("sampler_state").get<std::string>());
     step = loaded.training.at("step").get<int64_t>();
@@ -237,7 +336,7 @@ CatTrainResult run_training(const CatTrainOptions& o, data::Dataset train, const
   int64_t parameters = 0;
   for (const auto& p : model->parameters()) parameters += p.numel();
   auto training_json = [&](const json& last_val) {
-    return json{{"step", step},
+    json j{{"step", step},
                 {"options", o.to_json()},
                 {"identity", identity},
                 {"sampler_state", sampler.state()},
@@ -248,6 +347,9 @@ CatTrainResult run_training(const CatTrainOptions& o, data::Dataset train, const
                 {"train_frames", sampler.dataset().num_frames()},
                 {"parameters", parameters},
                 {"last_validation", last_val}};
+    if (uses_range(o)) j["fs_range"] = {o.fs_range_low, o.fs_range_high};
+    if (init) j["init"] = o.init;
+    return j;
   };
 
   auto validate_now = [&]() -> json {
@@ -272,7 +374,7 @@ CatTrainResult run_training(const CatTrainOptions& o, data::Dataset train, const
     for (auto& group : optimizer.param_groups()) {
       static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
     }
-    ChunkTensors batch = to_tensors(sampler.sample_batch(o.batch), normalizer);
+    ChunkTensors batch = to_tensors(sampler.next(o.batch), normalizer);
     if (o.augment_shift > 0) augment_shift(batch, o.augment_shift, o.seed, step);
     CatOutput out = model->forward(batch.actions, batch.fs, batch.mask);
     CatLoss loss = cat_loss(config, out.reconstruction, out.latents, batch.actions, batch.mask);
@@ -330,12 +432,12 @@ CatTrainResult train_cat(const CatTrainOptions& o) {
   o.validate();
   at::set_num_threads(resolve_threads(o.threads));
   auto wall_start = std::chrono::steady_clock::now();
-  data::Dataset train = load_training_set(o, o.data, o.episodes);
+  data::Dataset train = load_training_set(o, o.data, o.episodes, o.fs_mix);
   data::Dataset val;
   if (!o.val_data.empty()) {
-    val = load_training_set(o, o.val_data, o.val_episodes);
+    val = load_training_set(o, o.val_data, o.val_episodes, validation_rates(o));
   } else if (!o.val_episodes.empty()) {
-    val = load_training_set(o, o.data, o.val_episodes);
+    val = load_training_set(o, o.data, o.val_episodes, validation_rates(o));
   }
   return run_training(o, std::move(train), val, identity_of(o), wall_start);
 }

@@ -10,8 +10,10 @@
 namespace trajcat::codec {
 
 nlohmann::json ReconMetrics::to_json() const {
-  return {{"fs", fs},   {"chunks", chunks},   {"values", values},  {"nmse", nmse},
-          {"mae", mae}, {"max_abs", max_abs}, {"dim_mse", dim_mse}};
+  return {{"fs", fs},           {"chunks", chunks}, {"values", values},
+          {"nmse", nmse},       {"nmse_clipped", nmse_clipped},
+          {"mae", mae},         {"max_abs", max_abs},
+          {"dim_mse", dim_mse}};
 }
 
 ReconMetrics evaluate_reconstruction(CatModel& model, const data::Normalizer& normalizer,
@@ -25,18 +27,31 @@ ReconMetrics evaluate_reconstruction(CatModel& model, const data::Normalizer& no
   m.fs = rates.size() == 1 ? rates.front() : 0.0;
   const int64_t D = dataset.action_dim();
   at::Tensor sq_sum = at::zeros({D}, at::kDouble);
-  double abs_sum = 0.0;
+  double sq_clipped = 0.0, abs_sum = 0.0;
+  // Targets: the recorded actions under the same affine map, never clipped (the headline), and
+  // the same clipped to [−1, 1] (the figure reported before normalization stopped clipping).
+  const data::Normalizer affine = normalizer.with_clip(false);
+  const bool quantile = normalizer.mode() == data::NormMode::kQuantile;
+  std::vector<double> scale = normalizer.scale();
+  at::Tensor live = at::empty({D}, at::kDouble);  // 0 on constant dims (denormalized exactly)
+  for (int64_t d = 0; d < D; ++d) live[d] = scale[static_cast<size_t>(d)] > 0 ? 1.0 : 0.0;
   for (const data::ChunkBatch& batch : evaluation_batches(dataset, spec, stride, batch_size)) {
-    ChunkTensors t = to_tensors(batch, normalizer);
+    ChunkTensors t = to_tensors(batch, normalizer);  // the model's input, as in training
+    at::Tensor target = to_tensors(batch, affine).actions.to(at::kDouble);
     at::Tensor recon = model->forward(t.actions, t.fs, t.mask).reconstruction;
-    at::Tensor real = t.mask.unsqueeze(-1).to(at::kDouble);  // [B, N, 1]
-    at::Tensor diff = (recon.to(at::kDouble) - t.actions.to(at::kDouble)) * real;
+    at::Tensor pred = recon.to(at::kDouble);
+    if (quantile && normalizer.options().clip) pred = pred.clamp(-1.0, 1.0);  // as denormalized
+    at::Tensor real = t.mask.unsqueeze(-1).to(at::kDouble) * live;  // [B, N, D]
+    at::Tensor diff = (pred - target) * real;
     sq_sum += diff.pow(2).sum(at::IntArrayRef{0, 1});
+    at::Tensor target_clipped = quantile ? target.clamp(-1.0, 1.0) : target;
+    sq_clipped += ((pred - target_clipped) * real).pow(2).sum().item<double>();
     at::Tensor decoded = recon.to(at::kFloat).contiguous().clone();
     normalizer.denormalize(decoded.data_ptr<float>(), batch.batch * batch.steps);
     at::Tensor raw = at::from_blob(const_cast<float*>(batch.actions.data()),
                                    {batch.batch, batch.steps, batch.dim}, at::kFloat);
-    at::Tensor abs_err = (decoded.to(at::kDouble) - raw.to(at::kDouble)).abs() * real;
+    at::Tensor abs_err =
+        (decoded.to(at::kDouble) - raw.to(at::kDouble)).abs() * t.mask.unsqueeze(-1);
     abs_sum += abs_err.sum().item<double>();
     m.max_abs = std::max(m.max_abs, abs_err.max().item<double>());
     m.chunks += batch.batch;
@@ -47,6 +62,7 @@ ReconMetrics evaluate_reconstruction(CatModel& model, const data::Normalizer& no
   at::Tensor dim_mse = sq_sum / per_dim;
   m.dim_mse.assign(dim_mse.data_ptr<double>(), dim_mse.data_ptr<double>() + D);
   m.nmse = dim_mse.mean().item<double>();
+  m.nmse_clipped = sq_clipped / static_cast<double>(m.values);
   m.mae = abs_sum / static_cast<double>(m.values);
   if (was_training) model->train();
   return m;

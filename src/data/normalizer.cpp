@@ -194,6 +194,26 @@ void Normalizer::denormalize(float* values, int64_t rows) const {
   }
 }
 
+std::vector<double> Normalizer::scale() const {
+  std::vector<double> out;
+  for (int64_t d = 0; d < dim(); ++d) {
+    const size_t i = static_cast<size_t>(d);
+    if (options_.mode == NormMode::kQuantile) {
+      const double range = high_[i] - low_[i];
+      out.push_back(range <= options_.epsilon ? 0.0 : 2.0 / range);
+    } else {
+      out.push_back(1.0 / std::max(std_[i], options_.epsilon));
+    }
+  }
+  return out;
+}
+
+Normalizer Normalizer::with_clip(bool clip) const {
+  Normalizer copy = *this;
+  copy.options_.clip = clip;
+  return copy;
+}
+
 Json Normalizer::to_json() const {
   Json j;
   j["format"] = kFormat;
@@ -275,6 +295,8 @@ Normalizer Normalizer::from_json(const Json& j) {
     TRAJCAT_CHECK(j["clip"].is_boolean(), "normalizer JSON: field 'clip' must be a boolean, got {}",
                   j["clip"].type_name());
     n.options_.clip = j["clip"].get<bool>();
+  } else {
+    n.options_.clip = true;  // written before the field existed, when every fit clipped
   }
   check_options(n.options_);
   int64_t dim = integer(j, "dim");

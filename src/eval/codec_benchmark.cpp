@@ -222,8 +222,8 @@ void measure(const codec::ActionCodec& codec, const TestSet& set, const ErrorSca
   TRAJCAT_CHECK(values > 0, "{} at {:g} Hz: no test step to compare", row.label, set.fs);
   row.chunks = static_cast<int64_t>(set.chunks.size());
   row.values = values;
-  row.nmse = sq / static_cast<double>(values);
-  row.nmse_unclipped = sq_unclipped / static_cast<double>(values);
+  row.nmse_clipped = sq / static_cast<double>(values);
+  row.nmse = sq_unclipped / static_cast<double>(values);
   row.mae = abs_sum / static_cast<double>(values);
   row.max_abs = max_abs;
   row.size_per_chunk = size_sum / static_cast<double>(set.chunks.size());
@@ -288,10 +288,10 @@ void write_plot(const std::vector<BenchmarkRow>& rows, const std::string& path,
     s->x.push_back(r.size_per_s);
     // Exact codecs (raw: ~1e-17) would stretch the log axis over ten decades: floor them.
     constexpr double kFloor = 1e-7;
-    if (r.nmse_unclipped < kFloor) {
+    if (r.nmse < kFloor) {
       p.ylabel = "normalized MSE (values below 1e-7 drawn at 1e-7)";
     }
-    s->y.push_back(std::max(r.nmse_unclipped, kFloor));
+    s->y.push_back(std::max(r.nmse, kFloor));
   }
   TRAJCAT_CHECK(!panels.empty(), "no successful result to plot");
   for (Panel& p : panels) {  // lines along increasing size
@@ -412,7 +412,7 @@ nlohmann::json BenchmarkRow::to_json() const {
                       {"nominal_size", nominal_size},
                       {"size_per_s", size_per_s},
                       {"nmse", nmse},
-                      {"nmse_unclipped", nmse_unclipped},
+                      {"nmse_clipped", nmse_clipped},
                       {"mae", mae},
                       {"max_abs", max_abs},
                       {"encode_ms", encode_ms},
@@ -440,7 +440,7 @@ std::string benchmark_markdown(const std::vector<BenchmarkRow>& rows) {
         "| {} | {:g} | {} | {} | {:.4g}{} | {:.4g}{} | {:.3g} | {:.3g} | {:.3g} | {:.3g} | "
         "{:.3g} |\n",
         md_cell(r.dataset), r.fs, md_cell(r.codec), md_cell(r.knob.empty() ? "-" : r.knob),
-        r.size_per_chunk, unit, r.size_per_s, unit, r.nmse_unclipped, r.mae, r.max_abs, r.encode_ms,
+        r.size_per_chunk, unit, r.size_per_s, unit, r.nmse, r.mae, r.max_abs, r.encode_ms,
         r.decode_ms);
   }
   return out;
@@ -449,14 +449,14 @@ std::string benchmark_markdown(const std::vector<BenchmarkRow>& rows) {
 std::string benchmark_csv(const std::vector<BenchmarkRow>& rows) {
   std::string out =
       "dataset,fs,steps,codec,label,knob,discrete,chunks,values,size_per_chunk,nominal_size,"
-      "size_per_s,nmse,nmse_unclipped,mae,max_abs,encode_ms,decode_ms,fit_s,reused,error\n";
+      "size_per_s,nmse,nmse_clipped,mae,max_abs,encode_ms,decode_ms,fit_s,reused,error\n";
   for (const BenchmarkRow& r : rows) {
     out += fmt::format(
         "{},{:.17g},{},{},{},{},{},{},{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},"
         "{:.17g},{:.17g},{:.17g},{:.17g},{},{}\n",
         csv_field(r.dataset), r.fs, r.steps, csv_field(r.codec), csv_field(r.label),
         csv_field(r.knob), r.discrete ? 1 : 0, r.chunks, r.values, r.size_per_chunk, r.nominal_size,
-        r.size_per_s, r.nmse, r.nmse_unclipped, r.mae, r.max_abs, r.encode_ms, r.decode_ms, r.fit_s,
+        r.size_per_s, r.nmse, r.nmse_clipped, r.mae, r.max_abs, r.encode_ms, r.decode_ms, r.fit_s,
         r.reused ? 1 : 0, csv_field(r.error));
   }
   return out;
@@ -698,10 +698,11 @@ BenchmarkResult run_codec_benchmark(const std::vector<BenchmarkDataset>& dataset
   nlohmann::json doc = {{"format", "trajcat.codec-benchmark"},
                         {"version", 1},
                         {"nmse",
-                         "mean over real test steps and dimensions of (n(decoded) - "
-                         "clip(n(actual), -1, 1))^2 with n(x) = 2 (x - q01) / (q99 - q01) - 1, "
-                         "quantiles per dimension over the training set at all rates "
-                         "(eval-recon's definition); nmse_unclipped: the same without the clip"},
+                         "mean over real test steps and dimensions of (n(decoded) - n(actual))^2 "
+                         "with n(x) = 2 (x - q01) / (q99 - q01) - 1, quantiles per dimension "
+                         "over the training set at all rates, no clip (against the recorded "
+                         "actions, eval-recon's definition); nmse_clipped: against "
+                         "clip(n(actual), -1, 1)"},
                         {"config", config},
                         {"results", rows}};
   const std::string dir = options.out_dir;
@@ -710,9 +711,10 @@ BenchmarkResult run_codec_benchmark(const std::vector<BenchmarkDataset>& dataset
   std::string md = "# Codec benchmark\n\n";
   md += fmt::format(
       "Window {:g} s; stride N/2 over the held-out episodes. NMSE: squared error in the "
-      "training set's quantile-normalized units (q01/q99 → [−1, 1]) against the clipped "
-      "normalized actions, as `trajcat eval-recon` reports it (results.csv/json also have "
-      "nmse_unclipped, against the actions themselves), mean over real steps and dimensions; "
+      "training set's quantile-normalized units (q01/q99 → [−1, 1], not clipped) against the "
+      "recorded actions, as `trajcat eval-recon` reports it (results.csv/json also have "
+      "nmse_clipped, against the clipped normalized actions), mean over real steps and "
+      "dimensions; "
       "MAE and max abs in the data's units, against the actions; size in numbers (continuous) "
       "or tokens (tok) per chunk and per second of motion; encode/decode: median wall-clock ms "
       "per chunk at batch 1.\n\n",

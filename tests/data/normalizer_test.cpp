@@ -80,9 +80,11 @@ TEST(NormalizerTest, FitsOverAllFramesOfAllEpisodes) {
   EXPECT_EQ(m.to_json(), n.to_json());
 }
 
-TEST(NormalizerTest, QuantileRoundTripExactInsideRangeAndClipsOutside) {
+TEST(NormalizerTest, ClippingQuantileRoundTripExactInsideRangeAndClipsOutside) {
   Dataset d = make_dataset();
-  Normalizer n = Normalizer::fit(d);
+  NormalizerOptions clipping;
+  clipping.clip = true;
+  Normalizer n = Normalizer::fit(d, clipping);
   Array2f a = d.episodes[2].actions;
   Array2f y = a;
   n.normalize(y);
@@ -309,6 +311,33 @@ TEST(NormalizerClip, UnclippedQuantileRoundTripsValuesBeyondTheRange) {
   Array2f z = x;
   clipped.normalize(z);
   EXPECT_FLOAT_EQ(z.at(2, 0), 1.0f);
+  // with_clip switches the setting and keeps the statistics.
+  EXPECT_FALSE(clipped.with_clip(false).options().clip);
+  EXPECT_EQ(clipped.with_clip(false).low(), clipped.low());
+}
+
+TEST(NormalizerClip, DefaultFitIsUnclippedAndScaleIsTheAffineSlope) {
+  Dataset d = make_dataset();
+  const Normalizer n = Normalizer::fit(d);
+  EXPECT_FALSE(n.options().clip);
+  Array2f a = d.episodes[2].actions;
+  Array2f y = a;
+  n.normalize(y);
+  Array2f back = y;
+  n.denormalize(back);
+  const std::vector<double> scale = n.scale();
+  ASSERT_EQ(scale.size(), 3u);
+  EXPECT_EQ(scale[2], 0.0);  // constant dimension
+  int outside = 0;
+  for (int64_t t = 0; t < a.rows; ++t) {
+    for (int64_t c = 0; c < 2; ++c) {
+      const double lo = n.low()[c], hi = n.high()[c], x = a.at(t, c);
+      if (x < lo || x > hi) ++outside;
+      EXPECT_NEAR(y.at(t, c), (x - lo) * scale[c] - 1.0, 1e-5);
+      EXPECT_NEAR(back.at(t, c), x, 1e-5 * (hi - lo)) << "t=" << t << " c=" << c;
+    }
+  }
+  EXPECT_GT(outside, 0);  // the fitted range leaves 2 % out: those values pass through too
 }
 
 }  // namespace

@@ -194,8 +194,8 @@ TEST(CodecBenchmarkTest, MetricsOutputsAndResume) {
   EXPECT_DOUBLE_EQ(ident.nominal_size, 40);
   // Exact reconstruction: no error against the actions, but NMSE compares with the clipped
   // normalized actions (eval-recon's definition), and this test episode leaves the training range.
-  EXPECT_EQ(ident.nmse_unclipped, 0.0);
-  EXPECT_GT(ident.nmse, 0.0);
+  EXPECT_EQ(ident.nmse, 0.0);
+  EXPECT_GT(ident.nmse_clipped, 0.0);
   EXPECT_EQ(ident.mae, 0.0);
   EXPECT_EQ(ident.max_abs, 0.0);
   EXPECT_GT(ident.encode_ms, 0.0);
@@ -241,12 +241,12 @@ TEST(CodecBenchmarkTest, MetricsOutputsAndResume) {
   EXPECT_EQ(mean.knob, "k=1");
   EXPECT_DOUBLE_EQ(mean.size_per_chunk, 2);
   ASSERT_TRUE(clipped);  // the test episode leaves the training range: the two NMSEs differ
-  EXPECT_NEAR(mean.nmse, sq / count, 1e-4 * sq / count);
-  EXPECT_NEAR(mean.nmse_unclipped, sq_unclipped / count, 1e-4 * sq_unclipped / count);
-  EXPECT_NE(mean.nmse, mean.nmse_unclipped);
+  EXPECT_NEAR(mean.nmse_clipped, sq / count, 1e-4 * sq / count);
+  EXPECT_NEAR(mean.nmse, sq_unclipped / count, 1e-4 * sq_unclipped / count);
+  EXPECT_NE(mean.nmse_clipped, mean.nmse);
   EXPECT_NEAR(mean.mae, abs_sum / count, 1e-5);
   EXPECT_NEAR(mean.max_abs, max_abs, 1e-5);
-  EXPECT_GT(mean.nmse, 0.01);
+  EXPECT_GT(mean.nmse_clipped, 0.01);
 
   for (const char* f :
        {"results.csv", "results.md", "results.json", "rd.png", "bench.log", "codecs/ident.codec",
@@ -267,7 +267,7 @@ TEST(CodecBenchmarkTest, MetricsOutputsAndResume) {
   EXPECT_EQ(TestCodec::fits, 2);
   ASSERT_EQ(again.rows.size(), 4u);
   EXPECT_TRUE(again.rows[3].reused);
-  EXPECT_DOUBLE_EQ(again.rows[3].nmse, mean.nmse);
+  EXPECT_DOUBLE_EQ(again.rows[3].nmse_clipped, mean.nmse_clipped);
   EXPECT_NE(read_file(out + "/bench.log").find("reusing"), std::string::npos);
 
   // Other fit settings with the same out_dir: an error naming the file, nothing overwritten.
@@ -372,10 +372,10 @@ TEST(CodecBenchmarkTest, EveryRegisteredCodec) {
   for (const BenchmarkRow& row : r.rows) {
     EXPECT_TRUE(row.error.empty()) << row.label << " @ " << row.fs << ": " << row.error;
     EXPECT_GT(row.size_per_chunk, 0) << row.label;
-    EXPECT_TRUE(std::isfinite(row.nmse)) << row.label;
-    EXPECT_LT(row.nmse, 0.5) << row.label << " @ " << row.fs;
+    EXPECT_TRUE(std::isfinite(row.nmse_clipped)) << row.label;
+    EXPECT_LT(row.nmse_clipped, 0.5) << row.label << " @ " << row.fs;
     if (row.codec == "raw") {
-      EXPECT_LT(row.nmse, 1e-3);
+      EXPECT_LT(row.nmse_clipped, 1e-3);
     }
   }
   size_t files = 0;

@@ -172,18 +172,23 @@ void eval_recon(const TokenizerArgs& a) {
   if (t.value("chunk", 0) > 0) spec.chunk_size = t["chunk"].get<int64_t>();
   spec.window_s = t.value("window_s", 1.0);
   std::vector<double> trained = t.value("rates", std::vector<double>{});
+  // A continuous-rate run (--fs-range) saw every rate of its range.
+  std::vector<double> range = t.value("fs_range", std::vector<double>{});
   json results = json::array();
-  fmt::print("| rate (Hz) | seen in training | chunks | normalized MSE | MAE | max abs error |\n");
-  fmt::print("|---|---|---|---|---|---|\n");
+  fmt::print(
+      "| rate (Hz) | seen in training | chunks | NMSE (recorded) | NMSE (clipped targets) | MAE | "
+      "max abs error |\n");
+  fmt::print("|---|---|---|---|---|---|---|\n");
   for (double fs : rates) {
     TRAJCAT_CHECK(std::isfinite(fs) && fs > 0, "--fs: rate {} Hz is not a positive number", fs);
     data::Dataset ds = data::resample(native, fs);
     const int64_t stride = a.stride > 0 ? a.stride : 1;
     codec::ReconMetrics m =
         codec::evaluate_reconstruction(cat.model(), cat.normalizer(), ds, spec, stride);
-    bool seen = std::find(trained.begin(), trained.end(), fs) != trained.end();
-    fmt::print("| {:g} | {} | {} | {:.5f} | {:.5g} | {:.5g} |\n", fs, seen ? "yes" : "no", m.chunks,
-               m.nmse, m.mae, m.max_abs);
+    bool seen = std::find(trained.begin(), trained.end(), fs) != trained.end() ||
+                (range.size() == 2 && fs >= range[0] && fs <= range[1]);
+    fmt::print("| {:g} | {} | {} | {:.3e} | {:.3e} | {:.5g} | {:.5g} |\n", fs, seen ? "yes" : "no",
+               m.chunks, m.nmse, m.nmse_clipped, m.mae, m.max_abs);
     json j = m.to_json();
     j["seen_in_training"] = seen;
     results.push_back(j);

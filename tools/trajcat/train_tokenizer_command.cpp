@@ -9,6 +9,7 @@
 #include "list_flags.h"
 #include "trajcat/codec/cat_trainer.h"
 #include "trajcat/core/error.h"
+#include "trajcat/data/rate_range_sampler.h"
 
 namespace trajcat::cli {
 namespace {
@@ -16,6 +17,8 @@ namespace {
 struct TrainTokenizerArgs {
   codec::CatTrainOptions options;
   std::string fs_mix;
+  std::string fs_range;
+  std::string val_fs;
   double window = 1.0;
   std::vector<std::string> sets;
   int64_t k = -1;        // -1: from the preset
@@ -50,6 +53,16 @@ void add_train_tokenizer_command(CLI::App& app) {
   cmd->add_option("--chunk", o.chunk, "fixed chunk size N instead of a window")->excludes(window);
   cmd->add_option("--fs-mix", a->fs_mix,
                   "rates (Hz) to resample every episode to, e.g. 10,16.7,25,50 (default: native)");
+  cmd->add_option("--fs-range", a->fs_range,
+                  "continuous rates LO:HI (Hz), e.g. 8:64: every training window gets its own "
+                  "rate, drawn log-uniformly, resampled on the fly (excludes --fs-mix)");
+  cmd->add_flag("--fs-range-per-batch", o.fs_range_per_batch,
+                "with --fs-range: one drawn rate per batch instead of per window");
+  cmd->add_option("--val-fs", a->val_fs,
+                  "rates (Hz) to validate at (default: --fs-mix, the --fs-range ends and middle, "
+                  "or native)");
+  cmd->add_option("--init", o.init,
+                  "fine-tune: start from this CAT checkpoint (config, weights, normalizer)");
   cmd->add_option("--fs", o.input_fs, "rate of sources that record none");
   cmd->add_option("--steps", o.steps, "optimizer steps")->capture_default_str();
   cmd->add_option("--batch", o.batch, "chunks per step")->capture_default_str();
@@ -85,6 +98,12 @@ void add_train_tokenizer_command(CLI::App& app) {
     auto& o = a->options;
     o.window_s = a->window;
     if (!a->fs_mix.empty()) o.fs_mix = parse_number_list(a->fs_mix, "--fs-mix");
+    if (!a->fs_range.empty()) {
+      const data::RateRange r = data::RateRange::parse(a->fs_range);
+      o.fs_range_low = r.low;
+      o.fs_range_high = r.high;
+    }
+    if (!a->val_fs.empty()) o.val_fs = parse_number_list(a->val_fs, "--val-fs");
     o.config_overrides = parse_overrides(a->sets);
     if (a->k >= 0) o.config_overrides["num_latents"] = a->k;
     if (a->lambda >= 0) o.config_overrides["lambda"] = a->lambda;

@@ -35,22 +35,37 @@ struct CatTrainOptions {
   double window_s = 1.0;       ///< chunk window in seconds (used when chunk == 0)
   int64_t chunk = 0;           ///< fixed chunk size N (0 = use window_s)
   std::vector<double> fs_mix;  ///< rates to resample every episode to (empty = native)
+  /// Continuous-rate training (data/rate_range_sampler.h): each window at its own rate drawn
+  /// log-uniformly from [fs_range_low, fs_range_high] Hz and resampled on the fly from the
+  /// native episodes; 0/0 = off. Exclusive with fs_mix. The normalizer is fitted on the
+  /// training episodes resampled to low, √(low·high) and high (delta dims scale with the rate).
+  double fs_range_low = 0.0;
+  double fs_range_high = 0.0;
+  bool fs_range_per_batch = false;  ///< one drawn rate per batch instead of per window
+  /// Rates the held-out episodes are validated at (empty: fs_mix, or with fs_range its low,
+  /// √(low·high) and high, or else the native rates).
+  std::vector<double> val_fs;
+  /// Fine-tuning: start from this CAT checkpoint's config, weights and normalizer instead of a
+  /// fresh model ("" = off). The action dimension must match; preset and config overrides
+  /// must not be given (the architecture is the checkpoint's). The optimizer starts fresh.
+  std::string init;
   double input_fs = 0.0;       ///< rate for sources that record none (0 = none)
   std::string episodes;        ///< training selection, e.g. "0-89" ("" = all)
   std::string val_episodes;    ///< held-out selection, e.g. "90-99" ("" = no validation)
   /// Held-out datasets (other files, e.g. another task); `val_episodes` selects inside them
   /// ("" = all). Empty: held-out episodes come from `data`.
   std::vector<std::string> val_data;
+  // Defaults: the measured G1 recipe (docs/results.md, docs/tokenizer.md "Defaults").
   int64_t steps = 2000;
-  int64_t batch = 64;
-  double lr = 1e-4;
+  int64_t batch = 32;
+  double lr = 1e-3;
   double lr_min = 1e-5;
-  int64_t warmup = 100;
+  int64_t warmup = 300;
   double weight_decay = 0.01;
   double grad_clip = 1.0;
   /// Random per-chunk, per-dimension offset in normalized units, uniform in ±augment_shift,
   /// added to the training chunks (0 = off). Validation is never augmented.
-  double augment_shift = 0.0;
+  double augment_shift = 0.5;
   uint64_t seed = 0;
   int threads = 0;  ///< 0 = all cores
   bool resume = false;
@@ -64,6 +79,9 @@ struct CatTrainOptions {
   /// path in `data` (false for the in-memory train_cat, which ignores the paths).
   void validate(bool require_data = true) const;
   nlohmann::json to_json() const;
+
+ private:
+  nlohmann::json to_json_common() const;
 };
 
 struct CatTrainResult {
@@ -73,8 +91,8 @@ struct CatTrainResult {
   std::string metrics_path;
 };
 
-/// The learning rate at `step` (0-based): linear warmup from lr/warmup to lr over `warmup`
-/// steps, then cosine from lr to lr_min at `steps`.
+/// The learning rate at `step` (0-based): linear warmup from lr/w to lr over w = min(warmup,
+/// steps / 5) steps, then cosine from lr to lr_min at `steps`.
 double cat_learning_rate(const CatTrainOptions& options, int64_t step);
 
 /// Trains on the files of options.data (see the top of this file).

@@ -3,8 +3,13 @@
 ///
 /// Chunks: codec/chunk_tensors.h evaluation_batches (full windows at a stride). Per chunk the
 /// actions are normalized, encoded, decoded at the same step times and compared over the real
-/// steps: nmse in the normalizer's space ([−1, 1] for quantile), mae and max_abs in the data's
-/// own units (the decoded actions denormalized against the raw actions).
+/// steps. nmse is against the recorded actions: the decoded output (clipped to [−1, 1] when the
+/// normalizer clips, as denormalize would) minus the recorded actions under the normalizer's
+/// affine map without any clip, squared and averaged, so values beyond the training range count
+/// in full (quantile: units where the training q01–q99 range spans 2; constant dimensions are
+/// reproduced exactly and count 0). nmse_clipped compares with the recorded actions clipped to
+/// [−1, 1] instead (the pre-unclipped figure; equal to nmse for mean_std). mae and max_abs are
+/// in the data's own units (the decoded actions denormalized against the raw actions).
 
 #include <cstdint>
 #include <vector>
@@ -21,10 +26,11 @@ struct ReconMetrics {
   double fs = 0.0;  ///< Hz (0 when the set mixes rates)
   int64_t chunks = 0;
   int64_t values = 0;           ///< real steps × D compared
-  double nmse = 0.0;            ///< mean squared error, normalized space
+  double nmse = 0.0;            ///< against the recorded actions, normalized units (see top)
+  double nmse_clipped = 0.0;    ///< against the recorded actions clipped to [−1, 1]
   double mae = 0.0;             ///< mean absolute error, data units
   double max_abs = 0.0;         ///< largest absolute error, data units
-  std::vector<double> dim_mse;  ///< per dimension, normalized space
+  std::vector<double> dim_mse;  ///< per dimension, as nmse
   nlohmann::json to_json() const;
 };
 

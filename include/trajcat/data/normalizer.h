@@ -3,12 +3,15 @@
 /// travel inside every checkpoint (to_json / from_json) or beside it (save / load).
 ///
 /// Modes, per action dimension d:
-/// - quantile: y = 2 (x − low_d) / (high_d − low_d) − 1, clipped to [−1, 1], where low_d / high_d
-///   are the low_quantile / high_quantile (default 0.01 / 0.99) quantiles of the fitted values
-///   (clipping can be turned off: NormalizerOptions::clip).
+/// - quantile: y = 2 (x − low_d) / (high_d − low_d) − 1, where low_d / high_d are the
+///   low_quantile / high_quantile (default 0.01 / 0.99) quantiles of the fitted values. By
+///   default the map is purely affine (NormalizerOptions::clip = false): values outside the
+///   training range map beyond ±1 and come back exactly (up to float rounding), so no codec or
+///   policy target silently truncates a motion larger than its demonstrations. With clip = true
+///   (what checkpoints written before this default recorded) y is clipped to [−1, 1] on the way
+///   in and on the way out, and values outside [low_d, high_d] come back clipped to that range.
 ///   A dimension whose range high_d − low_d ≤ epsilon is constant: it maps to 0 and denormalizes
-///   to (low_d + high_d) / 2. denormalize is the exact inverse (up to float rounding) for values
-///   inside [low_d, high_d]; values outside come back clipped to that range.
+///   to (low_d + high_d) / 2.
 /// - mean_std: y = (x − mean_d) / max(std_d, epsilon), not clipped; std is the population
 ///   standard deviation (divides by the count).
 ///
@@ -42,10 +45,12 @@ struct NormalizerOptions {
   double low_quantile = 0.01;   ///< in [0, 1), < high_quantile
   double high_quantile = 0.99;  ///< in (0, 1]
   double epsilon = 1e-6;        ///< constant-range threshold (quantile) and std floor (mean_std)
-  /// quantile: clip to [−1, 1] (policy targets, CAT). Off, the same affine map is applied
-  /// without clipping, so values beyond the fitted range survive a round trip (the baseline
-  /// codecs: a raw chunk must come back exactly). Absent from older JSON: true.
-  bool clip = true;
+  /// quantile: clip to [−1, 1] on normalize and denormalize. Off (the default for every new
+  /// fit: CAT, VQ, policy targets, baseline codecs), the affine map alone, so values beyond the
+  /// fitted range survive a round trip. JSON without the field (written before the field
+  /// existed, when every fit clipped) reads as true, so old checkpoints behave as they were
+  /// trained.
+  bool clip = false;
 };
 
 /// q-quantile of `values` (numpy "linear" interpolation). Reorders `values`. Throws
@@ -70,6 +75,14 @@ class Normalizer {
   /// In place on `rows` contiguous rows of dim() floats (e.g. a ChunkBatch buffer [B·N, D]).
   void normalize(float* values, int64_t rows) const;
   void denormalize(float* values, int64_t rows) const;
+
+  /// Per-dimension slope of the affine map y = (x − offset_d) · scale_d (without any clip):
+  /// quantile 2 / (high_d − low_d) (0 for a constant dimension), mean_std 1 / max(std_d, ε).
+  /// Error metrics use it to express data-unit errors in normalized units: NMSE against the
+  /// recorded actions is mean(((x̂ − x) · scale_d)²), whatever the clip setting.
+  std::vector<double> scale() const;
+  /// The same statistics with another clip setting (e.g. the unclipped target of a metric).
+  Normalizer with_clip(bool clip) const;
 
   /// {"format": "trajcat.normalizer", "version": 1, "mode", "low_quantile", "high_quantile",
   ///  "epsilon", "dim", "count", "low", "high", "mean", "std"} (arrays of dim numbers).

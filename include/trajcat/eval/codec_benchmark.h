@@ -23,15 +23,14 @@
 ///   list are kept.
 /// - Metrics over the real steps of every test window (chunk encoded at fs, decoded at fs to N
 ///   steps):
-///     nmse    = mean over steps and dimensions of (n_d(x̂) − clip(n_d(x), −1, 1))², with the
-///               normalizer's map n_d(x) = 2 (x − low_d) / (high_d − low_d) − 1 (dimensions it
-///               treats as constant: n_d = 0). The target is clipped as the normalizer clips it,
-///               the decoded value is not: exactly eval-recon's normalized MSE for CAT
-///               (codec/recon_eval.h, docs/tokenizer.md), so a codec that reproduces the
-///               clipped normalized chunk scores 0.
-///     nmse_unclipped = the same against n_d(x) itself, i.e. mean of ((x̂ − x) · 2 / (high_d −
-///               low_d))²: also counts what a codec loses beyond the training range (its own
-///               normalizer's clipping).
+///     nmse    = mean over steps and dimensions of (n_d(x̂) − n_d(x))² = ((x̂ − x) · 2 /
+///               (high_d − low_d))², against the recorded actions, with the normalizer's
+///               affine map n_d(x) = 2 (x − low_d) / (high_d − low_d) − 1 and no clip
+///               (dimensions it treats as constant: n_d = 0): the headline figure, the same
+///               definition as eval-recon's nmse (codec/recon_eval.h), so values beyond the
+///               training range count in full.
+///     nmse_clipped = the same against clip(n_d(x), −1, 1) (the decoded value is not clipped):
+///               the figure reported before normalization stopped clipping, kept as a column.
 ///     mae, max_abs: mean and largest |x̂ − x| in the data's own units.
 ///     size_per_chunk: mean numbers (continuous) or tokens (discrete) per code over the test
 ///               windows; size_per_s = size_per_chunk / (N / fs), per second of motion.
@@ -136,8 +135,8 @@ struct BenchmarkRow {
   double size_per_chunk = 0.0;  ///< measured mean over the test windows
   double nominal_size = 0.0;    ///< ActionCodec::code_size(fs, N)
   double size_per_s = 0.0;
-  double nmse = 0.0;                ///< eval-recon's normalized MSE (see the file comment)
-  double nmse_unclipped = 0.0;      ///< against the unclipped normalized actions
+  double nmse = 0.0;          ///< against the recorded actions (see the file comment)
+  double nmse_clipped = 0.0;  ///< against the clipped normalized actions
   double mae = 0.0, max_abs = 0.0;  ///< data units
   double encode_ms = 0.0, decode_ms = 0.0;
   double fit_s = 0.0;   ///< wall seconds fitting (0 when reused)
