@@ -26,6 +26,7 @@ endif()
 
 include(cmake/Dependencies.cmake)
 include(cmake/TrajcatTargets.cmake)
+include(cmake/OmpDefaults.cmake)
 
 # Library areas (DESIGN.md §2). Each area is one static library built from src/<area>/*.cpp.
 trajcat_add_area(core DEPS nlohmann_json::nlohmann_json spdlog::spdlog fmt::fmt ZLIB::ZLIB)
@@ -46,6 +47,9 @@ endif()
 # built once by trajcat_nn and reused by trajcat_codec and the nn/codec tests.
 if(TRAJCAT_WITH_TORCH)
   trajcat_add_area(nn DEPS trajcat_core ${TORCH_LIBRARIES})
+  if(TRAJCAT_GOMP_LIBRARY)  # nn/inference_threads.cpp calls the OpenMP runtime libtorch uses
+    target_link_libraries(trajcat_nn PUBLIC ${TRAJCAT_GOMP_LIBRARY})
+  endif()
   trajcat_add_area(codec DEPS trajcat_nn trajcat_data)
   target_precompile_headers(trajcat_nn PRIVATE <ATen/ATen.h> <torch/nn/module.h>
     <torch/nn/modules/linear.h> <torch/nn/modules/embedding.h> <torch/nn/init.h>

@@ -1,0 +1,16 @@
+# trajcat_use_omp_defaults(<executable>): OpenMP waits passively unless OMP_WAIT_POLICY or
+# GOMP_SPINCOUNT is set (src/runtime/omp_defaults.c). The executable must list the library after
+# libgomp so that the dynamic linker initializes it first; --no-as-needed keeps both entries.
+find_library(TRAJCAT_GOMP_LIBRARY NAMES gomp libgomp.so.1)
+add_library(trajcat_omp_defaults SHARED ${PROJECT_SOURCE_DIR}/src/runtime/omp_defaults.c)
+set_target_properties(trajcat_omp_defaults PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+
+function(trajcat_use_omp_defaults target)
+  if(TRAJCAT_GOMP_LIBRARY)
+    target_link_libraries(${target} PRIVATE "-Wl,--no-as-needed" ${TRAJCAT_GOMP_LIBRARY}
+                                            trajcat_omp_defaults "-Wl,--as-needed")
+  else()
+    target_link_libraries(${target} PRIVATE "-Wl,--no-as-needed" trajcat_omp_defaults
+                                            "-Wl,--as-needed")
+  endif()
+endfunction()
