@@ -10,6 +10,47 @@
 
 namespace trajcat::nn {
 
+AttentionContext attention_context(const at::Tensor& mask, const RotaryPositions& rotary,
+                                   int64_t batch, int64_t length, int64_t heads,
+                                   int64_t head_dim, at::ScalarType dtype) {
+  const int64_t B = batch;
+  const int64_t L = length;
+  AttentionContext context;
+  context.batch = B;
+  context.length = L;
+  context.heads = heads;
+  if (rotary.defined()) {
+    TRAJCAT_CHECK(rotary.seconds.dim() == 2 && rotary.seconds.size(1) == L &&
+                      (rotary.seconds.size(0) == 1 || rotary.seconds.size(0) == B),
+                  "attention: rotary positions must be [{} or 1, {}], got {}", B, L,
+                  shape_of(rotary.seconds));
+    if (rotary.table.defined()) {
+      TRAJCAT_CHECK(rotary.table.cos.dim() == 4 && rotary.table.cos.size(2) == L &&
+                        rotary.table.cos.size(3) == head_dim / 2 &&
+                        rotary.table.cos.scalar_type() == dtype,
+                    "attention: precomputed rotary table {} does not fit length {} and head dim {}",
+                    shape_of(rotary.table.cos), L, head_dim);
+      context.rotary = rotary.table;
+    } else {
+      context.rotary = rotary_table(rotary, head_dim, dtype);
+    }
+  }
+  if (mask.defined()) {
+    TRAJCAT_CHECK(mask.dim() == 3 && mask.scalar_type() == at::kBool && mask.size(1) == L &&
+                      mask.size(2) == L && (mask.size(0) == 1 || mask.size(0) == B),
+                  "attention: mask must be bool [{} or 1, {}, {}], got {} ({})", B, L, L,
+                  shape_of(mask), c10::toString(mask.scalar_type()));
+    at::Tensor bias = at::zeros(mask.sizes(), mask.options().dtype(dtype))
+                          .masked_fill_(mask.logical_not(), -std::numeric_limits<double>::infinity());
+    // One row per (chunk, head), as the batched matrix products see them.
+    if (bias.size(0) == B && B > 1) {
+      bias = bias.unsqueeze(1).expand({B, heads, L, L}).reshape({B * heads, L, L});
+    }
+    context.bias = bias;
+  }
+  return context;
+}
+
 MultiHeadAttentionImpl::MultiHeadAttentionImpl(const MultiHeadAttentionOptions& options)
     : options_(options) {
   const int64_t d = options_.d_model();
@@ -24,39 +65,40 @@ MultiHeadAttentionImpl::MultiHeadAttentionImpl(const MultiHeadAttentionOptions& 
 torch::Tensor MultiHeadAttentionImpl::forward(const torch::Tensor& x, const torch::Tensor& mask,
                                               const RotaryPositions& rotary) {
   const int64_t d = options_.d_model();
+  TRAJCAT_CHECK(x.dim() == 3 && x.size(2) == d, "attention: x must be [B, L, {}], got {}", d,
+                shape_of(x));
+  const int64_t heads = options_.heads();
+  return forward_with(x, attention_context(mask, rotary, x.size(0), x.size(1), heads, d / heads,
+                                           x.scalar_type()));
+}
+
+torch::Tensor MultiHeadAttentionImpl::forward_with(const torch::Tensor& x,
+                                                   const AttentionContext& context) {
+  const int64_t d = options_.d_model();
   const int64_t heads = options_.heads();
   TRAJCAT_CHECK(x.dim() == 3 && x.size(2) == d, "attention: x must be [B, L, {}], got {}", d,
                 shape_of(x));
   const int64_t B = x.size(0);
   const int64_t L = x.size(1);
   const int64_t h = d / heads;
+  TRAJCAT_CHECK(context.batch == B && context.length == L && context.heads == heads,
+                "attention: context prepared for [{}, {}] with {} heads, x is {} with {} heads",
+                context.batch, context.length, context.heads, shape_of(x), heads);
 
-  // [B, L, 3d] → 3 × [B, heads, L, h]
-  std::vector<at::Tensor> qkv =
-      qkv_(x).view({B, L, 3, heads, h}).permute({2, 0, 3, 1, 4}).unbind(0);
-  at::Tensor q = qkv[0];
-  at::Tensor k = qkv[1];
-  at::Tensor v = qkv[2];
-  if (rotary.defined()) {
-    TRAJCAT_CHECK(rotary.seconds.dim() == 2 && rotary.seconds.size(1) == L &&
-                      (rotary.seconds.size(0) == 1 || rotary.seconds.size(0) == B),
-                  "attention: rotary positions must be [{} or 1, {}], got {}", B, L,
-                  shape_of(rotary.seconds));
-    at::Tensor angles = frope_angles(rotary, h, q.scalar_type());
-    q = apply_rotation(q, angles);
-    k = apply_rotation(k, angles);
-  }
-  at::Tensor scores = at::matmul(q, k.transpose(-2, -1)) / std::sqrt(static_cast<double>(h));
-  if (mask.defined()) {
-    TRAJCAT_CHECK(mask.dim() == 3 && mask.scalar_type() == at::kBool && mask.size(1) == L &&
-                      mask.size(2) == L && (mask.size(0) == 1 || mask.size(0) == B),
-                  "attention: mask must be bool [{} or 1, {}, {}], got {} ({})", B, L, L,
-                  shape_of(mask), c10::toString(mask.scalar_type()));
-    scores = scores.masked_fill(mask.logical_not().unsqueeze(1),
-                                -std::numeric_limits<double>::infinity());
-  }
-  at::Tensor y = at::matmul(at::softmax(scores, -1), v);  // [B, heads, L, h]
-  return out_(y.transpose(1, 2).reshape({B, L, d}));
+  // [B, L, 3d] → [3, B, heads, L, h]; queries and keys are rotated together in one pass.
+  at::Tensor qkv = qkv_(x).view({B, L, 3, heads, h}).permute({2, 0, 3, 1, 4});
+  at::Tensor qk = qkv.narrow(0, 0, 2);
+  if (context.rotary.defined()) qk = apply_rotation(qk, context.rotary);
+  // Batched products over B·heads matrices of [L, h].
+  at::Tensor q = qk.select(0, 0).reshape({B * heads, L, h});
+  at::Tensor k = qk.select(0, 1).reshape({B * heads, L, h});
+  at::Tensor v = qkv.select(0, 2).reshape({B * heads, L, h});
+  const double scale = 1.0 / std::sqrt(static_cast<double>(h));
+  at::Tensor scores = context.bias.defined()
+                          ? at::baddbmm(context.bias, q, k.transpose(1, 2), 1.0, scale)
+                          : at::bmm(q, k.transpose(1, 2)).mul_(scale);
+  at::Tensor y = at::bmm(at::softmax(scores, -1), v);  // [B·heads, L, h]
+  return out_(y.view({B, heads, L, h}).transpose(1, 2).reshape({B, L, d}));
 }
 
 }  // namespace trajcat::nn

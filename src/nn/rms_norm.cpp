@@ -16,7 +16,9 @@ torch::Tensor RMSNormImpl::forward(const torch::Tensor& x) {
   TRAJCAT_CHECK(x.dim() >= 1 && x.size(-1) == options_.dim(),
                 "RMSNorm: input must end in dimension {}, got shape {}", options_.dim(),
                 shape_of(x));
-  return x * at::rsqrt(x.pow(2).mean(-1, /*keepdim=*/true) + options_.eps()) * weight_;
+  // In place on the [..., 1] statistics: the same values with two temporaries fewer.
+  at::Tensor inv_rms = x.pow(2).mean(-1, /*keepdim=*/true).add_(options_.eps()).rsqrt_();
+  return x * inv_rms * weight_;
 }
 
 }  // namespace trajcat::nn

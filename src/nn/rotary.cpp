@@ -53,6 +53,24 @@ at::Tensor apply_rotation(const at::Tensor& x, const at::Tensor& angles) {
   return at::cat({x1 * cos - x2 * sin, x1 * sin + x2 * cos}, -1);
 }
 
+RotaryTable rotary_table(const RotaryPositions& positions, int64_t head_dim, at::ScalarType dtype) {
+  at::Tensor angles = frope_angles(positions, head_dim, dtype).unsqueeze(1);  // [B, 1, L, half]
+  return RotaryTable{angles.cos(), angles.sin()};
+}
+
+at::Tensor apply_rotation(const at::Tensor& x, const RotaryTable& table) {
+  TRAJCAT_CHECK(table.defined() && table.cos.dim() == 4 && x.dim() >= 4 &&
+                    x.size(-2) == table.cos.size(2) && x.size(-1) == 2 * table.cos.size(3) &&
+                    (table.cos.size(0) == 1 || table.cos.size(0) == x.size(-4)),
+                "F-RoPE: expected x [..., B, H, L, h] and a table [B or 1, 1, L, h/2], got {} and "
+                "{}",
+                shape_of(x), shape_of(table.cos));
+  const int64_t half = table.cos.size(3);
+  at::Tensor x1 = x.narrow(-1, 0, half);
+  at::Tensor x2 = x.narrow(-1, half, half);
+  return at::cat({x1 * table.cos - x2 * table.sin, x1 * table.sin + x2 * table.cos}, -1);
+}
+
 at::Tensor apply_frope(const at::Tensor& x, const RotaryPositions& positions) {
   TRAJCAT_CHECK(x.dim() == 4, "F-RoPE: x must be [B, H, L, head_dim], got {}", shape_of(x));
   return apply_rotation(x, frope_angles(positions, x.size(3), x.scalar_type()));

@@ -5,6 +5,7 @@
 #include <ATen/ATen.h>
 
 #include "trajcat/core/error.h"
+#include "trajcat/nn/shape.h"
 
 namespace trajcat::nn {
 
@@ -23,7 +24,17 @@ TransformerBlockImpl::TransformerBlockImpl(const TransformerBlockOptions& option
 
 torch::Tensor TransformerBlockImpl::forward(const torch::Tensor& x, const torch::Tensor& mask,
                                             const RotaryPositions& rotary) {
-  at::Tensor y = x + attention_(attention_norm_(x), mask, rotary);
+  TRAJCAT_CHECK(x.dim() == 3 && x.size(2) == options_.d_model(),
+                "transformer block: x must be [B, L, {}], got {}", options_.d_model(),
+                shape_of(x));
+  const int64_t heads = options_.heads();
+  return forward_with(x, attention_context(mask, rotary, x.size(0), x.size(1), heads,
+                                           options_.d_model() / heads, x.scalar_type()));
+}
+
+torch::Tensor TransformerBlockImpl::forward_with(const torch::Tensor& x,
+                                                 const AttentionContext& context) {
+  at::Tensor y = x + attention_->forward_with(attention_norm_(x), context);
   return y + ffn_out_(at::gelu(ffn_in_(ffn_norm_(y))));
 }
 
@@ -40,7 +51,13 @@ TransformerImpl::TransformerImpl(const TransformerOptions& options) : options_(o
 
 torch::Tensor TransformerImpl::forward(torch::Tensor x, const torch::Tensor& mask,
                                        const RotaryPositions& rotary) {
-  for (TransformerBlock& block : blocks_) x = block(x, mask, rotary);
+  const int64_t d = options_.d_model();
+  TRAJCAT_CHECK(x.dim() == 3 && x.size(2) == d, "transformer: x must be [B, L, {}], got {}", d,
+                shape_of(x));
+  const int64_t heads = options_.heads();
+  const AttentionContext context = attention_context(mask, rotary, x.size(0), x.size(1), heads,
+                                                     d / heads, x.scalar_type());
+  for (TransformerBlock& block : blocks_) x = block->forward_with(x, context);
   return x;
 }
 

@@ -53,6 +53,48 @@ TEST_F(AttentionTest, RotaryOnlyRotatesActiveTokens) {
                             attention->forward(x, at::Tensor(), active)));
 }
 
+// The batched path (one rotary table, additive mask bias, bmm) against the textbook formula
+// softmax(rot(q)·rot(k)ᵀ/√h + mask) v written out per head with the module's own weights.
+TEST_F(AttentionTest, PreparedPathMatchesTheTextbookFormula) {
+  const int64_t B = 3, L = 6, d = 16, H = 2, h = d / H;
+  MultiHeadAttention attention(MultiHeadAttentionOptions(d, H));
+  at::Tensor x = at::randn({B, L, d});
+  at::Tensor mask = at::rand({B, L, L}) > 0.3;
+  mask.select(2, 0).fill_(true);  // every query sees at least one key
+  RotaryPositions rotary;
+  rotary.seconds = at::rand({B, L});
+  rotary.active = at::rand({1, L}) > 0.5;
+  auto params = attention->named_parameters();
+  at::Tensor qkv = at::linear(x, params["qkv.weight"], params["qkv.bias"]);
+  at::Tensor angles = frope_angles(rotary, h, at::kFloat);
+  std::vector<at::Tensor> heads;
+  for (int64_t i = 0; i < H; ++i) {
+    auto part = [&](int64_t which) { return qkv.narrow(2, which * d + i * h, h).unsqueeze(1); };
+    at::Tensor q = apply_rotation(part(0), angles), k = apply_rotation(part(1), angles);
+    at::Tensor s = at::matmul(q, k.transpose(-2, -1)) / std::sqrt(static_cast<double>(h));
+    s = s.masked_fill(mask.logical_not().unsqueeze(1), -INFINITY);
+    heads.push_back(at::matmul(at::softmax(s, -1), part(2)).squeeze(1));
+  }
+  at::Tensor expected = at::linear(at::cat(heads, -1), params["out.weight"], params["out.bias"]);
+  EXPECT_TRUE(at::allclose(attention->forward(x, mask, rotary), expected, 1e-5, 1e-6));
+  // A precomputed table and a [1, L, L] mask give the same as computing them inside.
+  RotaryPositions with_table = rotary;
+  with_table.table = rotary_table(rotary, h, at::kFloat);
+  at::Tensor shared = mask.narrow(0, 0, 1);
+  EXPECT_TRUE(at::allclose(attention->forward(x, shared, with_table),
+                           attention->forward(x, shared.expand({B, L, L}).clone(), rotary), 1e-6,
+                           1e-7));
+  // Without a mask or rotary (the policy's path).
+  heads.clear();
+  for (int64_t i = 0; i < H; ++i) {
+    auto part = [&](int64_t which) { return qkv.narrow(2, which * d + i * h, h); };
+    at::Tensor s = at::matmul(part(0), part(1).transpose(-2, -1)) / std::sqrt(static_cast<double>(h));
+    heads.push_back(at::matmul(at::softmax(s, -1), part(2)));
+  }
+  expected = at::linear(at::cat(heads, -1), params["out.weight"], params["out.bias"]);
+  EXPECT_TRUE(at::allclose(attention->forward(x), expected, 1e-5, 1e-6));
+}
+
 TEST_F(AttentionTest, BadShapesThrowTrajcatError) {
   MultiHeadAttention attention(MultiHeadAttentionOptions(16, 2));
   EXPECT_THROW(attention(at::randn({2, 5, 8})), Error);

@@ -19,6 +19,23 @@ struct MultiHeadAttentionOptions {
   TORCH_ARG(int64_t, heads);    ///< number of heads; head dim must be even when rotary is used
 };
 
+/// What every layer of one forward pass shares, prepared once by attention_context: the mask
+/// as an additive bias and the rotary cos/sin table.
+struct AttentionContext {
+  at::Tensor bias;    ///< float [B·heads or 1, L, L]: 0 = may attend, −inf = masked; undefined = full
+  RotaryTable rotary;  ///< undefined = no rotary
+  int64_t batch = 0;
+  int64_t length = 0;
+  int64_t heads = 0;
+};
+
+/// Validates mask and rotary as MultiHeadAttention::forward documents them and prepares them
+/// for x [batch, length, d_model] with `heads` heads of head_dim = d_model / heads, in `dtype`.
+/// Throws trajcat::Error on any shape or dtype mismatch.
+AttentionContext attention_context(const at::Tensor& mask, const RotaryPositions& rotary,
+                                   int64_t batch, int64_t length, int64_t heads,
+                                   int64_t head_dim, at::ScalarType dtype);
+
 class MultiHeadAttentionImpl : public torch::nn::Module {
  public:
   explicit MultiHeadAttentionImpl(const MultiHeadAttentionOptions& options);
@@ -32,6 +49,9 @@ class MultiHeadAttentionImpl : public torch::nn::Module {
   /// Throws trajcat::Error on any shape or dtype mismatch.
   torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& mask = {},
                         const RotaryPositions& rotary = {});
+
+  /// The same with a context from attention_context (for this x's batch, length and heads).
+  torch::Tensor forward_with(const torch::Tensor& x, const AttentionContext& context);
 
   const MultiHeadAttentionOptions& options() const { return options_; }
 

@@ -17,11 +17,24 @@ struct RotaryOptions {
   TORCH_ARG(double, base) = 10000.0;      ///< frequency base (> 1)
 };
 
+/// cos θ and sin θ of frope_angles, [B or 1, 1, L, head_dim / 2]. Computing them is most of
+/// the cost of F-RoPE at small sizes, so a Transformer computes one table per forward pass and
+/// shares it across its layers and between queries and keys.
+struct RotaryTable {
+  at::Tensor cos;
+  at::Tensor sin;
+
+  bool defined() const { return cos.defined(); }
+};
+
 /// Where each token of a sequence sits in time. An undefined `seconds` means "no rotary".
 struct RotaryPositions {
   at::Tensor seconds;  ///< [B or 1, L] floating: time of each token in seconds
   at::Tensor active;   ///< [B or 1, L] bool: true = rotate this token; undefined = rotate all
   RotaryOptions options;
+  /// Optional precomputed rotary_table(*this, head_dim, dtype); when defined, attention uses it
+  /// instead of recomputing (it must match `seconds`, `active` and `options`).
+  RotaryTable table;
 
   bool defined() const { return seconds.defined(); }
 };
@@ -36,6 +49,14 @@ at::Tensor frope_angles(const RotaryPositions& positions, int64_t head_dim, at::
 /// Rotates x [B, H, L, head_dim] by angles [B or 1, L, head_dim / 2] (from frope_angles):
 /// out_i = x_i cos θ_i − x_{i+h/2} sin θ_i, out_{i+h/2} = x_i sin θ_i + x_{i+h/2} cos θ_i.
 at::Tensor apply_rotation(const at::Tensor& x, const at::Tensor& angles);
+
+/// cos and sin of frope_angles(positions, head_dim, dtype), shaped for apply_rotation.
+RotaryTable rotary_table(const RotaryPositions& positions, int64_t head_dim, at::ScalarType dtype);
+
+/// Rotates x [..., B, H, L, head_dim] (any leading dims: queries and keys may be stacked) by a
+/// table [B or 1, 1, L, head_dim / 2]; the same formula as apply_rotation. Returns a new
+/// contiguous tensor.
+at::Tensor apply_rotation(const at::Tensor& x, const RotaryTable& table);
 
 /// frope_angles + apply_rotation for x [B, H, L, head_dim] → same shape.
 at::Tensor apply_frope(const at::Tensor& x, const RotaryPositions& positions);

@@ -42,6 +42,8 @@ class SinusoidalEmbeddingImpl : public torch::nn::Module {
   SinusoidalEmbeddingOptions options_;
   torch::nn::Linear in_{nullptr};
   torch::nn::Linear out_{nullptr};
+  at::Tensor omega_;        // ω_k, float64 [num_frequencies], from the options
+  at::Tensor omega_float_;  // the same in float32
 };
 TORCH_MODULE(SinusoidalEmbedding);
 

@@ -33,6 +33,9 @@ class TransformerBlockImpl : public torch::nn::Module {
   torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& mask = {},
                         const RotaryPositions& rotary = {});
 
+  /// The same with a context prepared once for all blocks (nn::attention_context).
+  torch::Tensor forward_with(const torch::Tensor& x, const AttentionContext& context);
+
  private:
   TransformerBlockOptions options_;
   RMSNorm attention_norm_{nullptr};
@@ -57,6 +60,7 @@ class TransformerImpl : public torch::nn::Module {
   explicit TransformerImpl(const TransformerOptions& options);
 
   /// x [B, L, d_model] → [B, L, d_model] through every block with the same mask and rotary.
+  /// The mask's additive bias and the rotary cos/sin table are computed once for all blocks.
   torch::Tensor forward(torch::Tensor x, const torch::Tensor& mask = {},
                         const RotaryPositions& rotary = {});
 
