@@ -35,4 +35,17 @@ at::Tensor decoder_attention_mask(int64_t num_latents, const at::Tensor& timesta
   return mask;
 }
 
+at::Tensor decoder_step_mask(int64_t num_latents, int64_t n, DecoderMask mode,
+                             const at::TensorOptions& options) {
+  TRAJCAT_CHECK(num_latents >= 1 && n >= 1, "decoder mask: need K >= 1 and n >= 1, got {} and {}",
+                num_latents, n);
+  const int64_t K = num_latents;
+  at::TensorOptions bools = options.dtype(at::kBool);
+  if (mode == DecoderMask::kFull) return at::ones({1, K + n, K + n}, bools);
+  at::Tensor mask = at::zeros({1, K + n, K + n}, bools);
+  mask.narrow(2, 0, K).fill_(true);  // everyone → latents
+  mask.narrow(1, K, n).narrow(2, K, n).copy_(at::ones({n, n}, bools).tril());  // queries ≤ i
+  return mask;
+}
+
 }  // namespace trajcat::codec

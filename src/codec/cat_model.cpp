@@ -1,10 +1,15 @@
 #include "trajcat/codec/cat_model.h"
 
+#include <algorithm>
+#include <cmath>
+#include <optional>
+
 #include <ATen/ATen.h>
 #include <torch/nn/init.h>
 
 #include "trajcat/codec/cat_masks.h"
 #include "trajcat/core/error.h"
+#include "trajcat/nn/inference_threads.h"
 #include "trajcat/nn/rotary.h"
 #include "trajcat/nn/shape.h"
 
@@ -43,6 +48,11 @@ torch::Tensor learned_positions(torch::nn::Embedding& table, const torch::Tensor
                 "CAT: learned positions cover steps 0..{} (max_length {}), got steps {}..{}",
                 length - 1, length, min_step, max_step);
   return table(steps);
+}
+
+/// FLOPs of the largest matrix product for B sequences of `tokens` tokens (the FFN's or qkv's).
+double largest_product(const CatConfig& c, int64_t B, int64_t tokens) {
+  return nn::product_flops(B * tokens, c.d_model, std::max<int64_t>(3, c.ffn_mult) * c.d_model);
 }
 
 /// F-RoPE positions for [K latent tokens ; N action tokens at seconds [B, N]]: the latent tokens
@@ -115,11 +125,14 @@ torch::Tensor CatModelImpl::check_fs(const torch::Tensor& fs, int64_t batch,
       fs.is_floating_point() || fs.scalar_type() == at::kLong || fs.scalar_type() == at::kInt,
       "CAT {}: fs must be a numeric tensor, got {}", where, c10::toString(fs.scalar_type()));
   at::Tensor rate = fs.to(tensor_options());
-  at::Tensor bad = rate.isfinite().logical_not().logical_or(rate <= 0);
-  if (bad.any().item<bool>()) {
-    const int64_t i = bad.nonzero()[0][0].item<int64_t>();
-    fail("CAT {}: fs must be finite and > 0 Hz, got {} for chunk {}", where, rate[i].item<double>(),
-         i);
+  // The check reads the values once on the host (a handful of tensor ops otherwise, which at
+  // batch 1 cost as much as a small layer).
+  at::Tensor host = rate.to(at::TensorOptions().dtype(at::kDouble).device(at::kCPU)).contiguous();
+  const double* values = host.data_ptr<double>();
+  for (int64_t i = 0; i < batch; ++i) {
+    if (!(std::isfinite(values[i]) && values[i] > 0)) {
+      fail("CAT {}: fs must be finite and > 0 Hz, got {} for chunk {}", where, values[i], i);
+    }
   }
   return rate;
 }
@@ -137,14 +150,15 @@ torch::Tensor CatModelImpl::encode(const torch::Tensor& actions, const torch::Te
   TRAJCAT_CHECK(B >= 1 && N >= 1, "CAT encode: need at least one chunk and one step, got {}",
                 nn::shape_of(actions));
   at::Tensor rate = check_fs(fs, B, "encode");
-  at::Tensor valid;
+  std::optional<nn::InferenceThreads> threads;  // small inference calls: one thread
+  if (!at::GradMode::is_enabled()) threads.emplace(largest_product(config_, B, K + N));
+  at::Tensor attention_mask;  // undefined = full attention (no padded steps)
   if (mask.defined()) {
     TRAJCAT_CHECK(mask.dim() == 2 && mask.size(0) == B && mask.size(1) == N,
                   "CAT encode: mask must be [{}, {}] like the actions, got {}", B, N,
                   nn::shape_of(mask));
-    valid = mask.to(tensor_options().dtype(at::kBool));
-  } else {
-    valid = at::ones({B, N}, tensor_options().dtype(at::kBool));
+    at::Tensor valid = mask.to(tensor_options().dtype(at::kBool));
+    if (!valid.all().item<bool>()) attention_mask = encoder_attention_mask(K, valid);
   }
 
   at::Tensor x = action_in_(actions.to(tensor_options()));  // [B, N, d]
@@ -157,7 +171,7 @@ torch::Tensor CatModelImpl::encode(const torch::Tensor& actions, const torch::Te
   at::Tensor tokens = at::cat({registers_.unsqueeze(0).expand({B, K, -1}), x}, 1);
   if (config_.freq_conditioning) tokens = tokens + encoder_freq_(rate.log()).unsqueeze(1);
   if (config_.pos_encoding == PosEncoding::kFrope) rotary = action_rotary(config_, seconds);
-  at::Tensor out = encoder_(tokens, encoder_attention_mask(K, valid), rotary);
+  at::Tensor out = encoder_(tokens, attention_mask, rotary);
   at::Tensor z = to_latent_(encoder_norm_(out.narrow(1, 0, K)));  // [B, K, D_z]
   if (config_.latent_norm == LatentNorm::kRms) {
     z = z * at::rsqrt(z.pow(2).mean(-1, /*keepdim=*/true) + kLatentEps);
@@ -168,20 +182,17 @@ torch::Tensor CatModelImpl::encode(const torch::Tensor& actions, const torch::Te
 torch::Tensor CatModelImpl::decode(const torch::Tensor& latents, const torch::Tensor& fs,
                                    int64_t n) {
   TRAJCAT_CHECK(n >= 1, "CAT decode: number of steps must be >= 1, got {}", n);
-  TRAJCAT_CHECK(latents.defined() && latents.dim() == 3,
-                "CAT decode: latents must be [B, {}, {}], got {}", config_.num_latents,
-                config_.resolved_latent_dim(), nn::shape_of(latents));
+  check_latents(latents);
   at::Tensor rate = check_fs(fs, latents.size(0), "decode");
-  return decode_at(latents, nn::step_seconds(n, rate), rate);
+  // Step times t / fs ascend strictly, so "s_j <= s_i" is "j <= i": one mask for the batch.
+  const int64_t K = config_.num_latents;
+  return decode_tokens(latents, nn::step_seconds(n, rate), rate,
+                       decoder_step_mask(K, n, config_.decoder_mask, tensor_options()));
 }
 
 torch::Tensor CatModelImpl::decode_at(const torch::Tensor& latents, const torch::Tensor& timestamps,
                                       const torch::Tensor& fs) {
-  const int64_t K = config_.num_latents;
-  const int64_t Dz = config_.resolved_latent_dim();
-  TRAJCAT_CHECK(latents.defined() && latents.dim() == 3 && latents.size(1) == K &&
-                    latents.size(2) == Dz && latents.size(0) >= 1,
-                "CAT decode: latents must be [B, {}, {}], got {}", K, Dz, nn::shape_of(latents));
+  check_latents(latents);
   const int64_t B = latents.size(0);
   TRAJCAT_CHECK(timestamps.defined() && timestamps.dim() == 2 && timestamps.size(0) == B &&
                     timestamps.size(1) >= 1,
@@ -193,8 +204,26 @@ torch::Tensor CatModelImpl::decode_at(const torch::Tensor& latents, const torch:
   TRAJCAT_CHECK(seconds.isfinite().all().item<bool>(),
                 "CAT decode: timestamps must be finite seconds");
   at::Tensor rate = check_fs(fs, B, "decode");
-  const int64_t N = seconds.size(1);
+  return decode_tokens(
+      latents, seconds, rate,
+      decoder_attention_mask(config_.num_latents, seconds, config_.decoder_mask));
+}
 
+void CatModelImpl::check_latents(const torch::Tensor& latents) const {
+  const int64_t K = config_.num_latents;
+  const int64_t Dz = config_.resolved_latent_dim();
+  TRAJCAT_CHECK(latents.defined() && latents.dim() == 3 && latents.size(1) == K &&
+                    latents.size(2) == Dz && latents.size(0) >= 1,
+                "CAT decode: latents must be [B, {}, {}], got {}", K, Dz, nn::shape_of(latents));
+}
+
+torch::Tensor CatModelImpl::decode_tokens(const torch::Tensor& latents, const torch::Tensor& seconds,
+                                          const torch::Tensor& rate, const torch::Tensor& mask) {
+  const int64_t K = config_.num_latents;
+  const int64_t B = latents.size(0);
+  const int64_t N = seconds.size(1);
+  std::optional<nn::InferenceThreads> threads;  // small inference calls: one thread
+  if (!at::GradMode::is_enabled()) threads.emplace(largest_product(config_, B, K + N));
   at::Tensor lat = from_latent_(latents.to(tensor_options())) + latent_slots_;  // [B, K, d]
   at::Tensor queries = query_.expand({B, N, -1});
   if (config_.query_time_embedding) queries = queries + query_time_(seconds);
@@ -207,8 +236,7 @@ torch::Tensor CatModelImpl::decode_at(const torch::Tensor& latents, const torch:
   }
   at::Tensor tokens = at::cat({lat, queries}, 1);
   if (config_.freq_conditioning) tokens = tokens + decoder_freq_(rate.log()).unsqueeze(1);
-  at::Tensor out =
-      decoder_(tokens, decoder_attention_mask(K, seconds, config_.decoder_mask), rotary);
+  at::Tensor out = decoder_(tokens, mask, rotary);
   return action_out_(decoder_norm_(out.narrow(1, K, N)));
 }
 

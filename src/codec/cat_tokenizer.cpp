@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include <ATen/ATen.h>
+#include <c10/core/InferenceMode.h>
 #include <torch/csrc/autograd/grad_mode.h>
 
 #include "trajcat/core/error.h"
@@ -97,6 +98,7 @@ at::Tensor CatTokenizer::decode_batch(const at::Tensor& latents, const at::Tenso
 data::Array2f CatTokenizer::decode(const at::Tensor& latents, double fs, int64_t n) const {
   TRAJCAT_CHECK(latents.dim() == 2, "decode: latents should be [K, D_z], got {}",
                 nn::shape_of(latents));
+  c10::InferenceMode inference;  // the result leaves as an array
   return to_array(decode_batch(latents.unsqueeze(0), rate_tensor(fs, "decode"), n).squeeze(0));
 }
 
@@ -114,6 +116,7 @@ data::Array2f CatTokenizer::decode_at(const at::Tensor& latents,
   for (double t : timestamps) {
     TRAJCAT_CHECK(std::isfinite(t), "decode_at: timestamp {} is not finite", t);
   }
+  c10::InferenceMode inference;  // the result leaves as an array
   at::Tensor ts = at::tensor(timestamps, at::kDouble).to(at::kFloat).unsqueeze(0);
   return to_array(
       decode_at_batch(latents.unsqueeze(0), ts, rate_tensor(fs, "decode_at")).squeeze(0));

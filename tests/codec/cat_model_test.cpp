@@ -67,6 +67,25 @@ TEST_F(CatModelTest, DecoderMasksHaveTheDocumentedPattern) {
   EXPECT_TRUE(at::equal(enc, at::tensor({1, 1, 0, 1, 1, 0, 1, 1, 0}).view({3, 3}).to(at::kInt)));
 }
 
+TEST_F(CatModelTest, StepMaskIsTheTimestampMaskOfStepTimes) {
+  at::Tensor ts = (at::arange(6, at::kFloat) / 20.0).unsqueeze(0);
+  for (DecoderMask mode : {DecoderMask::kCausal, DecoderMask::kFull}) {
+    EXPECT_TRUE(at::equal(decoder_step_mask(3, 6, mode, at::TensorOptions()),
+                          decoder_attention_mask(3, ts, mode)));
+  }
+}
+
+TEST_F(CatModelTest, DecodeAtStepTimesEqualsDecode) {
+  CatModel model(tiny_config());
+  at::Tensor z = at::randn({2, 4, kD});
+  at::Tensor fs = at::tensor({10.0f, 25.0f});
+  at::Tensor ts = at::arange(7, at::kFloat).unsqueeze(0) / fs.unsqueeze(1);
+  EXPECT_TRUE(at::allclose(model->decode(z, fs, 7), model->decode_at(z, ts, fs), 1e-6, 1e-7));
+  // All-true padding mask: the encoder skips the mask, with the same result as without one.
+  at::Tensor a = at::randn({2, 7, kD});
+  EXPECT_TRUE(at::equal(model->encode(a, fs, at::ones({2, 7}, at::kBool)), model->encode(a, fs)));
+}
+
 /// Gradient of decoded output step t w.r.t. every query timestamp (the query inputs: the time
 /// embedding and the rotary position of each query come from its timestamp).
 at::Tensor timestamp_gradient(CatModel& model, int64_t t) {

@@ -21,4 +21,9 @@ at::Tensor encoder_attention_mask(int64_t num_latents, const at::Tensor& valid);
 at::Tensor decoder_attention_mask(int64_t num_latents, const at::Tensor& timestamps,
                                   DecoderMask mode);
 
+/// decoder_attention_mask for n strictly ascending timestamps (the step times t / fs), which
+/// is the same for every chunk: bool [1, K+n, K+n] with `options`' device.
+at::Tensor decoder_step_mask(int64_t num_latents, int64_t n, DecoderMask mode,
+                             const at::TensorOptions& options);
+
 }  // namespace trajcat::codec

@@ -65,6 +65,11 @@ class CatModelImpl : public torch::nn::Module {
 
  private:
   torch::Tensor check_fs(const torch::Tensor& fs, int64_t batch, const char* where) const;
+  void check_latents(const torch::Tensor& latents) const;
+  /// The decoder on checked inputs: latents [B, K, D_z], seconds [B, N], rate [B] in the model's
+  /// dtype, mask bool [B or 1, K+N, K+N].
+  torch::Tensor decode_tokens(const torch::Tensor& latents, const torch::Tensor& seconds,
+                              const torch::Tensor& rate, const torch::Tensor& mask);
   torch::TensorOptions tensor_options() const;
 
   CatConfig config_;
