@@ -1,12 +1,15 @@
 #include "trajcat/policy/policy.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <ATen/ATen.h>
 #include <ATen/CPUGeneratorImpl.h>
+#include <c10/core/InferenceMode.h>
 #include <torch/utils.h>
 
 #include "trajcat/core/error.h"
+#include "trajcat/nn/inference_threads.h"
 #include "trajcat/policy/flow_matching.h"
 
 namespace trajcat::policy {
@@ -35,16 +38,24 @@ data::Array2f Policy::act(const ObservationMap& obs, double fs, const std::strin
   const int64_t task_id = c.task_index(task);
   const int64_t L = c.representation == "raw" ? n : c.target_tokens;
 
-  torch::NoGradGuard no_grad;
+  // The result leaves as an array: InferenceMode (no autograd bookkeeping at all) is safe here.
+  c10::InferenceMode inference;
+  // Batch-1 products of a few MFLOP: one thread (nn/inference_threads.h).
+  const int64_t tokens = static_cast<int64_t>(c.obs.size()) + 2 + L;
+  nn::InferenceThreads threads(
+      nn::product_flops(tokens, c.d_model, std::max<int64_t>(3, c.ffn_mult) * c.d_model));
   const at::Tensor o = at::from_blob(values.data(), {1, c.obs_dim()}, at::kFloat).clone();
   const at::Tensor t = at::full({1}, task_id, at::kLong);
   const at::Tensor rate = at::full({1}, fs, at::kFloat);
   const at::Tensor noise = at::randn({1, L, c.target_dim}, generator_, at::kFloat);
   PolicyNet& model = loaded_.model;
-  const at::Tensor x =
-      euler_sample([&](const at::Tensor& x_tau,
-                       const at::Tensor& tau) { return model->forward(o, t, rate, x_tau, tau); },
-                   noise, c.flow.sample_steps);
+  // Observation, task, rate and position embeddings are computed once for all Euler steps.
+  const PolicyConditioning conditioning = model->condition(o, t, rate, L);
+  const at::Tensor x = euler_sample(
+      [&](const at::Tensor& x_tau, const at::Tensor& tau) {
+        return model->forward(conditioning, x_tau, tau);
+      },
+      noise, c.flow.sample_steps);
   return loaded_.representation->decode(x[0], fs, n);
 }
 

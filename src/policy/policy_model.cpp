@@ -50,15 +50,23 @@ PolicyNetImpl::PolicyNetImpl(const PolicyConfig& config) : config_(config) {
 torch::Tensor PolicyNetImpl::forward(const torch::Tensor& obs, const torch::Tensor& task,
                                      const torch::Tensor& fs, const torch::Tensor& x_tau,
                                      const torch::Tensor& tau) {
-  const int64_t B = x_tau.size(0), L = x_tau.size(1);
   TRAJCAT_CHECK(x_tau.dim() == 3 && x_tau.size(2) == config_.target_dim,
                 "policy: x_tau must be [B, L, {}]", config_.target_dim);
-  TRAJCAT_CHECK(obs.dim() == 2 && obs.size(0) == B && obs.size(1) == config_.obs_dim(),
-                "policy: observation must be [{}, {}], got {}", B, config_.obs_dim(),
+  TRAJCAT_CHECK(obs.dim() == 2 && obs.size(0) == x_tau.size(0),
+                "policy: observation must be [{}, {}], got {}", x_tau.size(0), config_.obs_dim(),
                 obs.sizes().vec());
-  TRAJCAT_CHECK(task.numel() == B && fs.numel() == B && tau.numel() == B,
-                "policy: task, fs and tau need {} entries", B);
-  TRAJCAT_CHECK(config_.representation == "raw" || L == config_.target_tokens,
+  return forward(condition(obs, task, fs, x_tau.size(1)), x_tau, tau);
+}
+
+PolicyConditioning PolicyNetImpl::condition(const torch::Tensor& obs, const torch::Tensor& task,
+                                            const torch::Tensor& fs, int64_t length) {
+  const int64_t B = obs.dim() == 2 ? obs.size(0) : -1;
+  const int64_t L = length;
+  TRAJCAT_CHECK(obs.dim() == 2 && obs.size(1) == config_.obs_dim(),
+                "policy: observation must be [B, {}], got {}", config_.obs_dim(),
+                obs.sizes().vec());
+  TRAJCAT_CHECK(task.numel() == B && fs.numel() == B, "policy: task and fs need {} entries", B);
+  TRAJCAT_CHECK(L >= 1 && (config_.representation == "raw" || L == config_.target_tokens),
                 "policy: {} target tokens, the model predicts {}", L, config_.target_tokens);
 
   std::vector<torch::Tensor> tokens;
@@ -69,21 +77,34 @@ torch::Tensor PolicyNetImpl::forward(const torch::Tensor& obs, const torch::Tens
     offset += k;
   }
   tokens.push_back(task_embedding_->forward(task.to(at::kLong)).unsqueeze(1));
-  const torch::Tensor tau_emb = tau_embedding_->forward(tau.to(at::kFloat)).unsqueeze(1);
-  tokens.push_back(tau_emb);
-  torch::Tensor target = target_projection_->forward(x_tau) + tau_emb;
+  PolicyConditioning c;
+  c.batch = B;
+  c.length = L;
+  c.prefix = at::cat(tokens, 1);
   if (config_.representation == "raw") {
-    const auto steps = at::arange(L, x_tau.options()).unsqueeze(0);  // [1, L]
-    const auto times = steps / fs.to(at::kFloat).reshape({B, 1});    // [B, L] seconds
-    target = target + time_embedding_->forward(times);
+    const auto steps = at::arange(L, obs.options().dtype(at::kFloat)).unsqueeze(0);  // [1, L]
+    const auto times = steps / fs.to(at::kFloat).reshape({B, 1});  // [B, L] seconds
+    c.target_position = time_embedding_->forward(times);
   } else {
-    target = target + index_embedding_->weight.unsqueeze(0);
+    c.target_position = index_embedding_->weight.unsqueeze(0);
   }
-  const int64_t prefix = static_cast<int64_t>(tokens.size());
-  tokens.push_back(target);
-  torch::Tensor x = at::cat(tokens, 1);
-  const auto rate = rate_embedding_->forward(at::log(fs.to(at::kFloat))).unsqueeze(1);
-  x = transformer_->forward(x + rate);
+  c.rate = rate_embedding_->forward(at::log(fs.to(at::kFloat))).unsqueeze(1);
+  return c;
+}
+
+torch::Tensor PolicyNetImpl::forward(const PolicyConditioning& c, const torch::Tensor& x_tau,
+                                     const torch::Tensor& tau) {
+  const int64_t B = c.batch, L = c.length;
+  TRAJCAT_CHECK(x_tau.dim() == 3 && x_tau.size(0) == B && x_tau.size(1) == L &&
+                    x_tau.size(2) == config_.target_dim,
+                "policy: x_tau must be [{}, {}, {}], got {}", B, L, config_.target_dim,
+                x_tau.sizes().vec());
+  TRAJCAT_CHECK(tau.numel() == B, "policy: tau needs {} entries", B);
+  const torch::Tensor tau_emb = tau_embedding_->forward(tau.to(at::kFloat)).unsqueeze(1);
+  const torch::Tensor target = target_projection_->forward(x_tau) + tau_emb + c.target_position;
+  torch::Tensor x = at::cat({c.prefix, tau_emb, target}, 1);
+  x = transformer_->forward(x + c.rate);
+  const int64_t prefix = c.prefix.size(1) + 1;
   return output_head_->forward(output_norm_->forward(x.narrow(1, prefix, L)));
 }
 

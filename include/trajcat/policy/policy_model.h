@@ -21,6 +21,17 @@
 
 namespace trajcat::policy {
 
+/// The parts of the input that stay the same through the Euler steps of one sample (computed
+/// once by PolicyNet::condition): observation and task tokens, the target tokens' position
+/// embeddings and the rate embedding.
+struct PolicyConditioning {
+  torch::Tensor prefix;           ///< [B, streams + 1, d]: one token per stream, then the task
+  torch::Tensor target_position;  ///< [B or 1, L, d]
+  torch::Tensor rate;             ///< [B, 1, d], added to every token
+  int64_t batch = 0;
+  int64_t length = 0;  ///< L
+};
+
 class PolicyNetImpl : public torch::nn::Module {
  public:
   explicit PolicyNetImpl(const PolicyConfig& config);
@@ -30,6 +41,13 @@ class PolicyNetImpl : public torch::nn::Module {
   /// "cat"; for "raw" any L (step t at time t / fs).
   torch::Tensor forward(const torch::Tensor& obs, const torch::Tensor& task,
                         const torch::Tensor& fs, const torch::Tensor& x_tau,
+                        const torch::Tensor& tau);
+
+  /// The x_τ-independent part of forward for L target tokens (same argument rules).
+  PolicyConditioning condition(const torch::Tensor& obs, const torch::Tensor& task,
+                               const torch::Tensor& fs, int64_t length);
+  /// forward with a prepared conditioning: x_tau [B, L, D_t], tau [B] → velocity [B, L, D_t].
+  torch::Tensor forward(const PolicyConditioning& conditioning, const torch::Tensor& x_tau,
                         const torch::Tensor& tau);
 
   const PolicyConfig& config() const { return config_; }
