@@ -12,6 +12,8 @@ PACKAGES=(
   nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev libpng-dev
   gnuplot-nox
+  # bench/compare_reference.sh: the PyTorch reference on the same libtorch 1.13; perf profiles
+  python3-torch linux-perf
 )
 
 missing=()
