@@ -232,7 +232,7 @@ CatTrainResult run_training(const CatTrainOptions& o, data::Dataset train, const
     normalizer = loaded.normalizer;
     if (!o.quiet) spdlog::info("resumed '{}' at step {}", o.out, step);
   }
-  JsonlWriter metrics(metrics_path, o.resume);
+  JsonlWriter metrics(metrics_path, o.resume, step);  // drops lines past the resumed step
 
   int64_t parameters = 0;
   for (const auto& p : model->parameters()) parameters += p.numel();

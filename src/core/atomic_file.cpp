@@ -3,12 +3,17 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <signal.h>
+
 #include <atomic>
+#include <cctype>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+
+#include <spdlog/spdlog.h>
 
 #include "trajcat/core/error.h"
 
@@ -35,7 +40,42 @@ void fsync_path(const std::string& path, bool directory) {
   if (rc != 0 && !directory) fail("cannot fsync '{}': {}", path, std::strerror(err));
 }
 
+/// The pid in ".<name>.tmp-<pid>-<n>", or 0 when `entry` is not a temporary of `name`.
+pid_t temp_owner(const std::string& entry, const std::string& name) {
+  const std::string prefix = "." + name + ".tmp-";
+  if (entry.size() <= prefix.size() || entry.compare(0, prefix.size(), prefix) != 0) return 0;
+  const std::string rest = entry.substr(prefix.size());
+  const size_t dash = rest.find('-');
+  if (dash == 0 || dash == std::string::npos || dash > 9) return 0;
+  for (size_t i = 0; i < rest.size(); ++i) {
+    if (i != dash && !std::isdigit(static_cast<unsigned char>(rest[i]))) return 0;
+  }
+  return static_cast<pid_t>(std::stol(rest.substr(0, dash)));
+}
+
 }  // namespace
+
+int remove_stale_temporaries(const std::string& target_path) {
+  namespace fs = std::filesystem;
+  const fs::path target(target_path);
+  const fs::path parent = target.parent_path().empty() ? fs::path(".") : target.parent_path();
+  const std::string name = target.filename().string();
+  std::error_code ec;
+  int removed = 0;
+  for (fs::directory_iterator it(parent, ec), end; !ec && it != end; it.increment(ec)) {
+    const pid_t owner = temp_owner(it->path().filename().string(), name);
+    // Only a process that no longer exists cannot be writing it.
+    if (owner <= 0 || owner == ::getpid() || ::kill(owner, 0) == 0 || errno != ESRCH) continue;
+    std::error_code rm;
+    if (fs::remove(it->path(), rm)) {
+      ++removed;
+      spdlog::warn("removed '{}', a temporary file left by a process that died while writing "
+                   "'{}'",
+                   it->path().string(), target_path);
+    }
+  }
+  return removed;
+}
 
 AtomicFile::AtomicFile(std::string target_path)
     : target_path_(std::move(target_path)), temp_path_(make_temp_path(target_path_)) {
@@ -43,6 +83,7 @@ AtomicFile::AtomicFile(std::string target_path)
   if (!parent.empty() && !std::filesystem::is_directory(parent)) {
     fail("cannot write '{}': directory '{}' does not exist", target_path_, parent.string());
   }
+  remove_stale_temporaries(target_path_);
 }
 
 AtomicFile::~AtomicFile() {

@@ -7,6 +7,7 @@
 
 #include <fmt/format.h>
 
+#include "trajcat/core/atomic_file.h"
 #include "trajcat/core/error.h"
 
 namespace trajcat {
@@ -64,8 +65,30 @@ void ProgressLine::finish() {
   printed_ = false;
 }
 
-JsonlWriter::JsonlWriter(const std::string& path, bool append)
-    : path_(path), out_(path, append ? std::ios::app : std::ios::trunc) {
+namespace {
+
+/// Rewrites a JSONL file keeping the records with "step" ≤ `step` (and records without a step).
+void truncate_to_step(const std::string& path, int64_t step) {
+  std::ifstream in(path);
+  if (!in) return;  // nothing written yet
+  std::string kept, line;
+  while (std::getline(in, line)) {
+    nlohmann::json record = nlohmann::json::parse(line, nullptr, /*allow_exceptions=*/false);
+    if (record.is_discarded() || !record.is_object()) continue;
+    const nlohmann::json& s = record.value("step", nlohmann::json());
+    if (s.is_number_integer() && s.get<int64_t>() > step) continue;
+    kept += line;
+    kept += '\n';
+  }
+  in.close();
+  write_file_atomic(path, kept);
+}
+
+}  // namespace
+
+JsonlWriter::JsonlWriter(const std::string& path, bool append, int64_t resume_step) : path_(path) {
+  if (append && resume_step >= 0) truncate_to_step(path, resume_step);
+  out_.open(path, append ? std::ios::app : std::ios::trunc);
   TRAJCAT_CHECK(out_.good(), "cannot open metrics file '{}' for writing", path);
 }
 

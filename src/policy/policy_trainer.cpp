@@ -218,7 +218,7 @@ PolicyTrainResult train_policy(const PolicyTrainOptions& o) {
     std::filesystem::path p(o.out);
     return (p.parent_path() / (p.stem().string() + ".metrics.jsonl")).string();
   }();
-  JsonlWriter metrics(metrics_path, o.resume);
+  JsonlWriter metrics(metrics_path, o.resume, step);  // drops lines past the resumed step
   int64_t parameters = 0;
   for (const auto& p : model->parameters()) parameters += p.numel();
   auto training_json = [&] {

@@ -33,6 +33,11 @@ class AtomicFile {
   bool committed_ = false;
 };
 
+/// Removes the temporary files ".<name>.tmp-<pid>-<n>" of `target_path` whose writing process
+/// no longer exists (killed mid-write), warning about each; returns how many. Every
+/// AtomicFile does this when it starts writing the same target, so nothing accumulates.
+int remove_stale_temporaries(const std::string& target_path);
+
 /// Writes `bytes` to `path` atomically. Throws trajcat::Error naming the path on failure.
 void write_file_atomic(const std::string& path, std::string_view bytes);
 

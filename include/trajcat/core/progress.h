@@ -37,8 +37,11 @@ class ProgressLine {
 /// written. Throws trajcat::Error when the file cannot be opened.
 class JsonlWriter {
  public:
-  /// `append`: keep existing lines (resumed runs); otherwise truncate.
-  JsonlWriter(const std::string& path, bool append);
+  /// `append`: keep existing lines (resumed runs); otherwise truncate. With `append` and
+  /// `resume_step` ≥ 0, lines of steps after `resume_step` (written by the interrupted run
+  /// after its last checkpoint, about to be replayed) and unparsable lines (a line cut short
+  /// by a kill) are dropped first, so the file holds exactly one line per step.
+  JsonlWriter(const std::string& path, bool append, int64_t resume_step = -1);
   void write(const nlohmann::json& record);
   const std::string& path() const { return path_; }
 
