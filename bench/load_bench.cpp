@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "trajcat/data/dataset_io.h"
+#include "trajcat/data/robomimic_hdf5.h"
 
 namespace {
 
@@ -22,7 +23,22 @@ std::string shared(const std::string& rel) {
   return (fs::path(TRAJCAT_SOURCE_DIR).parent_path() / "shared" / "data" / rel).string();
 }
 
-void load_loop(benchmark::State& state, const std::vector<std::string>& paths, double fs_hz) {
+using Loader = Dataset (*)(const std::string&, const LoadOptions&);
+
+Dataset load_default(const std::string& path, const LoadOptions& options) {
+  return trajcat::data::load_dataset(path, options);
+}
+
+/// load_dataset minus the isolation of HDF5 reads (the reader run in this process), to
+/// measure what reading in a child process costs (docs/reliability.md).
+Dataset load_hdf5_in_process(const std::string& path, const LoadOptions& options) {
+  Dataset ds = trajcat::data::read_hdf5_in_process(path, options);
+  ds.validate(options.require_rate, options.check_finite);
+  return ds;
+}
+
+void load_loop(benchmark::State& state, const std::vector<std::string>& paths, double fs_hz,
+               Loader loader = load_default) {
   for (const auto& p : paths) {
     if (!fs::exists(p)) {
       state.SkipWithError(("missing " + p).c_str());
@@ -44,7 +60,7 @@ void load_loop(benchmark::State& state, const std::vector<std::string>& paths, d
   }
   for (auto _ : state) {
     for (const auto& p : paths) {
-      Dataset ds = trajcat::data::load_dataset(p, options);
+      Dataset ds = loader(p, options);
       frames += ds.num_frames();
       benchmark::DoNotOptimize(ds.episodes.data());
     }
@@ -62,16 +78,22 @@ void BM_ZarrPushT(benchmark::State& state) {
   load_loop(state, {shared("pusht-zarr/pusht_cchi_v7_replay.zarr")}, 10.0);
 }
 
-void BM_Hdf5RobosuiteAll(benchmark::State& state) {
+std::vector<std::string> robosuite_paths() {
   std::vector<std::string> paths;
   for (const char* t : {"lift", "stack", "nut-assembly", "pick-place", "door", "wipe"}) {
     paths.push_back(shared(std::string("robosuite-demos/") + t + "/demo.hdf5"));
   }
-  load_loop(state, paths, 20.0);
+  return paths;
+}
+
+void BM_Hdf5RobosuiteAll(benchmark::State& state) { load_loop(state, robosuite_paths(), 20.0); }
+
+void BM_Hdf5RobosuiteAllInProcess(benchmark::State& state) {
+  load_loop(state, robosuite_paths(), 20.0, load_hdf5_in_process);
 }
 
 // The G1 set converted to robomimic HDF5 (100 demos): the reader on a many-episode file.
-void BM_Hdf5RobomimicG1(benchmark::State& state) {
+const std::string& converted_g1() {
   static std::string converted = [] {
     std::string out = (fs::temp_directory_path() / "trajcat-bench-g1.hdf5").string();
     if (fs::exists(shared("lerobot-g1-pick-bottle"))) {
@@ -80,12 +102,20 @@ void BM_Hdf5RobomimicG1(benchmark::State& state) {
     }
     return out;
   }();
-  load_loop(state, {converted}, 0.0);
+  return converted;
+}
+
+void BM_Hdf5RobomimicG1(benchmark::State& state) { load_loop(state, {converted_g1()}, 0.0); }
+
+void BM_Hdf5RobomimicG1InProcess(benchmark::State& state) {
+  load_loop(state, {converted_g1()}, 0.0, load_hdf5_in_process);
 }
 
 BENCHMARK(BM_LeRobotG1)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(BM_Hdf5RobomimicG1)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK(BM_Hdf5RobomimicG1InProcess)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(BM_Hdf5RobosuiteAll)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK(BM_Hdf5RobosuiteAllInProcess)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(BM_ZarrPushT)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
 }  // namespace

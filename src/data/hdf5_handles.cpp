@@ -95,6 +95,11 @@ struct FreeHdf5Memory {
 
 }  // namespace
 
+std::unique_lock<std::mutex> library_lock() {
+  static std::mutex mutex;
+  return std::unique_lock<std::mutex>(mutex);
+}
+
 void silence_errors() {
   static const bool silenced = [] {
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);

@@ -7,11 +7,17 @@
 #include <hdf5.h>
 
 #include <cstdint>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
 
 namespace trajcat::data::hdf5 {
+
+/// trajcat's lock around every use of libhdf5: held by the writer, by in-process reads and by
+/// the parent across fork() for isolated reads, so no thread is inside libhdf5 (holding its
+/// global mutex) at the moment a reader process is forked.
+std::unique_lock<std::mutex> library_lock();
 
 /// Switches off HDF5's automatic error printing (idempotent).
 void silence_errors();

@@ -1,8 +1,11 @@
 #include "trajcat/data/robomimic_hdf5.h"
+#include "trajcat/core/message_text.h"
 
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
 #include <optional>
 #include <utility>
 
@@ -12,6 +15,8 @@
 #include "data/hdf5_handles.h"
 #include "trajcat/core/atomic_file.h"
 #include "trajcat/core/error.h"
+#include "trajcat/core/isolated_call.h"
+#include "trajcat/data/dataset_wire.h"
 
 namespace trajcat::data {
 namespace {
@@ -35,7 +40,7 @@ json parse_json(const std::string& text, const std::string& where, const std::st
   try {
     return json::parse(text);
   } catch (const json::exception& e) {
-    fail("{}: attribute '{}' is not valid JSON: {}", where, field, e.what());
+    fail("{}: attribute '{}' is not valid JSON: {}", where, field, describe_json_error(e));
   }
 }
 
@@ -179,14 +184,14 @@ std::vector<T> read_json_list(hid_t demo, hid_t data, const std::string& field,
   if (!text) return {};
   json list = parse_json(*text, where, field);
   TRAJCAT_CHECK(list.is_array(), "{}: attribute '{}' should be a JSON list, got {}", where, field,
-                *text);
+                printable(*text, 60));
   TRAJCAT_CHECK(static_cast<int64_t>(list.size()) == expected,
                 "{}: attribute '{}' lists {} entries, expected {} (the action dimension)", where,
                 field, list.size(), expected);
   std::vector<T> out;
   for (const json& item : list) {
     TRAJCAT_CHECK(item.is_string(), "{}: attribute '{}' should list strings, got {}", where, field,
-                  item.dump());
+                  printable(item.dump(), 40));
     try {
       out.push_back(parse(item.get<std::string>()));
     } catch (const Error& e) {
@@ -388,9 +393,8 @@ void write_contents(hid_t file, const Dataset& dataset) {
   hdf5::write_string_attribute(data.get(), "trajcat_version", kTrajcatVersion);
 }
 
-}  // namespace
-
-Dataset read_hdf5(const std::string& path, const LoadOptions& options) {
+/// The reader proper; the caller holds hdf5::library_lock() or is the isolated child.
+Dataset read_hdf5_unlocked(const std::string& path, const LoadOptions& options) {
   hdf5::File file = hdf5::open_file(path);
   TRAJCAT_CHECK(hdf5::object_kind(file.get(), "data") == hdf5::ObjectKind::kGroup,
                 "'{}': no /data group: not a robomimic/robosuite HDF5 file (expected "
@@ -413,6 +417,37 @@ Dataset read_hdf5(const std::string& path, const LoadOptions& options) {
   return dataset;
 }
 
+/// Seconds the isolated reader gets: TRAJCAT_HDF5_TIMEOUT_S, else 60 s plus 1 s per 10 MB
+/// (libhdf5 reads at hundreds of MB/s; some corrupt files make it loop forever).
+double read_timeout_s(const std::string& path) {
+  if (const char* env = std::getenv("TRAJCAT_HDF5_TIMEOUT_S")) {
+    const double v = std::atof(env);
+    if (v > 0) return v;
+  }
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(path, ec);
+  return 60.0 + (ec ? 0.0 : static_cast<double>(size) / 10e6);
+}
+
+}  // namespace
+
+Dataset read_hdf5_in_process(const std::string& path, const LoadOptions& options) {
+  auto lock = hdf5::library_lock();
+  return read_hdf5_unlocked(path, options);
+}
+
+Dataset read_hdf5(const std::string& path, const LoadOptions& options) {
+  if (!isolation_enabled()) return read_hdf5_in_process(path, options);
+  std::string bytes;
+  {
+    // No other thread may be inside libhdf5 (holding its global mutex) while we fork.
+    auto lock = hdf5::library_lock();
+    bytes = run_isolated([&] { return encode_dataset(read_hdf5_unlocked(path, options)); },
+                         fmt::format("'{}'", path), "libhdf5", read_timeout_s(path));
+  }
+  return decode_dataset(bytes, fmt::format("'{}' (isolated HDF5 reader)", path));
+}
+
 void write_robomimic_hdf5(const Dataset& dataset, const std::string& path) {
   TRAJCAT_CHECK(!dataset.episodes.empty(), "cannot write '{}': the dataset has no episodes", path);
   try {
@@ -422,6 +457,7 @@ void write_robomimic_hdf5(const Dataset& dataset, const std::string& path) {
   }
   AtomicFile out(path);
   try {
+    auto lock = hdf5::library_lock();
     hdf5::File file = hdf5::create_file(out.temp_path());
     write_contents(file.get(), dataset);
     hdf5::close_file(file, out.temp_path());

@@ -14,7 +14,17 @@
 
 namespace trajcat::data {
 
+/// Reads the file in an isolated child process (core/isolated_call.h) and ships the dataset
+/// back (data/dataset_wire.h): libhdf5 1.10 segfaults on some corrupt files (a damaged
+/// symbol table, a damaged global heap behind a variable-length string), and such a crash
+/// becomes a trajcat::Error naming the file instead of killing the caller. TRAJCAT_ISOLATE=0
+/// in the environment reads in-process (debugging). Errors of the reader itself come back
+/// unchanged.
 Dataset read_hdf5(const std::string& path, const LoadOptions& options);
+
+/// The same reader in this process, no isolation: only for files trajcat wrote itself, the
+/// fuzz harness and the load bench. A corrupt file can crash the process inside libhdf5.
+Dataset read_hdf5_in_process(const std::string& path, const LoadOptions& options);
 
 /// Writes the robomimic layout atomically: actions float32, obs/<name> float32, attrs fs,
 /// num_samples, total, env_args (from episode metadata "env_args" or a minimal JSON), and the
