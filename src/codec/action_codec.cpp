@@ -1,6 +1,7 @@
 // The codec registry: ActionCodec::save(), make_codec(), load_codec(), codec_names().
 
 #include "trajcat/codec/action_codec.h"
+#include "trajcat/core/message_text.h"
 
 #include <string>
 #include <vector>
@@ -104,7 +105,7 @@ std::unique_ptr<ActionCodec> load_codec(const CheckpointReader& reader) {
   } catch (const Error& e) {
     fail("'{}': {}", path, e.what());
   } catch (const nlohmann::json::exception& e) {
-    fail("'{}': malformed {} codec state: {}", path, r->name, e.what());
+    fail("'{}': malformed {} codec state: {}", path, r->name, describe_json_error(e));
   }
 }
 

@@ -1,4 +1,5 @@
 #include "trajcat/codec/vq_codec.h"
+#include "trajcat/core/message_text.h"
 
 #include <algorithm>
 #include <chrono>
@@ -352,7 +353,7 @@ std::unique_ptr<VqCodec> VqCodec::from_checkpoint(const CheckpointReader& reader
     action_dim = config.at("action_dim").get<int64_t>();
     TRAJCAT_CHECK(action_dim >= 1, "action_dim {} must be >= 1", action_dim);
   } catch (const json::exception& e) {
-    fail("checkpoint '{}': bad section 'vq.config': {}", path, e.what());
+    fail("checkpoint '{}': bad section 'vq.config': {}", path, describe_json_error(e));
   } catch (const Error& e) {
     fail("checkpoint '{}': bad section 'vq.config': {}", path, e.what());
   }

@@ -1,4 +1,5 @@
 #include "trajcat/core/checkpoint_file.h"
+#include "trajcat/core/message_text.h"
 
 #include <zlib.h>
 
@@ -132,7 +133,7 @@ CheckpointReader CheckpointReader::from_bytes(std::string bytes, const std::stri
       }
     }
   } catch (const nlohmann::json::exception& e) {
-    fail("checkpoint '{}' has a malformed index: {}", name, e.what());
+    fail("checkpoint '{}' has a malformed index: {}", name, describe_json_error(e));
   }
   return r;
 }

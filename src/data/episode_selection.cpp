@@ -1,19 +1,23 @@
 #include "trajcat/data/episode_selection.h"
 
+#include <algorithm>
 #include <cctype>
 
 #include "trajcat/core/error.h"
+#include "trajcat/core/message_text.h"
 
 namespace trajcat::data {
 namespace {
 
 int64_t parse_index(const std::string& text, const std::string& whole) {
-  TRAJCAT_CHECK(!text.empty(), "episode selection '{}': empty index", whole);
+  TRAJCAT_CHECK(!text.empty(), "episode selection '{}': empty index", printable(whole, 60));
   for (char c : text) {
     TRAJCAT_CHECK(std::isdigit(static_cast<unsigned char>(c)),
-                  "episode selection '{}': '{}' is not a non-negative integer", whole, text);
+                  "episode selection '{}': '{}' is not a non-negative integer",
+                  printable(whole, 60), printable(text, 20));
   }
-  TRAJCAT_CHECK(text.size() <= 15, "episode selection '{}': index '{}' too large", whole, text);
+  TRAJCAT_CHECK(text.size() <= 15, "episode selection '{}': index '{}' too large", printable(whole, 60),
+                printable(text, 20));
   return std::stoll(text);
 }
 
@@ -40,12 +44,21 @@ EpisodeSelection EpisodeSelection::parse(const std::string& text) {
     } else {
       a = parse_index(trim(item.substr(0, dash)), text);
       b = parse_index(trim(item.substr(dash + 1)), text);
-      TRAJCAT_CHECK(b >= a, "episode selection '{}': range {}-{} ends before it starts", text, a,
-                    b);
+      TRAJCAT_CHECK(b >= a, "episode selection '{}': range {}-{} ends before it starts",
+                    printable(text, 60), a, b);
     }
     sel.ranges_.emplace_back(a, b);
     if (comma == std::string::npos) break;
     start = comma + 1;
+  }
+  // An index listed twice is almost always a typo ("0,0,0" meant "0-9"?): refuse it rather
+  // than quietly selecting fewer episodes than the list suggests.
+  std::vector<std::pair<int64_t, int64_t>> sorted = sel.ranges_;
+  std::sort(sorted.begin(), sorted.end());
+  for (size_t i = 1; i < sorted.size(); ++i) {
+    TRAJCAT_CHECK(sorted[i].first > sorted[i - 1].second,
+                  "episode selection '{}': episode {} is selected twice", printable(text, 60),
+                  sorted[i].first);
   }
   return sel;
 }

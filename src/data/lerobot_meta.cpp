@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "trajcat/core/error.h"
+#include "trajcat/core/message_text.h"
 #include "trajcat/data/parquet.h"
 
 namespace fs = std::filesystem;
@@ -30,7 +31,7 @@ json parse_json(const std::string& text, const std::string& where) {
   try {
     return json::parse(text);
   } catch (const json::exception& e) {
-    fail("{}: malformed JSON: {}", where, e.what());
+    fail("{}: malformed JSON: {}", where, describe_json_error(e));
   }
 }
 

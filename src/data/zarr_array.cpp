@@ -1,4 +1,5 @@
 #include "trajcat/data/zarr_array.h"
+#include "trajcat/core/message_text.h"
 
 #include <algorithm>
 #include <cmath>
@@ -287,7 +288,7 @@ ZarrArrayMeta parse_zarray(const std::string& json_text, const std::string& wher
   try {
     j = json::parse(json_text);
   } catch (const json::exception& e) {
-    fail("'{}': invalid JSON: {}", where, e.what());
+    fail("'{}': invalid JSON: {}", where, describe_json_error(e));
   }
   TRAJCAT_CHECK(j.is_object(), "'{}': expected a JSON object, got {}", where, j.type_name());
   if (j.contains("zarr_format")) {

@@ -19,11 +19,13 @@ std::string decode_blosc(const std::string& stored, int64_t expected, const std:
                 "'{}': corrupted or truncated blosc chunk: header says {} compressed bytes, file "
                 "has {}",
                 where, cbytes, stored.size());
+  // The header's size field is 32-bit signed: print it signed (a corrupt one is negative).
   TRAJCAT_CHECK(blosc_cbuffer_validate(stored.data(), stored.size(), &nbytes) == 0,
-                "'{}': corrupted blosc header (decoded size {} bytes)", where, nbytes);
+                "'{}': corrupted blosc header (decoded size {} bytes)", where,
+                static_cast<int32_t>(static_cast<uint32_t>(nbytes)));
   TRAJCAT_CHECK(static_cast<int64_t>(nbytes) == expected,
                 "'{}': blosc chunk decodes to {} bytes, expected {} (chunk shape x dtype size)",
-                where, nbytes, expected);
+                where, static_cast<int32_t>(static_cast<uint32_t>(nbytes)), expected);
   std::string out(static_cast<size_t>(expected), '\0');
   int got = blosc_decompress_ctx(stored.data(), out.data(), out.size(), 1);
   TRAJCAT_CHECK(got >= 0, "'{}': corrupted blosc chunk (blosc error {})", where, got);

@@ -1,4 +1,5 @@
 #include "trajcat/data/zarr_dataset.h"
+#include "trajcat/core/message_text.h"
 
 #include <algorithm>
 #include <cmath>
@@ -22,7 +23,7 @@ double recorded_rate(const std::string& dir) {
   try {
     attrs = nlohmann::json::parse(read_file(path));
   } catch (const nlohmann::json::exception& e) {
-    fail("'{}': invalid JSON: {}", path, e.what());
+    fail("'{}': invalid JSON: {}", path, describe_json_error(e));
   }
   if (!attrs.is_object() || !attrs.contains("fs")) return 0.0;
   const nlohmann::json& v = attrs.at("fs");

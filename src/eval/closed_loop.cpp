@@ -1,4 +1,5 @@
 #include "trajcat/eval/closed_loop.h"
+#include "trajcat/core/message_text.h"
 
 #include <chrono>
 #include <cmath>
@@ -194,7 +195,7 @@ ClosedLoopReport ClosedLoopReport::from_json(const json& j) {
       r.outcomes.push_back(o);
     }
   } catch (const json::exception& e) {
-    fail("evaluation report: {}", e.what());
+    fail("evaluation report: {}", describe_json_error(e));
   }
   return r;
 }

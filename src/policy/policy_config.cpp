@@ -1,4 +1,5 @@
 #include "trajcat/policy/policy_config.h"
+#include "trajcat/core/message_text.h"
 
 #include <algorithm>
 #include <cmath>
@@ -113,7 +114,7 @@ PolicyConfig PolicyConfig::from_json(const json& j) {
     c.flow.tau_min = f.at("tau_min").get<double>();
     c.flow.sample_steps = f.at("sample_steps").get<int64_t>();
   } catch (const json::exception& e) {
-    fail("policy config: {}", e.what());
+    fail("policy config: {}", describe_json_error(e));
   }
   c.validate();
   return c;
