@@ -124,8 +124,28 @@ torch::Tensor CatModelImpl::check_fs(const torch::Tensor& fs, int64_t batch,
   return rate;
 }
 
+torch::Tensor CatModelImpl::encoder_seconds(const torch::Tensor& timestamps, int64_t batch,
+                                            int64_t n, const torch::Tensor& rate) const {
+  if (!timestamps.defined()) return nn::step_seconds(n, rate);
+  TRAJCAT_CHECK(timestamps.dim() == 2 && timestamps.size(0) == batch && timestamps.size(1) == n,
+                "CAT encode: timestamps must be [{}, {}] (seconds, like the actions), got {}",
+                batch, n, nn::shape_of(timestamps));
+  TRAJCAT_CHECK(timestamps.is_floating_point(), "CAT encode: timestamps must be floating, got {}",
+                c10::toString(timestamps.scalar_type()));
+  at::Tensor seconds = timestamps.to(tensor_options());
+  TRAJCAT_CHECK(seconds.isfinite().all().item<bool>(),
+                "CAT encode: timestamps must be finite seconds");
+  return seconds - seconds.narrow(1, 0, 1);  // relative to each window's first step
+}
+
+torch::Tensor CatModelImpl::encode_at(const torch::Tensor& actions, const torch::Tensor& timestamps,
+                                      const torch::Tensor& fs, const torch::Tensor& mask) {
+  TRAJCAT_CHECK(timestamps.defined(), "CAT encode_at: timestamps are required");
+  return encode(actions, fs, mask, timestamps);
+}
+
 torch::Tensor CatModelImpl::encode(const torch::Tensor& actions, const torch::Tensor& fs,
-                                   const torch::Tensor& mask) {
+                                   const torch::Tensor& mask, const torch::Tensor& timestamps) {
   const int64_t D = config_.action_dim;
   const int64_t K = config_.num_latents;
   TRAJCAT_CHECK(actions.defined() && actions.dim() == 3 && actions.size(2) == D,
@@ -148,10 +168,12 @@ torch::Tensor CatModelImpl::encode(const torch::Tensor& actions, const torch::Te
   }
 
   at::Tensor x = action_in_(actions.to(tensor_options()));  // [B, N, d]
-  at::Tensor seconds = nn::step_seconds(N, rate);           // [B, N]
+  at::Tensor seconds = encoder_seconds(timestamps, B, N, rate);
   nn::RotaryPositions rotary;
   if (config_.pos_encoding == PosEncoding::kLearned) {
-    at::Tensor steps = at::arange(N, tensor_options().dtype(at::kLong)).unsqueeze(0);
+    at::Tensor steps = timestamps.defined()
+                           ? (seconds * rate.unsqueeze(1)).round().to(at::kLong)
+                           : at::arange(N, tensor_options().dtype(at::kLong)).unsqueeze(0);
     x = x + learned_positions(encoder_positions_, steps);
   }
   at::Tensor tokens = at::cat({registers_.unsqueeze(0).expand({B, K, -1}), x}, 1);
@@ -213,10 +235,15 @@ torch::Tensor CatModelImpl::decode_at(const torch::Tensor& latents, const torch:
 }
 
 CatOutput CatModelImpl::forward(const torch::Tensor& actions, const torch::Tensor& fs,
-                                const torch::Tensor& mask) {
+                                const torch::Tensor& mask, const torch::Tensor& timestamps) {
   CatOutput output;
-  output.latents = encode(actions, fs, mask);
-  output.reconstruction = decode(output.latents, fs, actions.size(1));
+  output.latents = encode(actions, fs, mask, timestamps);
+  if (timestamps.defined()) {
+    at::Tensor seconds = timestamps.to(tensor_options());
+    output.reconstruction = decode_at(output.latents, seconds - seconds.narrow(1, 0, 1), fs);
+  } else {
+    output.reconstruction = decode(output.latents, fs, actions.size(1));
+  }
   return output;
 }
 

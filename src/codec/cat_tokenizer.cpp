@@ -87,6 +87,33 @@ at::Tensor CatTokenizer::encode(const data::Array2f& chunk, double fs) const {
   return encode_batch(to_tensor(chunk).unsqueeze(0), rate_tensor(fs, "encode")).squeeze(0);
 }
 
+at::Tensor CatTokenizer::encode_at_batch(const at::Tensor& actions, const at::Tensor& timestamps,
+                                         const at::Tensor& fs, const at::Tensor& mask) const {
+  torch::NoGradGuard no_grad;
+  TRAJCAT_CHECK(actions.dim() == 3, "encode_at: actions should be [B, N, D], got {}",
+                nn::shape_of(actions));
+  return model_->encode_at(normalize(actions), timestamps, fs, mask);
+}
+
+at::Tensor CatTokenizer::encode_at(const data::Array2f& chunk, const std::vector<double>& times,
+                                   double fs) const {
+  TRAJCAT_CHECK(chunk.rows >= 1, "encode_at: the chunk has no steps");
+  TRAJCAT_CHECK(chunk.cols == action_dim(),
+                "encode_at: chunk has {} action dimensions, the tokenizer was trained on {}",
+                chunk.cols, action_dim());
+  TRAJCAT_CHECK(static_cast<int64_t>(times.size()) == chunk.rows,
+                "encode_at: {} times for a chunk of {} steps", times.size(), chunk.rows);
+  std::vector<double> relative(times.size());
+  for (size_t i = 0; i < times.size(); ++i) {
+    TRAJCAT_CHECK(std::isfinite(times[i]), "encode_at: time {} of step {} is not finite", times[i],
+                  i);
+    relative[i] = times[i] - times[0];  // in double: absolute log times lose ms in float32
+  }
+  at::Tensor ts = at::tensor(relative, at::kDouble).to(at::kFloat).unsqueeze(0);
+  return encode_at_batch(to_tensor(chunk).unsqueeze(0), ts, rate_tensor(fs, "encode_at"))
+      .squeeze(0);
+}
+
 at::Tensor CatTokenizer::decode_batch(const at::Tensor& latents, const at::Tensor& fs,
                                       int64_t n) const {
   torch::NoGradGuard no_grad;

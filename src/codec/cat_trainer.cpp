@@ -274,7 +274,7 @@ CatTrainResult run_training(const CatTrainOptions& o, data::Dataset train, const
     }
     ChunkTensors batch = to_tensors(sampler.sample_batch(o.batch), normalizer);
     if (o.augment_shift > 0) augment_shift(batch, o.augment_shift, o.seed, step);
-    CatOutput out = model->forward(batch.actions, batch.fs, batch.mask);
+    CatOutput out = model->forward(batch.actions, batch.fs, batch.mask, batch.times);
     CatLoss loss = cat_loss(config, out.reconstruction, out.latents, batch.actions, batch.mask);
     optimizer.zero_grad();
     loss.total.backward();

@@ -19,6 +19,14 @@ ChunkTensors to_tensors(const data::ChunkBatch& batch, const data::Normalizer& n
       at::from_blob(const_cast<uint8_t*>(batch.mask.data()), {batch.batch, batch.steps}, at::kByte)
           .to(at::kBool);
   t.fs = at::from_blob(const_cast<float*>(batch.fs.data()), {batch.batch}, at::kFloat).clone();
+  if (!batch.times.empty()) {
+    TRAJCAT_CHECK(static_cast<int64_t>(batch.times.size()) == batch.batch * batch.steps,
+                  "chunk batch has {} times for {}x{} steps", batch.times.size(), batch.batch,
+                  batch.steps);
+    t.times = at::from_blob(const_cast<float*>(batch.times.data()), {batch.batch, batch.steps},
+                            at::kFloat)
+                  .clone();
+  }
   return t;
 }
 

@@ -28,7 +28,7 @@ ReconMetrics evaluate_reconstruction(CatModel& model, const data::Normalizer& no
   double abs_sum = 0.0;
   for (const data::ChunkBatch& batch : evaluation_batches(dataset, spec, stride, batch_size)) {
     ChunkTensors t = to_tensors(batch, normalizer);
-    at::Tensor recon = model->forward(t.actions, t.fs, t.mask).reconstruction;
+    at::Tensor recon = model->forward(t.actions, t.fs, t.mask, t.times).reconstruction;
     at::Tensor real = t.mask.unsqueeze(-1).to(at::kDouble);  // [B, N, 1]
     at::Tensor diff = (recon.to(at::kDouble) - t.actions.to(at::kDouble)) * real;
     sq_sum += diff.pow(2).sum(at::IntArrayRef{0, 1});

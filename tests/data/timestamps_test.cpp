@@ -62,7 +62,9 @@ TEST(TimestampsTest, StepStatisticsOfAJitteredLog) {
 
 TEST(TimestampsTest, RegularTimesAndRates) {
   std::vector<double> times;
-  for (int i = 0; i < 40; ++i) times.push_back(2.0 + i / 30.0 + (i % 2 ? 1e-7 : 0.0));  // printed-time noise
+  for (int i = 0; i < 40; ++i) {
+    times.push_back(2.0 + i / 30.0 + (i % 2 ? 1e-7 : 0.0));  // printed-time noise
+  }
   EXPECT_TRUE(is_regular(times, 30));
   EXPECT_FALSE(is_regular(times, 25));
   EXPECT_EQ(rate_from_timestamps(times), 30.0);  // 1 / median, snapped

@@ -31,6 +31,16 @@ std::string rates_text(const std::vector<double>& rates) {
   return out;
 }
 
+/// "uniform (step t at t / fs)" or the jitter of the timestamped episodes.
+std::string timestamps_text(const data::DatasetStats& s) {
+  if (s.timestamped_episodes == 0) return "uniform (step t at t / fs)";
+  return fmt::format(
+      "irregular in {} of {} episodes: steps {:.4g}–{:.4g} ms (median {:.4g} ms); rate is "
+      "nominal",
+      s.timestamped_episodes, s.episodes, s.min_step_s * 1e3, s.max_step_s * 1e3,
+      s.median_step_s * 1e3);
+}
+
 nlohmann::json to_json(const std::string& path, const data::DatasetStats& s) {
   nlohmann::json j;
   j["path"] = path;
@@ -41,6 +51,10 @@ nlohmann::json to_json(const std::string& path, const data::DatasetStats& s) {
   j["rates_hz"] = s.rates;
   j["duration_s"] = s.total_duration_s;
   j["action_dim"] = s.action_dim;
+  j["timestamps"] = {{"irregular_episodes", s.timestamped_episodes},
+                     {"min_step_s", s.min_step_s},
+                     {"max_step_s", s.max_step_s},
+                     {"median_step_s", s.median_step_s}};
   j["nonfinite"] = s.nonfinite;
   if (!s.first_nonfinite.empty()) j["first_nonfinite"] = s.first_nonfinite;
   nlohmann::json obs = nlohmann::json::object();
@@ -70,6 +84,7 @@ void print_table(const std::string& path, const data::DatasetStats& s) {
              s.max_episode_frames);
   fmt::print("rate:         {}\n", rates_text(s.rates));
   if (s.total_duration_s > 0) fmt::print("duration:     {:.1f} s\n", s.total_duration_s);
+  fmt::print("timestamps:   {}\n", timestamps_text(s));
   fmt::print("action dim:   {}\n", s.action_dim);
   std::string obs;
   for (const auto& [name, width] : s.observations) {

@@ -17,6 +17,7 @@
 #include "trajcat/core/atomic_file.h"
 #include "trajcat/core/error.h"
 #include "trajcat/data/resample.h"
+#include "trajcat/data/timestamps.h"
 
 namespace trajcat::cli {
 namespace {
@@ -92,19 +93,24 @@ void encode_dataset(const TokenizerArgs& a) {
         const float* src = e.actions.row(start + std::min(t, len - 1));
         std::copy(src, src + e.action_dim(), chunk.row(t));
       }
-      at::Tensor z = cat.encode(chunk, e.fs);
+      // A timestamped (jittered) episode is encoded at its steps' actual times; padded steps
+      // continue at the nominal step.
+      std::vector<double> times = data::relative_times(e.timestamps, e.fs, start, n);
+      at::Tensor z =
+          e.has_timestamps() ? cat.encode_at(chunk, times, e.fs) : cat.encode(chunk, e.fs);
       json rows = json::array();
       for (int64_t k = 0; k < z.size(0); ++k) {
         at::Tensor row = z[k].contiguous();
         rows.push_back(
             std::vector<float>(row.data_ptr<float>(), row.data_ptr<float>() + row.numel()));
       }
-      chunks.push_back({{"episode", e.index},
-                        {"start", start},
-                        {"fs", e.fs},
-                        {"n", n},
-                        {"valid", len},
-                        {"latents", rows}});
+      json c = {{"episode", e.index}, {"start", start}, {"t0", e.time_of(start)},
+                {"fs", e.fs},         {"n", n},         {"valid", len},
+                {"latents", rows}};
+      if (e.has_timestamps()) {
+        c["timestamps"] = std::vector<double>(times.begin(), times.begin() + len);
+      }
+      chunks.push_back(std::move(c));
     }
   }
   json out = {{"format", "trajcat.latents"},
@@ -145,13 +151,26 @@ void decode_latents(const TokenizerArgs& a) {
       std::copy(rows[k].begin(), rows[k].end(), z[static_cast<int64_t>(k)].data_ptr<float>());
     }
     const double fs = a.fs > 0 ? a.fs : c.at("fs").get<double>();
-    const int64_t n = a.n > 0 ? a.n : cat.steps_for(fs);
-    data::Array2f actions = cat.decode(z, fs, n);
-    const double t0 = c.at("start").get<double>() / c.at("fs").get<double>();
-    for (int64_t t = 0; t < n; ++t) {
+    // Chunks of timestamped episodes decode at their recorded times unless --fs or --n asks
+    // for a uniform grid.
+    std::vector<double> times;
+    data::Array2f actions;
+    if (c.contains("timestamps") && a.fs == 0.0 && a.n == 0) {
+      times = c.at("timestamps").get<std::vector<double>>();
+      actions = cat.decode_at(z, times, fs);
+    } else {
+      const int64_t n = a.n > 0 ? a.n : cat.steps_for(fs);
+      for (int64_t t = 0; t < n; ++t) times.push_back(static_cast<double>(t) / fs);
+      actions = cat.decode(z, fs, n);
+    }
+    const double t0 = c.contains("t0") ? c.at("t0").get<double>()
+                                       : c.at("start").get<double>() / c.at("fs").get<double>();
+    for (size_t t = 0; t < times.size(); ++t) {
       csv += fmt::format("{},{},{:.6f}", c.at("episode").get<int64_t>(),
-                         c.at("start").get<int64_t>(), t0 + static_cast<double>(t) / fs);
-      for (int64_t d = 0; d < actions.cols; ++d) csv += fmt::format(",{:.9g}", actions.at(t, d));
+                         c.at("start").get<int64_t>(), t0 + times[t]);
+      for (int64_t d = 0; d < actions.cols; ++d) {
+        csv += fmt::format(",{:.9g}", actions.at(static_cast<int64_t>(t), d));
+      }
       csv += "\n";
     }
     ++count;

@@ -5,7 +5,8 @@
 ///
 /// Encoder tokens: [K learnable registers ; W_in a_t for t < N] (+ embedding of log fs when
 /// freq_conditioning). Pre-norm blocks with full attention; padded steps (mask false) are
-/// ignored as keys. F-RoPE at t / fs on action tokens only (pos_encoding = frope), or learned
+/// ignored as keys. F-RoPE at t / fs (or at the steps' given times, encode_at) on action tokens
+/// only (pos_encoding = frope), or learned
 /// absolute embeddings of t added to action tokens (learned). Output registers → RMSNorm →
 /// Linear(d, D_z) → unit RMS per token (latent_norm = rms).
 ///
@@ -45,8 +46,17 @@ class CatModelImpl : public torch::nn::Module {
 
   /// actions [B, N, D], fs [B] (Hz, > 0), mask [B, N] (true / nonzero = real step; undefined =
   /// all real) → latents [B, K, D_z]. With pos_encoding = learned, N ≤ max_length.
+  /// timestamps [B, N] (seconds, floating, finite) are the steps' actual times: F-RoPE puts step
+  /// i at (t_i − t_0) · time_scale (learned positions at round((t_i − t_0) · fs)); undefined =
+  /// t_i = i / fs. fs always feeds the frequency conditioning (the nominal rate of a jittered
+  /// window). With times i / fs the latents equal those without times up to float rounding.
   torch::Tensor encode(const torch::Tensor& actions, const torch::Tensor& fs,
-                       const torch::Tensor& mask = {});
+                       const torch::Tensor& mask = {}, const torch::Tensor& timestamps = {});
+
+  /// encode() at explicit times: actions [B, N, D], timestamps [B, N] seconds (required), fs [B]
+  /// the nominal rate, mask [B, N] → latents [B, K, D_z].
+  torch::Tensor encode_at(const torch::Tensor& actions, const torch::Tensor& timestamps,
+                          const torch::Tensor& fs, const torch::Tensor& mask = {});
 
   /// latents [B, K, D_z], fs [B] → actions [B, n, D] at the step times t / fs, t < n.
   torch::Tensor decode(const torch::Tensor& latents, const torch::Tensor& fs, int64_t n);
@@ -57,14 +67,19 @@ class CatModelImpl : public torch::nn::Module {
   torch::Tensor decode_at(const torch::Tensor& latents, const torch::Tensor& timestamps,
                           const torch::Tensor& fs);
 
-  /// encode then decode at the same step times: reconstruction [B, N, D], latents [B, K, D_z].
+  /// encode then decode at the same step times (timestamps [B, N] seconds when given, relative
+  /// to each window's first step; else t / fs): reconstruction [B, N, D], latents [B, K, D_z].
   CatOutput forward(const torch::Tensor& actions, const torch::Tensor& fs,
-                    const torch::Tensor& mask = {});
+                    const torch::Tensor& mask = {}, const torch::Tensor& timestamps = {});
 
   const CatConfig& config() const { return config_; }
 
  private:
   torch::Tensor check_fs(const torch::Tensor& fs, int64_t batch, const char* where) const;
+  /// Encoder positions [B, N] in seconds: the given timestamps relative to their first column,
+  /// or step_seconds(n, rate) when undefined.
+  torch::Tensor encoder_seconds(const torch::Tensor& timestamps, int64_t batch, int64_t n,
+                                const torch::Tensor& rate) const;
   torch::TensorOptions tensor_options() const;
 
   CatConfig config_;

@@ -7,6 +7,7 @@
 ///   CatTokenizer cat = CatTokenizer::load("cat.ckpt");
 ///   at::Tensor z = cat.encode(chunk, 30.0);          // chunk [N, D] at 30 Hz → z [K, D_z]
 ///   data::Array2f a60 = cat.decode(z, 60.0, 60);     // the same second at 60 Hz → [60, D]
+///   at::Tensor zj = cat.encode_at(log, times, 1000); // jittered steps at their own times
 ///
 /// All methods run without gradients in eval mode and throw trajcat::Error on bad arguments
 /// (rate ≤ 0, N = 0, wrong action or latent dimension, mismatched batch).
@@ -44,6 +45,17 @@ class CatTokenizer {
   /// all real) → latents [B, K, D_z].
   at::Tensor encode_batch(const at::Tensor& actions, const at::Tensor& fs,
                           const at::Tensor& mask = {}) const;
+
+  /// chunk [N, D] in data units whose step i was recorded at times[i] seconds (finite, any
+  /// offset: the encoder uses times[i] − times[0]; a jittered log needs no resampling), fs the
+  /// nominal rate (frequency conditioning) → latents [K, D_z]. times = i / fs gives encode().
+  /// Throws trajcat::Error when len(times) ≠ N or a time is not finite.
+  at::Tensor encode_at(const data::Array2f& chunk, const std::vector<double>& times,
+                       double fs) const;
+  /// actions [B, N, D] in data units, timestamps [B, N] seconds, fs [B] Hz, mask [B, N] →
+  /// latents [B, K, D_z].
+  at::Tensor encode_at_batch(const at::Tensor& actions, const at::Tensor& timestamps,
+                             const at::Tensor& fs, const at::Tensor& mask = {}) const;
 
   /// latents [K, D_z] → actions [n, D] in data units at the step times t / fs, t < n.
   data::Array2f decode(const at::Tensor& latents, double fs, int64_t n) const;

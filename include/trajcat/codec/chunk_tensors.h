@@ -1,6 +1,7 @@
 #pragma once
 /// Chunks from the data layer as tensors for the models: normalized actions [B, N, D], mask
-/// [B, N] (bool), rates [B] (float, Hz).
+/// [B, N] (bool), rates [B] (float, Hz), and the steps' times [B, N] (seconds) when the chunks
+/// carry them (windows of timestamped episodes).
 
 #include <vector>
 
@@ -15,6 +16,9 @@ struct ChunkTensors {
   at::Tensor actions;  ///< [B, N, D] float32, normalized
   at::Tensor mask;     ///< [B, N] bool, true = real step
   at::Tensor fs;       ///< [B] float32 Hz
+  /// [B, N] float32 seconds after each window's first step, or undefined: step t at t / fs.
+  /// Pass it to CatModel::forward / encode so timestamped windows are encoded at their times.
+  at::Tensor times;
 };
 
 /// Normalizes a copy of the batch's actions with `normalizer` and wraps everything as tensors.
