@@ -38,7 +38,7 @@ ReconMetrics evaluate_reconstruction(CatModel& model, const data::Normalizer& no
   for (const data::ChunkBatch& batch : evaluation_batches(dataset, spec, stride, batch_size)) {
     ChunkTensors t = to_tensors(batch, normalizer);  // the model's input, as in training
     at::Tensor target = to_tensors(batch, affine).actions.to(at::kDouble);
-    at::Tensor recon = model->forward(t.actions, t.fs, t.mask).reconstruction;
+    at::Tensor recon = model->forward(t.actions, t.fs, t.mask, t.times).reconstruction;
     at::Tensor pred = recon.to(at::kDouble);
     if (quantile && normalizer.options().clip) pred = pred.clamp(-1.0, 1.0);  // as denormalized
     at::Tensor real = t.mask.unsqueeze(-1).to(at::kDouble) * live;  // [B, N, D]
