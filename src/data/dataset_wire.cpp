@@ -8,7 +8,7 @@
 namespace trajcat::data {
 namespace {
 
-constexpr char kMagic[8] = {'T', 'C', 'D', 'S', '1', 0, 0, 0};
+constexpr char kMagic[8] = {'T', 'C', 'D', 'S', '2', 0, 0, 0};
 
 class Writer {
  public:
@@ -138,6 +138,8 @@ void encode_episode(Writer& w, const Episode& e) {
     w.str(key);
     w.str(value);
   }
+  w.u64(e.timestamps.size());
+  for (double t : e.timestamps) w.f64(t);
 }
 
 Episode decode_episode(Reader& r) {
@@ -168,6 +170,9 @@ Episode decode_episode(Reader& r) {
     std::string key = r.str("metadata key");
     e.metadata[key] = r.str("metadata value");
   }
+  const uint64_t stamps = r.count(8, "timestamps");
+  e.timestamps.reserve(stamps);
+  for (uint64_t i = 0; i < stamps; ++i) e.timestamps.push_back(r.f64());
   return e;
 }
 
@@ -189,8 +194,8 @@ Dataset decode_dataset(std::string_view bytes, const std::string& what) {
   Dataset ds;
   ds.format = r.str("format");
   ds.source = r.str("source");
-  // An episode takes at least 88 bytes (fixed fields and empty lengths).
-  const uint64_t episodes = r.count(88, "episode");
+  // An episode takes at least 96 bytes (fixed fields and empty lengths).
+  const uint64_t episodes = r.count(96, "episode");
   ds.episodes.reserve(episodes);
   for (uint64_t i = 0; i < episodes; ++i) ds.episodes.push_back(decode_episode(r));
   TRAJCAT_CHECK(r.remaining() == 0, "{}: corrupt dataset message: {} trailing bytes", what,

@@ -23,6 +23,7 @@ Dataset sample() {
     e.source = "x.hdf5";
     e.index = i;
     e.metadata["demo"] = "demo_" + std::to_string(i);
+    if (i == 1) e.timestamps = {0.0, 0.049, 0.1012, 0.15};  // a jittered log keeps its times
     ds.episodes.push_back(e);
   }
   return ds;
@@ -46,6 +47,7 @@ TEST(DatasetWireTest, RoundTripsEveryField) {
     EXPECT_EQ(b.task, a.task);
     EXPECT_EQ(b.index, a.index);
     EXPECT_EQ(b.metadata, a.metadata);
+    EXPECT_EQ(b.timestamps, a.timestamps);
   }
 }
 
