@@ -14,10 +14,12 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "flag_checks.h"
 #include "list_flags.h"
 #include "load_flags.h"
 #include "trajcat/codec/action_codec.h"
 #include "trajcat/core/error.h"
+#include "trajcat/core/output_guard.h"
 #include "trajcat/eval/codec_benchmark.h"
 
 namespace trajcat::cli {
@@ -228,15 +230,18 @@ void add_bench_codecs_command(CLI::App& app) {
                   "on its own unless --test-data is given")
       ->required();
   cmd->add_option("--fs", a->rates, "rates (Hz): training union and evaluation, e.g. 10,15,30,60")
-      ->required();
+      ->required()
+      ->check(rate_list());
   cmd->add_option("--out", a->out, "output directory (results.md/csv/json, rd.png, codecs/)")
       ->required();
   cmd->add_option("--train-episodes", a->train_episodes,
                   "training episodes of each --data, e.g. 0-89 (default: all not in "
-                  "--test-episodes; all with --test-data)");
+                  "--test-episodes; all with --test-data)")
+      ->check(episode_list());
   cmd->add_option("--test-episodes", a->test_episodes,
                   "held-out episodes of each --data, e.g. 90-99 (default: all not in "
-                  "--train-episodes); with --test-data, selects inside the test files");
+                  "--train-episodes); with --test-data, selects inside the test files")
+      ->check(episode_list());
   cmd->add_option("--test-data", a->test_data,
                   "separate test datasets: one benchmark trained on every --data and tested on "
                   "these");
@@ -252,13 +257,15 @@ void add_bench_codecs_command(CLI::App& app) {
                   "name:knob=v1,v2,...[:key=value]..., e.g. bspline:control_points=4,8,16 or "
                   "cat:num_latents=2,4:preset=tiny (repeatable)");
   cmd->add_option("--window", a->window, "chunk window in seconds (N = round(fs · window))")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(seconds(kMinWindowS, kMaxWindowS));
   cmd->add_option("--steps", a->steps, "optimizer steps for learned codecs (0 = codec default)")
       ->capture_default_str();
   cmd->add_option("--batch", a->batch, "batch size for learned codecs (0 = codec default)")
       ->capture_default_str();
   cmd->add_option("--seed", a->seed, "random seed of every fit")->capture_default_str();
-  cmd->add_option("--threads", a->threads, "CPU threads (default: all cores)");
+  cmd->add_option("--threads", a->threads, "CPU threads (0 or default: all cores)")
+      ->check(threads());
   cmd->add_option("--max-fit-chunks", a->max_fit_chunks,
                   "cap on the windows closed-form fits enumerate (0 = all)")
       ->capture_default_str();
@@ -269,13 +276,18 @@ void add_bench_codecs_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--input-fs", a->input_fs,
                   "control rate of sources that record none (old robosuite HDF5, zarr, CSV "
-                  "without a time column)");
+                  "without a time column)")
+      ->check(rate_hz());
   cmd->add_option("--action-key", a->action_key, "name of the action column/dataset");
   cmd->add_option("--action-kinds", a->action_kinds,
                   "per-dimension semantics, e.g. 'delta*6,gripper' (decides resampling)");
   cmd->add_flag("--no-plot", a->no_plot, "do not draw rd.png");
   cmd->add_flag("--quiet", a->quiet, "no progress output");
   cmd->callback([a] {
+    std::vector<std::string> inputs = a->data;
+    inputs.insert(inputs.end(), a->test_data.begin(), a->test_data.end());
+    inputs.insert(inputs.end(), a->codec_files.begin(), a->codec_files.end());
+    check_output_directory("--out", a->out, inputs);
     eval::BenchmarkOptions o;
     o.rates = parse_number_list(a->rates, "--fs");
     o.codecs = variants(*a);

@@ -7,8 +7,10 @@
 #include <fmt/format.h>
 
 #include "commands.h"
+#include "flag_checks.h"
 #include "load_flags.h"
 #include "trajcat/core/error.h"
+#include "trajcat/core/output_guard.h"
 #include "trajcat/data/resample.h"
 
 namespace trajcat::cli {
@@ -19,7 +21,14 @@ struct ConvertArgs {
   std::string output;
   LoadFlags load;
   double target_fs = 0.0;
+  bool overwrite = false;
 };
+
+/// The output may be neither the input nor an existing file of another kind.
+void check_paths(const ConvertArgs& a) {
+  check_output({"output", a.output, FileKind::kHdf5}, {a.input}, a.overwrite);
+  data::check_output_path(a.output);
+}
 
 void report(const data::Dataset& ds, const std::string& output) {
   std::string rates;
@@ -38,8 +47,9 @@ void add_convert_command(CLI::App& app) {
   cmd->add_option("output", args->output, "output .hdf5 (robomimic layout, written atomically)")
       ->required();
   args->load.add_to(*cmd);
+  add_overwrite_flag(*cmd, args->overwrite);
   cmd->callback([args] {
-    data::check_output_path(args->output);
+    check_paths(*args);
     data::Dataset ds = args->load.load(args->input);
     data::save_dataset(ds, args->output);
     report(ds, args->output);
@@ -54,12 +64,15 @@ void add_resample_command(CLI::App& app) {
       ->required();
   cmd->add_option("output", args->output, "output .hdf5 (robomimic layout, written atomically)")
       ->required();
-  cmd->add_option("--fs", args->target_fs, "target control rate in Hz")->required();
+  cmd->add_option("--fs", args->target_fs, "target control rate in Hz (0.1 to 10000)")
+      ->required()
+      ->check(rate_hz());
   args->load.add_to(*cmd, "--input-fs");
+  add_overwrite_flag(*cmd, args->overwrite);
   cmd->callback([args] {
     TRAJCAT_CHECK(std::isfinite(args->target_fs) && args->target_fs > 0,
                   "--fs {}: the target rate must be a positive number of Hz", args->target_fs);
-    data::check_output_path(args->output);
+    check_paths(*args);
     data::Dataset ds = data::resample(args->load.load(args->input), args->target_fs);
     data::save_dataset(ds, args->output);
     report(ds, args->output);

@@ -1,5 +1,6 @@
 #include "load_flags.h"
 
+#include "flag_checks.h"
 #include "trajcat/core/error.h"
 
 namespace trajcat::cli {
@@ -7,9 +8,11 @@ namespace trajcat::cli {
 void LoadFlags::add_to(CLI::App& command, const std::string& fs_flag) {
   command.add_option(fs_flag, fs,
                      "control rate in Hz of the input, for sources that record none "
-                     "(old robosuite HDF5, zarr, CSV without a time column)");
-  command.add_option("--episodes", episodes,
-                     "episodes to read, e.g. 0-89 or 0,3,7-9 (default all)");
+                     "(old robosuite HDF5, zarr, CSV without a time column)")
+      ->check(rate_hz());
+  command
+      .add_option("--episodes", episodes, "episodes to read, e.g. 0-89 or 0,3,7-9 (default all)")
+      ->check(episode_list());
   command.add_option("--action-key", action_key,
                      "name of the action column/dataset (default: action)");
   command.add_option("--action-kinds", action_kinds,

@@ -3,12 +3,26 @@
 
 #include <cstdio>
 #include <exception>
+#include <new>
+#include <string>
 
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
 #include "commands.h"
 #include "trajcat/core/error.h"
+#include "trajcat/core/message_text.h"
+
+namespace {
+
+/// Longest error line printed; longer messages are elided in the middle.
+constexpr size_t kMaxMessage = 300;
+
+void print_error(const std::string& message) {
+  std::fprintf(stderr, "trajcat: error: %s\n", trajcat::printable(message, kMaxMessage).c_str());
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{
@@ -29,15 +43,31 @@ int main(int argc, char** argv) {
   trajcat::cli::add_eval_command(app);
   trajcat::cli::add_experiment_command(app);
 #endif
+  if (argc > 1 && argv[1][0] != '-') {
+    try {
+      app.get_subcommand(argv[1]);
+    } catch (const CLI::OptionNotFound&) {
+      print_error(std::string("unknown command '") + argv[1] +
+                  "' (trajcat --help lists the commands)");
+      return 1;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+    // The flag library's own errors get the same one line and exit status as trajcat's.
+    print_error(e.what());
+    return 1;
   } catch (const trajcat::Error& e) {
-    std::fprintf(stderr, "trajcat: error: %s\n", e.what());
+    print_error(e.what());
+    return 1;
+  } catch (const std::bad_alloc&) {
+    print_error("out of memory (a flag asks for more than this machine has?)");
     return 1;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "trajcat: internal error: %s\n", e.what());
+    std::fprintf(stderr, "trajcat: internal error: %s\n",
+                 trajcat::printable(e.what(), kMaxMessage).c_str());
     return 2;
   }
   return 0;

@@ -6,8 +6,10 @@
 
 #include <fmt/format.h>
 
+#include "flag_checks.h"
 #include "sim_commands.h"
 #include "trajcat/core/error.h"
+#include "trajcat/core/output_guard.h"
 #include "trajcat/data/dataset_io.h"
 #include "trajcat/sim/collect.h"
 
@@ -23,10 +25,12 @@ struct CollectArgs {
   bool keep_failures = false;
   int max_attempts = 0;
   double time_limit = 0.0;
+  bool overwrite = false;
   SimFlags sim;
 };
 
 void run(const CollectArgs& a) {
+  check_output({"--out", a.out, FileKind::kHdf5}, {}, a.overwrite);
   data::check_output_path(a.out);
   sim::CollectOptions o;
   o.task = a.task;
@@ -55,15 +59,20 @@ void add_sim_collect_command(CLI::App& sim) {
   CLI::App* cmd =
       sim.add_subcommand("collect", "Record scripted-expert demonstrations as robomimic HDF5");
   cmd->add_option("--task", a->task, "task name (trajcat sim tasks)")->required();
-  cmd->add_option("--fs", a->fs, "control rate in Hz")->capture_default_str();
-  cmd->add_option("--episodes", a->episodes, "number of demonstrations")->capture_default_str();
+  cmd->add_option("--fs", a->fs, "control rate in Hz")->capture_default_str()->check(rate_hz());
+  cmd->add_option("--episodes", a->episodes, "number of demonstrations")
+      ->capture_default_str()
+      ->check(count(1, 1000000));
   cmd->add_option("--seed", a->seed, "first seed; attempt i uses seed + i")->capture_default_str();
   cmd->add_option("--out", a->out, "output .hdf5 (written atomically)")->required();
   cmd->add_flag("--keep-failures", a->keep_failures,
                 "keep episodes the expert failed (default: skip them, try the next seed)");
   cmd->add_option("--max-attempts", a->max_attempts,
-                  "give up after this many episodes (default 2 · episodes + 10)");
-  cmd->add_option("--time-limit", a->time_limit, "episode limit in s (default: the task's)");
+                  "give up after this many episodes (default 2 · episodes + 10)")
+      ->check(count(1, 10000000));
+  cmd->add_option("--time-limit", a->time_limit, "episode limit in s (default: the task's)")
+      ->check(seconds(0.01, 3600));
+  add_overwrite_flag(*cmd, a->overwrite);
   a->sim.add_to(*cmd);
   cmd->callback([a] { run(*a); });
 }

@@ -7,10 +7,12 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "flag_checks.h"
 #include "list_flags.h"
 #include "sim_commands.h"
 #include "trajcat/core/atomic_file.h"
 #include "trajcat/core/error.h"
+#include "trajcat/core/output_guard.h"
 #include "trajcat/sim/expert_eval.h"
 
 namespace trajcat::cli {
@@ -23,6 +25,7 @@ struct EvalArgs {
   uint64_t first_seed = 0;
   int jobs = 0;
   std::string json;
+  bool overwrite = false;
   SimFlags sim;
 };
 
@@ -39,6 +42,7 @@ std::vector<std::string> split(const std::string& text) {
 }
 
 void run(const EvalArgs& a) {
+  check_output({"--json", a.json, FileKind::kJson}, {}, a.overwrite);
   sim::ExpertEvalOptions options;
   options.tasks = a.tasks == "all" ? sim::task_names() : split(a.tasks);
   options.rates = parse_number_list(a.rates, "--fs");
@@ -72,11 +76,16 @@ void add_sim_expert_eval_command(CLI::App& sim) {
   CLI::App* cmd = sim.add_subcommand(
       "expert-eval", "Expert success table: every task at every rate over many seeds");
   cmd->add_option("--tasks", a->tasks, "comma-separated task names, or all")->capture_default_str();
-  cmd->add_option("--fs", a->rates, "comma-separated control rates (Hz)")->capture_default_str();
-  cmd->add_option("--seeds", a->seeds, "seeds per cell")->capture_default_str();
+  cmd->add_option("--fs", a->rates, "comma-separated control rates (Hz)")
+      ->capture_default_str()
+      ->check(rate_list());
+  cmd->add_option("--seeds", a->seeds, "seeds per cell")
+      ->capture_default_str()
+      ->check(count(1, 1000000));
   cmd->add_option("--first-seed", a->first_seed, "first seed")->capture_default_str();
-  cmd->add_option("--jobs", a->jobs, "worker threads (default: all cores)");
+  cmd->add_option("--jobs", a->jobs, "worker threads (0 or default: all cores)")->check(threads());
   cmd->add_option("--json", a->json, "also write the cells as JSON to this file");
+  add_overwrite_flag(*cmd, a->overwrite);
   a->sim.add_to(*cmd);
   cmd->callback([a] { run(*a); });
 }

@@ -6,8 +6,10 @@
 
 #include <fmt/format.h>
 
+#include "flag_checks.h"
 #include "sim_commands.h"
 #include "trajcat/core/error.h"
+#include "trajcat/core/output_guard.h"
 #include "trajcat/core/progress.h"
 #include "trajcat/data/dataset_io.h"
 #include "trajcat/sim/renderer.h"
@@ -32,6 +34,7 @@ struct RenderArgs {
   int every = 1;
   std::string from;
   int64_t episode = 0;
+  bool overwrite = false;
   SimFlags sim;
 };
 
@@ -94,6 +97,12 @@ void run(const RenderArgs& a) {
                 "--out '{}': expected a directory, FILE.png or FILE.mp4", a.out);
   TRAJCAT_CHECK(a.from.empty() || a.task.empty(),
                 "render: give either --task (an expert rollout) or --from (a recorded episode)");
+  if (video || sheet) {
+    check_output({"--out", a.out, video ? FileKind::kMp4 : FileKind::kPng}, {a.from},
+                 a.overwrite);
+  } else {
+    check_output_directory("--out", a.out, {a.from});
+  }
   if (!video && !sheet) {
     std::error_code ec;
     fs::create_directories(a.out, ec);
@@ -151,7 +160,7 @@ void add_sim_render_command(CLI::App& sim) {
   CLI::App* cmd = sim.add_subcommand(
       "render", "Render an expert rollout or a recorded episode offscreen (PNG frames, MP4)");
   cmd->add_option("--task", a->task, "task of the expert rollout");
-  cmd->add_option("--fs", a->fs, "control rate in Hz")->capture_default_str();
+  cmd->add_option("--fs", a->fs, "control rate in Hz")->capture_default_str()->check(rate_hz());
   cmd->add_option("--seed", a->seed, "episode seed")->capture_default_str();
   cmd->add_option("--out", a->out,
                   "DIR (one PNG per step), FILE.mp4 (video at the control rate) or FILE.png "
@@ -160,14 +169,25 @@ void add_sim_render_command(CLI::App& sim) {
   cmd->add_option("--camera", a->camera,
                   "agentview, perspective, sideview, shoulderview, topview (default: the "
                   "task's)");
-  cmd->add_option("--width", a->width, "pixels (≤ 1280)")->capture_default_str();
-  cmd->add_option("--height", a->height, "pixels (≤ 960)")->capture_default_str();
+  cmd->add_option("--width", a->width, "pixels (≤ 1280)")
+      ->capture_default_str()
+      ->check(count(16, 1280));
+  cmd->add_option("--height", a->height, "pixels (≤ 960)")
+      ->capture_default_str()
+      ->check(count(16, 960));
   cmd->add_option("--frames", a->frames, "FILE.png: number of frames, first to last")
-      ->capture_default_str();
-  cmd->add_option("--columns", a->columns, "FILE.png: frames per row (default min(frames, 4))");
-  cmd->add_option("--every", a->every, "DIR / MP4: render every k-th step")->capture_default_str();
+      ->capture_default_str()
+      ->check(count(1, 1000));
+  cmd->add_option("--columns", a->columns, "FILE.png: frames per row (default min(frames, 4))")
+      ->check(count(1, 1000));
+  cmd->add_option("--every", a->every, "DIR / MP4: render every k-th step")
+      ->capture_default_str()
+      ->check(count());
   cmd->add_option("--from", a->from, "render a recorded episode of this .hdf5 instead");
-  cmd->add_option("--episode", a->episode, "with --from: which episode")->capture_default_str();
+  cmd->add_option("--episode", a->episode, "with --from: which episode")
+      ->capture_default_str()
+      ->check(count(0));
+  add_overwrite_flag(*cmd, a->overwrite);
   a->sim.add_to(*cmd);
   cmd->callback([a] { run(*a); });
 }

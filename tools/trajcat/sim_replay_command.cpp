@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "flag_checks.h"
 #include "sim_commands.h"
 #include "trajcat/core/error.h"
 #include "trajcat/data/dataset_io.h"
@@ -87,7 +88,8 @@ void add_sim_replay_command(CLI::App& sim) {
   CLI::App* cmd = sim.add_subcommand(
       "replay", "Replay recorded actions from each recorded initial state; report divergence");
   cmd->add_option("input", a->input, "demonstrations .hdf5 from `trajcat sim collect`")->required();
-  cmd->add_option("--episodes", a->episodes, "which episodes, e.g. 0-9 (default: all)");
+  cmd->add_option("--episodes", a->episodes, "which episodes, e.g. 0-9 (default: all)")
+      ->check(episode_list());
   cmd->add_flag("--json", a->json, "print JSON");
   cmd->add_option("--max-error", a->max_error,
                   "fail (exit 1) when any state differs by more than this");

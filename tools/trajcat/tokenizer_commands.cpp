@@ -10,12 +10,15 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "flag_checks.h"
 #include "list_flags.h"
 #include "load_flags.h"
 #include "trajcat/codec/cat_tokenizer.h"
+#include "trajcat/core/message_text.h"
 #include "trajcat/codec/recon_eval.h"
 #include "trajcat/core/atomic_file.h"
 #include "trajcat/core/error.h"
+#include "trajcat/core/output_guard.h"
 #include "trajcat/data/resample.h"
 
 namespace trajcat::cli {
@@ -23,10 +26,7 @@ namespace {
 
 using nlohmann::json;
 
-void set_threads(int threads) {
-  at::set_num_threads(
-      threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
-}
+void set_threads(int threads) { at::set_num_threads(resolve_threads(threads)); }
 
 struct TokenizerArgs {
   std::string ckpt;
@@ -40,6 +40,7 @@ struct TokenizerArgs {
   int64_t stride = 0;
   int threads = 0;
   std::string json_out;
+  bool overwrite = false;
 };
 
 void print_info(const std::string& path, const codec::CatTokenizer& cat) {
@@ -125,7 +126,7 @@ void decode_latents(const TokenizerArgs& a) {
   try {
     in = json::parse(read_file(a.latents));
   } catch (const json::exception& e) {
-    fail("'{}' is not valid latents JSON: {}", a.latents, e.what());
+    fail("'{}' is not valid latents JSON: {}", a.latents, describe_json_error(e));
   }
   TRAJCAT_CHECK(in.value("format", "") == "trajcat.latents",
                 "'{}' is not a trajcat latents file (from trajcat encode)", a.latents);
@@ -215,10 +216,14 @@ void add_tokenizer_commands(CLI::App& app) {
     cmd->add_option("--ckpt", a->ckpt, "CAT checkpoint")->required();
     cmd->add_option("--data", a->data, "dataset")->required();
     cmd->add_option("--out", a->out, "latents JSON to write")->required();
-    cmd->add_option("--stride", a->stride, "steps between chunk starts (default: N, no overlap)");
-    cmd->add_option("--threads", a->threads, "CPU threads (default: all cores)");
+    cmd->add_option("--stride", a->stride, "steps between chunk starts (default: N, no overlap)")
+        ->check(count());
+    cmd->add_option("--threads", a->threads, "CPU threads (0 or default: all cores)")
+        ->check(threads());
     a->load.add_to(*cmd);
+    add_overwrite_flag(*cmd, a->overwrite);
     cmd->callback([a] {
+      check_output({"--out", a->out, FileKind::kJson}, {a->ckpt, a->data}, a->overwrite);
       set_threads(a->threads);
       encode_dataset(*a);
     });
@@ -230,10 +235,15 @@ void add_tokenizer_commands(CLI::App& app) {
     cmd->add_option("--ckpt", a->ckpt, "CAT checkpoint")->required();
     cmd->add_option("--latents", a->latents, "latents JSON from trajcat encode")->required();
     cmd->add_option("--out", a->out, "CSV to write (episode, start, time, action_*)")->required();
-    cmd->add_option("--fs", a->fs, "rate to decode at (default: each chunk's own)");
-    cmd->add_option("--n", a->n, "steps per chunk (default: the window at that rate)");
-    cmd->add_option("--threads", a->threads, "CPU threads (default: all cores)");
+    cmd->add_option("--fs", a->fs, "rate to decode at (default: each chunk's own)")
+        ->check(rate_hz());
+    cmd->add_option("--n", a->n, "steps per chunk (default: the window at that rate)")
+        ->check(count(1, kMaxChunkSteps));
+    cmd->add_option("--threads", a->threads, "CPU threads (0 or default: all cores)")
+        ->check(threads());
+    add_overwrite_flag(*cmd, a->overwrite);
     cmd->callback([a] {
+      check_output({"--out", a->out, FileKind::kCsv}, {a->ckpt, a->latents}, a->overwrite);
       TRAJCAT_CHECK(a->fs == 0.0 || (std::isfinite(a->fs) && a->fs > 0), "--fs {}: impossible rate",
                     a->fs);
       TRAJCAT_CHECK(a->n >= 0, "--n {}: must be positive", a->n);
@@ -247,12 +257,18 @@ void add_tokenizer_commands(CLI::App& app) {
         "eval-recon", "Reconstruction error of a CAT checkpoint on a dataset at several rates");
     cmd->add_option("--ckpt", a->ckpt, "CAT checkpoint")->required();
     cmd->add_option("--data", a->data, "dataset")->required();
-    cmd->add_option("--fs", a->rates, "rates to evaluate at, e.g. 10,20,30")->required();
-    cmd->add_option("--stride", a->stride, "steps between evaluated windows (default 1)");
+    cmd->add_option("--fs", a->rates, "rates to evaluate at, e.g. 10,20,30")
+        ->required()
+        ->check(rate_list());
+    cmd->add_option("--stride", a->stride, "steps between evaluated windows (default 1)")
+        ->check(count());
     cmd->add_option("--json", a->json_out, "write the metrics (incl. per-dimension MSE) as JSON");
-    cmd->add_option("--threads", a->threads, "CPU threads (default: all cores)");
+    cmd->add_option("--threads", a->threads, "CPU threads (0 or default: all cores)")
+        ->check(threads());
     a->load.add_to(*cmd, "--input-fs");
+    add_overwrite_flag(*cmd, a->overwrite);
     cmd->callback([a] {
+      check_output({"--json", a->json_out, FileKind::kJson}, {a->ckpt, a->data}, a->overwrite);
       set_threads(a->threads);
       eval_recon(*a);
     });

@@ -6,7 +6,9 @@
 #include <fmt/format.h>
 
 #include "commands.h"
+#include "flag_checks.h"
 #include "list_flags.h"
+#include "training_checks.h"
 #include "trajcat/policy/policy_trainer.h"
 
 namespace trajcat::cli {
@@ -14,6 +16,7 @@ namespace trajcat::cli {
 void add_train_policy_command(CLI::App& app) {
   auto o = std::make_shared<policy::PolicyTrainOptions>();
   auto obs = std::make_shared<std::string>();
+  auto overwrite = std::make_shared<bool>(false);
   CLI::App* cmd = app.add_subcommand(
       "train-policy", "Train a flow-matching policy on CAT latents or raw action chunks");
   cmd->add_option("--data", o->data, "demonstration files (e.g. trajcat sim collect output)")
@@ -28,27 +31,43 @@ void add_train_policy_command(CLI::App& app) {
   cmd->add_option("--obs", *obs,
                   "observation streams, comma-separated (default: every stream but states, "
                   "rewards, dones, joint_vel)");
-  cmd->add_option("--episodes", o->episodes, "training episodes, e.g. 0-39 (default all)");
-  cmd->add_option("--window", o->window_s, "chunk window in seconds")->capture_default_str();
-  cmd->add_option("--steps", o->steps, "optimizer steps")->capture_default_str();
-  cmd->add_option("--batch", o->batch, "windows per step")->capture_default_str();
+  cmd->add_option("--episodes", o->episodes, "training episodes, e.g. 0-39 (default all)")
+      ->check(episode_list());
+  cmd->add_option("--window", o->window_s, "chunk window in seconds (0.01 to 60)")
+      ->capture_default_str()
+      ->check(seconds(kMinWindowS, kMaxWindowS));
+  cmd->add_option("--steps", o->steps, "optimizer steps")->capture_default_str()->check(count());
+  cmd->add_option("--batch", o->batch, "windows per step")
+      ->capture_default_str()
+      ->check(count(1, 1000000));
   cmd->add_option("--lr", o->lr, "peak learning rate")->capture_default_str();
   cmd->add_option("--lr-min", o->lr_min, "final learning rate of the cosine schedule")
       ->capture_default_str();
-  cmd->add_option("--warmup", o->warmup, "linear warmup steps")->capture_default_str();
+  cmd->add_option("--warmup", o->warmup, "linear warmup steps")
+      ->capture_default_str()
+      ->check(count(0));
   cmd->add_option("--weight-decay", o->weight_decay, "AdamW weight decay")->capture_default_str();
   cmd->add_option("--sample-steps", o->sample_steps, "Euler steps at inference")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(count(1, 10000));
   cmd->add_option("--checkpoint-every", o->checkpoint_every, "steps between checkpoints")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(count());
   cmd->add_option("--seed", o->seed, "random seed")->capture_default_str();
-  cmd->add_option("--threads", o->threads, "CPU threads (default: all cores)");
+  cmd->add_option("--threads", o->threads, "CPU threads (0 or default: all cores)")
+      ->check(threads());
   cmd->add_flag("--resume", o->resume, "continue from the checkpoint at --out");
   cmd->add_option("--stop-at", o->stop_at,
-                  "stop after this step, as if interrupted (then --resume)");
+                  "stop after this step, as if interrupted (then --resume)")
+      ->check(count());
   cmd->add_flag("--quiet", o->quiet, "no progress output");
-  cmd->callback([o, obs] {
+  add_overwrite_flag(*cmd, *overwrite);
+  cmd->callback([o, obs, overwrite] {
     if (!obs->empty()) o->obs = parse_string_list(*obs);
+    std::vector<std::string> inputs = o->data;
+    inputs.push_back(o->tokenizer);
+    inputs.push_back(o->codec);
+    check_training_outputs(o->out, inputs, o->resume, *overwrite);
     policy::PolicyTrainResult r = policy::train_policy(*o);
     fmt::print("trained {} steps in {:.1f} s (final loss {:.4f}) → {} (metrics: {})\n", r.step,
                r.wall_s, r.final_loss, o->out, r.metrics_path);

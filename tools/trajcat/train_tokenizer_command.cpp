@@ -6,9 +6,12 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "flag_checks.h"
 #include "list_flags.h"
 #include "trajcat/codec/cat_trainer.h"
 #include "trajcat/core/error.h"
+#include "trajcat/core/output_guard.h"
+#include "training_checks.h"
 
 namespace trajcat::cli {
 namespace {
@@ -20,6 +23,7 @@ struct TrainTokenizerArgs {
   std::vector<std::string> sets;
   int64_t k = -1;        // -1: from the preset
   double lambda = -1.0;  // -1: from the preset
+  bool overwrite = false;
 };
 
 /// "--set key=value": value parsed as JSON when it parses (numbers, true/false), else a string.
@@ -45,42 +49,60 @@ void add_train_tokenizer_command(CLI::App& app) {
   cmd->add_option("--out", o.out, "checkpoint to write (atomic, checksummed)")
       ->capture_default_str();
   cmd->add_option("--preset", o.preset, "tiny | small | paper")->capture_default_str();
-  auto* window =
-      cmd->add_option("--window", a->window, "chunk window in seconds")->capture_default_str();
-  cmd->add_option("--chunk", o.chunk, "fixed chunk size N instead of a window")->excludes(window);
+  auto* window = cmd->add_option("--window", a->window, "chunk window in seconds (0.01 to 60)")
+                     ->capture_default_str()
+                     ->check(seconds(kMinWindowS, kMaxWindowS));
+  cmd->add_option("--chunk", o.chunk, "fixed chunk size N instead of a window (1 to 100000)")
+      ->excludes(window)
+      ->check(count(1, kMaxChunkSteps));
   cmd->add_option("--fs-mix", a->fs_mix,
-                  "rates (Hz) to resample every episode to, e.g. 10,16.7,25,50 (default: native)");
-  cmd->add_option("--fs", o.input_fs, "rate of sources that record none");
-  cmd->add_option("--steps", o.steps, "optimizer steps")->capture_default_str();
-  cmd->add_option("--batch", o.batch, "chunks per step")->capture_default_str();
+                  "rates (Hz) to resample every episode to, e.g. 10,16.7,25,50 (default: native)")
+      ->check(rate_list());
+  cmd->add_option("--fs", o.input_fs, "rate of sources that record none")->check(rate_hz());
+  cmd->add_option("--steps", o.steps, "optimizer steps")->capture_default_str()->check(count());
+  cmd->add_option("--batch", o.batch, "chunks per step")
+      ->capture_default_str()
+      ->check(count(1, 1000000));
   cmd->add_option("--lr", o.lr, "peak learning rate")->capture_default_str();
   cmd->add_option("--lr-min", o.lr_min, "final learning rate of the cosine schedule")
       ->capture_default_str();
-  cmd->add_option("--warmup", o.warmup, "linear warmup steps")->capture_default_str();
+  cmd->add_option("--warmup", o.warmup, "linear warmup steps")
+      ->capture_default_str()
+      ->check(count(0));
   cmd->add_option("--weight-decay", o.weight_decay, "AdamW weight decay")->capture_default_str();
   cmd->add_option("--augment-shift", o.augment_shift,
                   "random per-chunk offset (normalized units, ±value) added to training chunks")
       ->capture_default_str();
   cmd->add_option("--lambda-reg", a->lambda,
                   "weight λ of the dispersive regularizer (default: preset, 0.1)");
-  cmd->add_option("--K", a->k, "number of latent tokens (default: preset, 4)");
+  cmd->add_option("--K", a->k, "number of latent tokens (default: preset, 4)")
+      ->check(count(1, 1024));
   cmd->add_option("--set", a->sets,
                   "config field override key=value, e.g. decoder_mask=full, pos_encoding=learned, "
                   "freq_conditioning=off, latent_norm=none, dispersive_distance=l2, eta=0.5");
-  cmd->add_option("--episodes", o.episodes, "training episodes, e.g. 0-89 (default all)");
-  cmd->add_option("--val-episodes", o.val_episodes, "held-out episodes, e.g. 90-99");
+  cmd->add_option("--episodes", o.episodes, "training episodes, e.g. 0-89 (default all)")
+      ->check(episode_list());
+  cmd->add_option("--val-episodes", o.val_episodes, "held-out episodes, e.g. 90-99")
+      ->check(episode_list());
   cmd->add_option("--val-data", o.val_data,
                   "held-out datasets (other files); --val-episodes selects inside them");
-  cmd->add_option("--val-every", o.val_every, "steps between validations")->capture_default_str();
-  cmd->add_option("--val-stride", o.val_stride, "validation window stride (default N/2)");
+  cmd->add_option("--val-every", o.val_every, "steps between validations")
+      ->capture_default_str()
+      ->check(count());
+  cmd->add_option("--val-stride", o.val_stride, "validation window stride (default N/2)")
+      ->check(count());
   cmd->add_option("--checkpoint-every", o.checkpoint_every, "steps between checkpoints")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(count());
   cmd->add_option("--seed", o.seed, "random seed")->capture_default_str();
-  cmd->add_option("--threads", o.threads, "CPU threads (default: all cores)");
+  cmd->add_option("--threads", o.threads, "CPU threads (0 or default: all cores)")
+      ->check(threads());
   cmd->add_flag("--resume", o.resume, "continue from the checkpoint at --out");
   cmd->add_option("--stop-at", o.stop_at,
-                  "stop after this step, as if interrupted (then --resume)");
+                  "stop after this step, as if interrupted (then --resume)")
+      ->check(count());
   cmd->add_flag("--quiet", o.quiet, "no progress output");
+  add_overwrite_flag(*cmd, a->overwrite);
   cmd->callback([a] {
     auto& o = a->options;
     o.window_s = a->window;
@@ -88,6 +110,10 @@ void add_train_tokenizer_command(CLI::App& app) {
     o.config_overrides = parse_overrides(a->sets);
     if (a->k >= 0) o.config_overrides["num_latents"] = a->k;
     if (a->lambda >= 0) o.config_overrides["lambda"] = a->lambda;
+    std::vector<std::string> inputs = o.data;
+    inputs.insert(inputs.end(), o.val_data.begin(), o.val_data.end());
+    check_training_outputs(o.out, inputs, o.resume, a->overwrite);
+    check_cat_memory(o);
     codec::CatTrainResult r = codec::train_cat(o);
     fmt::print("trained {} steps in {:.1f} s → {} (metrics: {})\n", r.step, r.wall_s, o.out,
                r.metrics_path);

@@ -1,0 +1,97 @@
+// Issue 17 for the training and evaluation commands: outputs that would overwrite an input,
+// windows that cannot fit in memory, impossible strides and thread counts. Every case is
+// refused before any work: exit 1, one line, the input byte-identical, nothing left behind.
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "support/test_support.h"
+#include "trajcat/core/atomic_file.h"
+
+namespace trajcat {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::run_command;
+using testing::ScratchDir;
+
+std::string trajcat(const std::string& args) {
+  return "OMP_WAIT_POLICY=passive " + testing::trajcat_binary() + " " + args;
+}
+
+int count_lines(const std::string& text) {
+  int n = 0;
+  for (char c : text) n += c == '\n';
+  return n;
+}
+
+void expect_clean_error(const std::string& args, const std::string& needle) {
+  auto r = run_command(trajcat(args));
+  EXPECT_EQ(r.exit_code, 1) << args << "\n" << r.output;
+  EXPECT_EQ(count_lines(r.output), 1) << args << "\n" << r.output;
+  EXPECT_EQ(r.output.rfind("trajcat: error: ", 0), 0u) << args << "\n" << r.output;
+  EXPECT_LT(r.output.size(), 340u) << args << "\n" << r.output;
+  EXPECT_NE(r.output.find(needle), std::string::npos)
+      << args << "\nexpected '" << needle << "' in: " << r.output;
+}
+
+std::string make_dataset(const ScratchDir& dir) {
+  std::ofstream csv(dir.file("src.csv"));
+  csv << "time,action_0,action_1\n";
+  for (int t = 0; t < 40; ++t) csv << t * 0.05 << "," << t * 0.01 << "," << -t * 0.02 << "\n";
+  csv.close();
+  const std::string x = dir.file("x.hdf5");
+  auto r = run_command(trajcat("convert " + dir.file("src.csv") + " " + x));
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  return x;
+}
+
+TEST(HostileTorchCliTest, TrainingNeverWritesOverItsData) {
+  ScratchDir dir;
+  const std::string x = make_dataset(dir);
+  const std::string before = read_file(x);
+  expect_clean_error("train-tokenizer --data " + x + " --out " + x + " --steps 1", "is the input");
+  expect_clean_error("train-policy --data " + x + " --out " + x + " --repr raw --steps 1",
+                     "is the input");
+  EXPECT_EQ(read_file(x), before);
+  EXPECT_FALSE(fs::exists(dir.file("x.metrics.jsonl")));
+}
+
+TEST(HostileTorchCliTest, EvaluationNeverWritesOverTheCheckpoint) {
+  ScratchDir dir;
+  const std::string x = make_dataset(dir);
+  const std::string ckpt = dir.file("c.ckpt");
+  write_file_atomic(ckpt, std::string("TJCKPT01") + std::string(40, '\0'));
+  const std::string before = read_file(ckpt);
+  expect_clean_error("eval-recon --ckpt " + ckpt + " --data " + x + " --fs 10 --json " + ckpt,
+                     "is the input");
+  expect_clean_error("encode --ckpt " + ckpt + " --data " + x + " --out " + x, "is the input");
+  expect_clean_error("eval-recon --ckpt " + ckpt + " --data " + x + " --fs 10 --json " + x,
+                     "is the input");
+  EXPECT_EQ(read_file(ckpt), before);
+}
+
+TEST(HostileTorchCliTest, ImpossibleSizesAreRefusedBeforeAnyWork) {
+  ScratchDir dir;
+  const std::string x = make_dataset(dir);
+  const std::string out = dir.file("t.ckpt");
+  expect_clean_error("train-tokenizer --data " + x + " --out " + out + " --window 1e9", "--window");
+  expect_clean_error(
+      "train-tokenizer --data " + x + " --out " + out + " --window 60 --batch 100000", "GB");
+  expect_clean_error("train-tokenizer --data " + x + " --out " + out + " --chunk 0", "--chunk");
+  expect_clean_error("train-tokenizer --data " + x + " --out " + out + " --threads -1",
+                     "--threads");
+  expect_clean_error("train-tokenizer --data " + x + " --out " + out + " --fs-mix 10,0",
+                     "--fs-mix");
+  expect_clean_error("train-tokenizer --data " + x + " --out " + dir.file("nodir/t.ckpt"),
+                     "nodir/t.ckpt");
+  expect_clean_error("eval-recon --ckpt " + out + " --data " + x + " --fs 10 --stride 0",
+                     "--stride");
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_FALSE(fs::exists(dir.file("t.metrics.jsonl")));
+}
+
+}  // namespace
+}  // namespace trajcat
