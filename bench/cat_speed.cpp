@@ -156,7 +156,10 @@ void print_profile(const torch::autograd::profiler::thread_event_lists& lists, i
                  static_cast<double>(r.calls) / reps, r.self_us / 1e3 / reps,
                  r.total_us / 1e3 / reps, 100.0 * r.self_us / all_self);
   }
-  std::fprintf(stderr, "%-44s %8s %12.3f\n", "all ops", "", all_self / 1e3 / reps);
+  int64_t all_calls = 0;
+  for (const auto& [name, row] : sorted) all_calls += row.calls;
+  std::fprintf(stderr, "%-44s %8.1f %12.3f\n", "all ops", static_cast<double>(all_calls) / reps,
+               all_self / 1e3 / reps);
 }
 
 struct Trainer {

@@ -2,7 +2,8 @@
 # trajcat's CAT tokenizer against the plain-PyTorch reference (../shared/bench/ref_cat.py) on the
 # same libtorch, side by side in one invocation:
 #
-#   bash bench/compare_reference.sh [--rounds R] [--baseline BUILD_DIR] [--out DIR] [--quick]
+#   bash bench/compare_reference.sh [--rounds R] [--baseline BUILD_DIR] [--out DIR]
+#                                   [--steps-small S] [--steps-paper P] [--quick]
 #
 # Configs (action dim 7, K = 4, batch 64, 2 threads): small N = 16, small N = 50, paper preset
 # (d 512, 8 + 8 layers, 8 heads) N = 16. For each round and config it runs trajcat
@@ -22,12 +23,16 @@ ROUNDS=2
 BASELINE=""
 OUT=docs/results/perf
 QUICK=0
+STEPS_SMALL=20
+STEPS_PAPER=5
 while [ $# -gt 0 ]; do
   case "$1" in
     --rounds) ROUNDS=$2; shift 2 ;;
     --baseline) BASELINE=$2; shift 2 ;;
     --out) OUT=$2; shift 2 ;;
     --quick) QUICK=1; shift ;;
+    --steps-small) STEPS_SMALL=$2; shift 2 ;;
+    --steps-paper) STEPS_PAPER=$2; shift 2 ;;
     *) echo "compare_reference.sh: unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -51,9 +56,9 @@ trap 'rm -f "$RAW"' EXIT
 
 # name | trajcat args | reference args | steps
 CONFIGS=(
-  "small-N16|--preset small --N 16|--N 16|20"
-  "small-N50|--preset small --N 50|--N 50|20"
-  "paper-N16|--preset paper --N 16|--N 16 --d 512 --L 8 --h 8|5"
+  "small-N16|--preset small --N 16|--N 16|$STEPS_SMALL"
+  "small-N50|--preset small --N 50|--N 50|$STEPS_SMALL"
+  "paper-N16|--preset paper --N 16|--N 16 --d 512 --L 8 --h 8|$STEPS_PAPER"
 )
 if [ "$QUICK" = 1 ]; then
   CONFIGS=("small-N16|--preset small --N 16|--N 16|5")

@@ -41,4 +41,4 @@ print(f"{'op (per iteration)':44s} {'calls':>8s} {'self ms':>12s} {'total ms':>1
 for e in rows[:25]:
     print(f"{e.key[:44]:44s} {e.count / reps:8.1f} {e.self_cpu_time_total / 1e3 / reps:12.3f} "
           f"{e.cpu_time_total / 1e3 / reps:12.3f} {100 * e.self_cpu_time_total / total:5.1f}%")
-print(f"{'all ops':44s} {'':8s} {total / 1e3 / reps:12.3f}")
+print(f"{'all ops':44s} {sum(e.count for e in ev) / reps:8.1f} {total / 1e3 / reps:12.3f}")

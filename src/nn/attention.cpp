@@ -94,9 +94,11 @@ torch::Tensor MultiHeadAttentionImpl::forward_with(const torch::Tensor& x,
   at::Tensor k = qk.select(0, 1).reshape({B * heads, L, h});
   at::Tensor v = qkv.select(0, 2).reshape({B * heads, L, h});
   const double scale = 1.0 / std::sqrt(static_cast<double>(h));
-  at::Tensor scores = context.bias.defined()
-                          ? at::baddbmm(context.bias, q, k.transpose(1, 2), 1.0, scale)
-                          : at::bmm(q, k.transpose(1, 2)).mul_(scale);
+  // bmm, then scale and bias in place (bmm's backward needs its inputs, not its output).
+  // Not baddbmm: libtorch 1.13's CPU baddbmm loops over the B·heads matrices through the
+  // dispatcher (one addmm_ each), several times slower than bmm's direct loop.
+  at::Tensor scores = at::bmm(q, k.transpose(1, 2)).mul_(scale);
+  if (context.bias.defined()) scores.add_(context.bias);
   at::Tensor y = at::bmm(at::softmax(scores, -1), v);  // [B·heads, L, h]
   return out_(y.view({B, heads, L, h}).transpose(1, 2).reshape({B, L, d}));
 }
