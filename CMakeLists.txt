@@ -57,6 +57,15 @@ if(TRAJCAT_WITH_TORCH)
   target_precompile_headers(trajcat_eval REUSE_FROM trajcat_nn)
   set_source_files_properties(${PROJECT_SOURCE_DIR}/src/codec/cat_config.cpp
                               PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+  # Only nn/distributed.cpp sees c10d (cmake/Dependencies.cmake detects it).
+  if(TRAJCAT_HAVE_C10D)
+    set(c10d_defs TRAJCAT_WITH_C10D USE_C10D_GLOO)
+    if(TRAJCAT_HAVE_NCCL)
+      list(APPEND c10d_defs TRAJCAT_WITH_NCCL USE_C10D_NCCL)
+    endif()
+    set_source_files_properties(${PROJECT_SOURCE_DIR}/src/nn/distributed.cpp PROPERTIES
+                                SKIP_PRECOMPILE_HEADERS ON COMPILE_DEFINITIONS "${c10d_defs}")
+  endif()
 endif()
 
 add_subdirectory(tools/trajcat)

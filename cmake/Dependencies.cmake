@@ -22,6 +22,44 @@ if(TRAJCAT_WITH_TORCH)
   find_package(Torch REQUIRED)
 endif()
 
+# Data-parallel training (nn/distributed.h) uses libtorch's c10d: ProcessGroupGloo needs the Gloo
+# headers (Debian: libgloo-dev) and a libtorch that exports c10d (Debian's libtorch_cpu.so does).
+# Detected here; without it the build succeeds and --nproc / WORLD_SIZE > 1 give a clear error.
+option(TRAJCAT_WITH_DISTRIBUTED "Data-parallel training on c10d (Gloo; NCCL with CUDA libtorch)" ON)
+set(TRAJCAT_HAVE_C10D OFF)
+set(TRAJCAT_HAVE_NCCL OFF)
+if(TRAJCAT_WITH_TORCH AND TRAJCAT_WITH_DISTRIBUTED)
+  include(CheckCXXSourceCompiles)
+  set(CMAKE_REQUIRED_INCLUDES ${TORCH_INCLUDE_DIRS})
+  set(CMAKE_REQUIRED_LIBRARIES ${TORCH_LIBRARIES})
+  set(CMAKE_REQUIRED_DEFINITIONS -DUSE_C10D_GLOO)
+  set(CMAKE_REQUIRED_QUIET ON)
+  check_cxx_source_compiles([=[
+    #include <torch/csrc/distributed/c10d/FileStore.hpp>
+    #include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
+    #include <torch/csrc/distributed/c10d/TCPStore.hpp>
+    int main() {
+      auto store = c10::make_intrusive<c10d::FileStore>("/nonexistent", 1);
+      auto pg = c10::make_intrusive<c10d::ProcessGroupGloo>(store, 0, 1);
+      return pg->getSize();
+    }]=] TRAJCAT_C10D_GLOO_LINKS)
+  if(TRAJCAT_C10D_GLOO_LINKS)
+    set(TRAJCAT_HAVE_C10D ON)
+    check_cxx_source_compiles([=[
+      #include <torch/csrc/distributed/c10d/ProcessGroupNCCL.hpp>
+      int main() { return c10d::ProcessGroupNCCL::Options::create() ? 0 : 1; }]=]
+      TRAJCAT_C10D_NCCL_LINKS)
+    if(TRAJCAT_C10D_NCCL_LINKS)
+      set(TRAJCAT_HAVE_NCCL ON)
+    endif()
+  endif()
+  unset(CMAKE_REQUIRED_INCLUDES)
+  unset(CMAKE_REQUIRED_LIBRARIES)
+  unset(CMAKE_REQUIRED_DEFINITIONS)
+  unset(CMAKE_REQUIRED_QUIET)
+  message(STATUS "c10d distributed training: Gloo ${TRAJCAT_HAVE_C10D}, NCCL ${TRAJCAT_HAVE_NCCL}")
+endif()
+
 # Compression codecs used by the parquet and zarr readers.
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 pkg_check_modules(BLOSC REQUIRED IMPORTED_TARGET blosc)
