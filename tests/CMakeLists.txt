@@ -61,12 +61,13 @@ endif()
 if(TARGET trajcat_codec)
   set(torch_cli_tests)
 else()
-  set(torch_cli_tests tokenizer_cli_test.cpp policy_cli_test.cpp bench_codecs_cli_test.cpp)
+  set(torch_cli_tests tokenizer_cli_test.cpp policy_cli_test.cpp bench_codecs_cli_test.cpp
+                      distributed_cli_test.cpp)
 endif()
 trajcat_add_tests(tools DEPS trajcat_data nlohmann_json::nlohmann_json EXCLUDE ${torch_cli_tests})
 # The CLI tests run the built binary.
 foreach(t trajcat_tools_cli_test trajcat_tools_tokenizer_cli_test trajcat_tools_policy_cli_test
-          trajcat_tools_bench_codecs_cli_test trajcat_sim_cli_test)
+          trajcat_tools_bench_codecs_cli_test trajcat_tools_distributed_cli_test trajcat_sim_cli_test)
   if(TARGET ${t})
     add_dependencies(${t} trajcat)
   endif()

@@ -3,6 +3,8 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <mutex>
+#include <optional>
 #include <thread>
 
 #include <ATen/ATen.h>
@@ -16,6 +18,7 @@
 
 #include "trajcat/codec/cat_checkpoint.h"
 #include "trajcat/codec/cat_loss.h"
+#include "trajcat/codec/cat_loss_shard.h"
 #include "trajcat/codec/cat_model.h"
 #include "trajcat/codec/chunk_tensors.h"
 #include "trajcat/codec/recon_eval.h"
@@ -23,6 +26,7 @@
 #include "trajcat/core/progress.h"
 #include "trajcat/data/dataset_io.h"
 #include "trajcat/data/resample.h"
+#include "trajcat/nn/distributed.h"
 #include "trajcat/nn/lr_schedule.h"
 
 namespace trajcat::codec {
@@ -90,13 +94,15 @@ CatConfig build_config(const CatTrainOptions& o, int64_t action_dim) {
 /// Adds a random constant offset per chunk and dimension, uniform in [−shift, shift]
 /// (normalized units), to the actions. Drawn from a generator seeded by (seed, step), so a
 /// resumed run draws the same offsets. Teaches the codec to represent levels it has not seen
-/// instead of memorizing the training poses.
-void augment_shift(ChunkTensors& batch, double shift, uint64_t seed, int64_t step) {
+/// instead of memorizing the training poses. Offsets are drawn for the global batch of
+/// `global_batch` rows; `batch` holds rows [first, first + B) of it (data-parallel shard).
+void augment_shift(ChunkTensors& batch, double shift, uint64_t seed, int64_t step,
+                   int64_t global_batch, int64_t first) {
   at::Generator gen = at::detail::createCPUGenerator(seed * 0x9E3779B97F4A7C15ULL +
                                                      static_cast<uint64_t>(step) + 1);
   const int64_t B = batch.actions.size(0), D = batch.actions.size(2);
-  at::Tensor offset = (at::rand({B, 1, D}, gen, at::kFloat) * 2.0 - 1.0) * shift;
-  batch.actions = batch.actions + offset;
+  at::Tensor offset = (at::rand({global_batch, 1, D}, gen, at::kFloat) * 2.0 - 1.0) * shift;
+  batch.actions = batch.actions + offset.narrow(0, first, B);
 }
 
 json validation_json(const std::vector<ReconMetrics>& metrics) {
@@ -194,6 +200,8 @@ int resolve_threads(int threads) {
 /// The training loop shared by both entry points. `identity` is what a resumed run must match.
 CatTrainResult run_training(const CatTrainOptions& o, data::Dataset train, const data::Dataset& val,
                             json identity, std::chrono::steady_clock::time_point wall_start) {
+  const std::shared_ptr<nn::Distributed> dist =
+      o.distributed ? o.distributed : nn::Distributed::single();
   std::vector<double> rates = train.rates();
   const int64_t action_dim = train.action_dim();
   if (!o.quiet) {
@@ -206,8 +214,15 @@ CatTrainResult run_training(const CatTrainOptions& o, data::Dataset train, const
   const data::ChunkSpec spec = chunk_spec(o);
   CatConfig config = build_config(o, action_dim);
   data::Normalizer normalizer = data::Normalizer::fit(train);
-  torch::manual_seed(o.seed);
-  CatModel model(config);
+  CatModel model{nullptr};
+  {
+    // Initialization draws from libtorch's global generator: seed and build under a lock so
+    // tokenizers trained on several threads at once (ranks as threads) start as if alone.
+    static std::mutex init_mutex;
+    std::lock_guard<std::mutex> lock(init_mutex);
+    torch::manual_seed(o.seed);
+    model = CatModel(config);
+  }
   torch::optim::AdamW optimizer(model->parameters(),
                                 torch::optim::AdamWOptions(o.lr).weight_decay(o.weight_decay));
   data::ChunkSampler sampler(std::move(train), spec, o.seed);
@@ -232,7 +247,9 @@ CatTrainResult run_training(const CatTrainOptions& o, data::Dataset train, const
     normalizer = loaded.normalizer;
     if (!o.quiet) spdlog::info("resumed '{}' at step {}", o.out, step);
   }
-  JsonlWriter metrics(metrics_path, o.resume);
+  dist->broadcast(model->parameters());  // every rank starts from rank 0's weights
+  std::optional<JsonlWriter> metrics;     // rank 0 alone writes
+  if (dist->is_main()) metrics.emplace(metrics_path, o.resume);
 
   int64_t parameters = 0;
   for (const auto& p : model->parameters()) parameters += p.numel();
@@ -272,20 +289,30 @@ CatTrainResult run_training(const CatTrainOptions& o, data::Dataset train, const
     for (auto& group : optimizer.param_groups()) {
       static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
     }
-    ChunkTensors batch = to_tensors(sampler.sample_batch(o.batch), normalizer);
-    if (o.augment_shift > 0) augment_shift(batch, o.augment_shift, o.seed, step);
+    // Every rank draws the global batch and keeps its shard (all of it at world size 1).
+    std::vector<data::Chunk> chunks;
+    for (int64_t i : dist->keep_shard(sampler.sample_indices(o.batch))) {
+      chunks.push_back(sampler.chunk_at(i));
+    }
+    ChunkTensors batch = to_tensors(data::make_batch(chunks), normalizer);
+    if (o.augment_shift > 0) {
+      augment_shift(batch, o.augment_shift, o.seed, step, o.batch, dist->shard(o.batch).first);
+    }
     CatOutput out = model->forward(batch.actions, batch.fs, batch.mask);
-    CatLoss loss = cat_loss(config, out.reconstruction, out.latents, batch.actions, batch.mask);
+    CatLoss loss = cat_loss_shard(config, *dist, o.batch, out.reconstruction, out.latents,
+                                  batch.actions, batch.mask);
     optimizer.zero_grad();
     loss.total.backward();
+    std::vector<double> rec_sum{loss.reconstruction.item<double>()};
+    dist->sum_gradients(model->parameters(), &rec_sum);  // world size 1: nothing
     const double grad_norm = torch::nn::utils::clip_grad_norm_(model->parameters(), o.grad_clip);
     optimizer.step();
     ++step;
 
-    const double total = loss.total.item<double>();
-    TRAJCAT_CHECK(std::isfinite(total), "training diverged at step {}: loss is {}", step, total);
-    const double rec = loss.reconstruction.item<double>();
+    const double rec = rec_sum[0];
     const double reg = loss.dispersive.item<double>();
+    const double total = dist->active() ? rec + config.lambda * reg : loss.total.item<double>();
+    TRAJCAT_CHECK(std::isfinite(total), "training diverged at step {}: loss is {}", step, total);
     json record = {{"step", step},
                    {"loss", total},
                    {"rec", rec},
@@ -293,7 +320,9 @@ CatTrainResult run_training(const CatTrainOptions& o, data::Dataset train, const
                    {"lr", lr},
                    {"grad_norm", grad_norm},
                    {"fs", batch.fs[0].item<double>()}};
-    if (step % o.val_every == 0 || step == o.steps) {
+    const bool main_work = step % o.val_every == 0 || step == o.steps ||
+                           step % o.checkpoint_every == 0 || step == last;
+    if ((step % o.val_every == 0 || step == o.steps) && dist->is_main()) {
       last_val = validate_now();
       if (!last_val.is_null()) {
         record["val"] = last_val;
@@ -307,11 +336,12 @@ CatTrainResult run_training(const CatTrainOptions& o, data::Dataset train, const
         }
       }
     }
-    metrics.write(record);
+    if (metrics) metrics->write(record);
     if (!o.quiet) progress.update(step, {{"loss", total}, {"rec", rec}, {"reg", reg}, {"lr", lr}});
-    if (step % o.checkpoint_every == 0 || step == last) {
+    if ((step % o.checkpoint_every == 0 || step == last) && dist->is_main()) {
       save_cat_checkpoint(o.out, config, normalizer, model, &optimizer, training_json(last_val));
     }
+    if (main_work) dist->wait_for_main();  // rank 0 validated/saved
   }
   if (!o.quiet) progress.finish();
 

@@ -6,6 +6,7 @@
 #include <deque>
 #include <filesystem>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 #include <ATen/ATen.h>
@@ -20,6 +21,7 @@
 #include "trajcat/core/error.h"
 #include "trajcat/core/progress.h"
 #include "trajcat/data/dataset_io.h"
+#include "trajcat/nn/distributed.h"
 #include "trajcat/nn/lr_schedule.h"
 #include "trajcat/policy/flow_matching.h"
 #include "trajcat/policy/observation.h"
@@ -123,6 +125,8 @@ PolicyTrainResult train_policy(const PolicyTrainOptions& o) {
                           : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   at::set_num_threads(threads);
   const auto wall_start = std::chrono::steady_clock::now();
+  const std::shared_ptr<nn::Distributed> dist =
+      o.distributed ? o.distributed : nn::Distributed::single();
 
   data::Dataset train = load_demonstrations(o);
   const std::vector<ObsStream> streams = o.obs.empty()
@@ -218,7 +222,9 @@ PolicyTrainResult train_policy(const PolicyTrainOptions& o) {
     std::filesystem::path p(o.out);
     return (p.parent_path() / (p.stem().string() + ".metrics.jsonl")).string();
   }();
-  JsonlWriter metrics(metrics_path, o.resume);
+  dist->broadcast(model->parameters());  // every rank starts from rank 0's weights
+  std::optional<JsonlWriter> metrics;     // rank 0 alone writes
+  if (dist->is_main()) metrics.emplace(metrics_path, o.resume);
   int64_t parameters = 0;
   for (const auto& p : model->parameters()) parameters += p.numel();
   auto training_json = [&] {
@@ -241,8 +247,10 @@ PolicyTrainResult train_policy(const PolicyTrainOptions& o) {
     for (auto& group : optimizer.param_groups()) {
       static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
     }
-    const std::vector<int64_t> indices = sampler.sample_indices(o.batch);
-    const int64_t B = o.batch;
+    // Every rank draws the global batch and keeps its shard (all of it at world size 1).
+    const std::vector<int64_t> indices = dist->keep_shard(sampler.sample_indices(o.batch));
+    const int64_t B = static_cast<int64_t>(indices.size());
+    const int64_t first = dist->shard(o.batch).first;
     at::Tensor obs = at::empty({B, obs_dim}, at::kFloat);
     at::Tensor task = at::empty({B}, at::kLong);
     at::Tensor fs = at::empty({B}, at::kFloat);
@@ -268,29 +276,38 @@ PolicyTrainResult train_policy(const PolicyTrainOptions& o) {
     }
     at::Generator gen = at::detail::createCPUGenerator(o.seed * 0x9E3779B97F4A7C15ULL +
                                                        static_cast<uint64_t>(step) + 1);
-    const at::Tensor noise = at::randn(targets.values.sizes(), gen, at::kFloat);
-    const at::Tensor tau = sample_tau(B, config.flow, gen);
+    std::vector<int64_t> global_shape(targets.values.sizes().begin(), targets.values.sizes().end());
+    global_shape[0] = o.batch;  // noise and τ of the global batch, this rank's rows
+    const at::Tensor noise = at::randn(global_shape, gen, at::kFloat).narrow(0, first, B);
+    const at::Tensor tau = sample_tau(o.batch, config.flow, gen).narrow(0, first, B);
     const at::Tensor x_tau = interpolate(targets.values, noise, tau);
     const at::Tensor u = velocity_target(targets.values, noise);
     const at::Tensor v = model->forward(obs, task, fs, x_tau, tau);
     const at::Tensor weight = targets.mask.unsqueeze(2);
+    at::Tensor denominator = weight.sum() * targets.values.size(2);  // global when sharded
+    if (dist->active()) denominator = at::scalar_tensor(dist->sum(denominator.item<double>()));
     const at::Tensor loss =
-        ((v - u).pow(2) * weight).sum() / (weight.sum() * targets.values.size(2)).clamp_min(1);
+        ((v - u).pow(2) * weight).sum() / denominator.to(at::kFloat).clamp_min(1);
     optimizer.zero_grad();
     loss.backward();
+    std::vector<double> loss_sum{loss.item<double>()};
+    dist->sum_gradients(model->parameters(), &loss_sum);  // world size 1: nothing
     const double grad_norm = torch::nn::utils::clip_grad_norm_(model->parameters(), o.grad_clip);
     optimizer.step();
     ++step;
-    const double value = loss.item<double>();
+    const double value = loss_sum[0];
     TRAJCAT_CHECK(std::isfinite(value), "policy training diverged at step {}: loss is {}", step,
                   value);
     recent.push_back(value);
     if (recent.size() > 100) recent.pop_front();
-    metrics.write({{"step", step}, {"loss", value}, {"lr", lr}, {"grad_norm", grad_norm}});
+    if (metrics) metrics->write({{"step", step}, {"loss", value}, {"lr", lr}, {"grad_norm", grad_norm}});
     if (!o.quiet) progress.update(step, {{"loss", value}, {"lr", lr}});
     if (step % o.checkpoint_every == 0 || step == last) {
-      save_policy_checkpoint(o.out, config, obs_normalizer, *representation, model, &optimizer,
-                             training_json());
+      if (dist->is_main()) {
+        save_policy_checkpoint(o.out, config, obs_normalizer, *representation, model, &optimizer,
+                               training_json());
+      }
+      dist->wait_for_main();  // wait while rank 0 writes
     }
   }
   if (!o.quiet) progress.finish();

@@ -5,7 +5,8 @@ set(trajcat_torch_commands ${CMAKE_CURRENT_SOURCE_DIR}/train_tokenizer_command.c
                            ${CMAKE_CURRENT_SOURCE_DIR}/bench_codecs_command.cpp
                            ${CMAKE_CURRENT_SOURCE_DIR}/train_policy_command.cpp
                            ${CMAKE_CURRENT_SOURCE_DIR}/eval_command.cpp
-                           ${CMAKE_CURRENT_SOURCE_DIR}/experiment_command.cpp)
+                           ${CMAKE_CURRENT_SOURCE_DIR}/experiment_command.cpp
+                           ${CMAKE_CURRENT_SOURCE_DIR}/distributed_flags.cpp)
 if(NOT TRAJCAT_WITH_TORCH)
   list(REMOVE_ITEM trajcat_cli_sources ${trajcat_torch_commands})
 endif()

@@ -6,7 +6,9 @@
 #include <fmt/format.h>
 
 #include "commands.h"
+#include "distributed_flags.h"
 #include "list_flags.h"
+#include "trajcat/nn/distributed.h"
 #include "trajcat/policy/policy_trainer.h"
 
 namespace trajcat::cli {
@@ -14,6 +16,7 @@ namespace trajcat::cli {
 void add_train_policy_command(CLI::App& app) {
   auto o = std::make_shared<policy::PolicyTrainOptions>();
   auto obs = std::make_shared<std::string>();
+  auto dist = std::make_shared<DistributedFlags>();
   CLI::App* cmd = app.add_subcommand(
       "train-policy", "Train a flow-matching policy on CAT latents or raw action chunks");
   cmd->add_option("--data", o->data, "demonstration files (e.g. trajcat sim collect output)")
@@ -47,9 +50,14 @@ void add_train_policy_command(CLI::App& app) {
   cmd->add_option("--stop-at", o->stop_at,
                   "stop after this step, as if interrupted (then --resume)");
   cmd->add_flag("--quiet", o->quiet, "no progress output");
-  cmd->callback([o, obs] {
+  dist->add_to(cmd);
+  cmd->callback([o, obs, dist] {
     if (!obs->empty()) o->obs = parse_string_list(*obs);
+    if (dist->launch(o->threads)) return;  // --nproc: the ranks did the work
+    o->distributed = dist->connect();
+    if (!o->distributed->is_main()) o->quiet = true;
     policy::PolicyTrainResult r = policy::train_policy(*o);
+    if (!o->distributed->is_main()) return;
     fmt::print("trained {} steps in {:.1f} s (final loss {:.4f}) → {} (metrics: {})\n", r.step,
                r.wall_s, r.final_loss, o->out, r.metrics_path);
   });

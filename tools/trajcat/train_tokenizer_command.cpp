@@ -6,9 +6,11 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "distributed_flags.h"
 #include "list_flags.h"
 #include "trajcat/codec/cat_trainer.h"
 #include "trajcat/core/error.h"
+#include "trajcat/nn/distributed.h"
 
 namespace trajcat::cli {
 namespace {
@@ -20,6 +22,7 @@ struct TrainTokenizerArgs {
   std::vector<std::string> sets;
   int64_t k = -1;        // -1: from the preset
   double lambda = -1.0;  // -1: from the preset
+  DistributedFlags dist;
 };
 
 /// "--set key=value": value parsed as JSON when it parses (numbers, true/false), else a string.
@@ -81,14 +84,19 @@ void add_train_tokenizer_command(CLI::App& app) {
   cmd->add_option("--stop-at", o.stop_at,
                   "stop after this step, as if interrupted (then --resume)");
   cmd->add_flag("--quiet", o.quiet, "no progress output");
+  a->dist.add_to(cmd);
   cmd->callback([a] {
     auto& o = a->options;
+    if (a->dist.launch(o.threads)) return;  // --nproc: the ranks did the work
+    o.distributed = a->dist.connect();
+    if (!o.distributed->is_main()) o.quiet = true;
     o.window_s = a->window;
     if (!a->fs_mix.empty()) o.fs_mix = parse_number_list(a->fs_mix, "--fs-mix");
     o.config_overrides = parse_overrides(a->sets);
     if (a->k >= 0) o.config_overrides["num_latents"] = a->k;
     if (a->lambda >= 0) o.config_overrides["lambda"] = a->lambda;
     codec::CatTrainResult r = codec::train_cat(o);
+    if (!o.distributed->is_main()) return;
     fmt::print("trained {} steps in {:.1f} s → {} (metrics: {})\n", r.step, r.wall_s, o.out,
                r.metrics_path);
     if (!r.last_validation.is_null()) {

@@ -13,17 +13,24 @@
 /// checksummed checkpoint at `out` holding config, normalizer, model, optimizer, sampler RNG
 /// state and step; metrics go to `<out stem>.metrics.jsonl` beside it. `resume` continues from
 /// `out` and gives the same result as training straight through (same threads).
+/// Data parallel (`distributed`, docs/distributed.md): the same result as one process with the
+/// same global batch, up to float rounding.
 ///
 /// In-memory data: the second train_cat() takes the episodes themselves (e.g. the dataset an
 /// ActionCodec is fitted on) instead of paths; everything after loading is the same.
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "trajcat/data/episode.h"
+
+namespace trajcat::nn {
+class Distributed;
+}
 
 namespace trajcat::codec {
 
@@ -59,6 +66,11 @@ struct CatTrainOptions {
   int64_t val_stride = 0;  ///< validation window stride (0 = N/2)
   int64_t stop_at = 0;     ///< stop after this step as if interrupted (0 = run to steps)
   bool quiet = false;      ///< no progress line
+  /// Data-parallel group (nn/distributed.h); null = this process alone. Every rank passes the
+  /// same options; `batch` is the global batch, each rank computes its shard, rank 0 alone
+  /// validates and writes the checkpoint and metrics. Not part of the checkpoint's identity, so
+  /// a run resumes at another world size.
+  std::shared_ptr<nn::Distributed> distributed;
 
   /// Throws trajcat::Error naming the option on impossible values. `require_data`: at least one
   /// path in `data` (false for the in-memory train_cat, which ignores the paths).

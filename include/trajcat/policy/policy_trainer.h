@@ -15,10 +15,15 @@
 /// `<out stem>.metrics.jsonl`. `resume` continues from `out` and gives the same parameters as
 /// training straight through (same threads).
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
+
+namespace trajcat::nn {
+class Distributed;
+}
 
 namespace trajcat::policy {
 
@@ -46,6 +51,11 @@ struct PolicyTrainOptions {
   int64_t checkpoint_every = 500;
   int64_t stop_at = 0;  ///< stop after this step as if interrupted (0 = run to steps)
   bool quiet = false;
+  /// Data-parallel group (nn/distributed.h); null = this process alone. `batch` is the global
+  /// batch; each rank trains on its shard, rank 0 alone writes the checkpoint and metrics; the
+  /// result equals one process with the same global batch up to float rounding. Not part of the
+  /// checkpoint's identity: a run resumes at another world size.
+  std::shared_ptr<nn::Distributed> distributed;
 
   /// Throws trajcat::Error naming the option on impossible values.
   void validate() const;
