@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <mutex>
 #include <optional>
 #include <thread>
 
@@ -17,6 +18,7 @@
 
 #include "trajcat/codec/cat_checkpoint.h"
 #include "trajcat/codec/cat_loss.h"
+#include "trajcat/codec/cat_loss_shard.h"
 #include "trajcat/codec/cat_model.h"
 #include "trajcat/codec/chunk_tensors.h"
 #include "trajcat/codec/recon_eval.h"
@@ -25,6 +27,7 @@
 #include "trajcat/data/dataset_io.h"
 #include "trajcat/data/rate_range_sampler.h"
 #include "trajcat/data/resample.h"
+#include "trajcat/nn/distributed.h"
 #include "trajcat/nn/lr_schedule.h"
 
 namespace trajcat::codec {
@@ -95,6 +98,21 @@ class BatchSource {
   data::ChunkBatch next(int64_t batch) {
     return range_ ? range_->sample_batch(batch) : fixed_->sample_batch(batch);
   }
+  /// This rank's shard of a globally drawn batch of `batch` windows: every rank draws the same
+  /// windows (the sampler state stays world-size independent) and keeps rows shard(batch).
+  data::ChunkBatch next_shard(int64_t batch, const nn::Distributed& dist) {
+    std::vector<data::Chunk> kept;
+    if (range_) {
+      std::vector<data::Chunk> all = range_->sample_chunks(batch);
+      const auto [lo, hi] = dist.shard(batch);
+      for (int64_t i = lo; i < hi; ++i) kept.push_back(std::move(all[static_cast<size_t>(i)]));
+      return data::make_padded_batch(kept, range_->dataset().episodes.front().action_kinds);
+    }
+    for (int64_t i : dist.keep_shard(fixed_->sample_indices(batch))) {
+      kept.push_back(fixed_->chunk_at(i));
+    }
+    return data::make_batch(kept);
+  }
   std::string state() const { return range_ ? range_->state() : fixed_->state(); }
   void set_state(const std::string& s) { range_ ? range_->set_state(s) : fixed_->set_state(s); }
   const data::Dataset& dataset() const { return range_ ? range_->dataset() : fixed_->dataset(); }
@@ -144,13 +162,15 @@ CatConfig build_config(const CatTrainOptions& o, int64_t action_dim) {
 /// Adds a random constant offset per chunk and dimension, uniform in [−shift, shift]
 /// (normalized units), to the actions. Drawn from a generator seeded by (seed, step), so a
 /// resumed run draws the same offsets. Teaches the codec to represent levels it has not seen
-/// instead of memorizing the training poses.
-void augment_shift(ChunkTensors& batch, double shift, uint64_t seed, int64_t step) {
+/// instead of memorizing the training poses. Offsets are drawn for the global batch of
+/// `global_batch` rows; `batch` holds rows [first, first + B) of it (data-parallel shard).
+void augment_shift(ChunkTensors& batch, double shift, uint64_t seed, int64_t step,
+                   int64_t global_batch, int64_t first) {
   at::Generator gen = at::detail::createCPUGenerator(seed * 0x9E3779B97F4A7C15ULL +
                                                      static_cast<uint64_t>(step) + 1);
   const int64_t B = batch.actions.size(0), D = batch.actions.size(2);
-  at::Tensor offset = (at::rand({B, 1, D}, gen, at::kFloat) * 2.0 - 1.0) * shift;
-  batch.actions = batch.actions + offset;
+  at::Tensor offset = (at::rand({global_batch, 1, D}, gen, at::kFloat) * 2.0 - 1.0) * shift;
+  batch.actions = batch.actions + offset.narrow(0, first, B);
 }
 
 json validation_json(const std::vector<ReconMetrics>& metrics) {
@@ -291,6 +311,8 @@ int resolve_threads(int threads) {
 /// The training loop shared by both entry points. `identity` is what a resumed run must match.
 CatTrainResult run_training(const CatTrainOptions& o, data::Dataset train, const data::Dataset& val,
                             json identity, std::chrono::steady_clock::time_point wall_start) {
+  const std::shared_ptr<nn::Distributed> dist =
+      o.distributed ? o.distributed : nn::Distributed::single();
   std::vector<double> rates = train.rates();
   const int64_t action_dim = train.action_dim();
   if (!o.quiet) {
@@ -305,8 +327,15 @@ CatTrainResult run_training(const CatTrainOptions& o, data::Dataset train, const
   if (!o.init.empty()) init = load_init(o, action_dim);
   CatConfig config = init ? init->config : build_config(o, action_dim);
   data::Normalizer normalizer = init ? init->normalizer : fit_normalizer(o, train);
-  torch::manual_seed(o.seed);
-  CatModel model(config);
+  CatModel model{nullptr};
+  {
+    // Initialization draws from libtorch's global generator: seed and build under a lock so
+    // tokenizers trained on several threads at once (ranks as threads) start as if alone.
+    static std::mutex init_mutex;
+    std::lock_guard<std::mutex> lock(init_mutex);
+    torch::manual_seed(o.seed);
+    model = CatModel(config);
+  }
   if (init) copy_parameters(init->model, model);
   torch::optim::AdamW optimizer(model->parameters(),
                                 torch::optim::AdamWOptions(o.lr).weight_decay(o.weight_decay));
@@ -331,7 +360,9 @@ CatTrainResult run_training(const CatTrainOptions& o, data::Dataset train, const
     normalizer = loaded.normalizer;
     if (!o.quiet) spdlog::info("resumed '{}' at step {}", o.out, step);
   }
-  JsonlWriter metrics(metrics_path, o.resume, step);  // drops lines past the resumed step
+  dist->broadcast(model->parameters());  // every rank starts from rank 0's weights
+  std::optional<JsonlWriter> metrics;     // rank 0 alone writes
+  if (dist->is_main()) metrics.emplace(metrics_path, o.resume, step);  // drops replayed lines
 
   int64_t parameters = 0;
   for (const auto& p : model->parameters()) parameters += p.numel();
@@ -374,20 +405,26 @@ CatTrainResult run_training(const CatTrainOptions& o, data::Dataset train, const
     for (auto& group : optimizer.param_groups()) {
       static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
     }
-    ChunkTensors batch = to_tensors(sampler.next(o.batch), normalizer);
-    if (o.augment_shift > 0) augment_shift(batch, o.augment_shift, o.seed, step);
+    // Every rank draws the global batch and keeps its shard (all of it at world size 1).
+    ChunkTensors batch = to_tensors(sampler.next_shard(o.batch, *dist), normalizer);
+    if (o.augment_shift > 0) {
+      augment_shift(batch, o.augment_shift, o.seed, step, o.batch, dist->shard(o.batch).first);
+    }
     CatOutput out = model->forward(batch.actions, batch.fs, batch.mask, batch.times);
-    CatLoss loss = cat_loss(config, out.reconstruction, out.latents, batch.actions, batch.mask);
+    CatLoss loss = cat_loss_shard(config, *dist, o.batch, out.reconstruction, out.latents,
+                                  batch.actions, batch.mask);
     optimizer.zero_grad();
     loss.total.backward();
+    std::vector<double> rec_sum{loss.reconstruction.item<double>()};
+    dist->sum_gradients(model->parameters(), &rec_sum);  // world size 1: nothing
     const double grad_norm = torch::nn::utils::clip_grad_norm_(model->parameters(), o.grad_clip);
     optimizer.step();
     ++step;
 
-    const double total = loss.total.item<double>();
-    TRAJCAT_CHECK(std::isfinite(total), "training diverged at step {}: loss is {}", step, total);
-    const double rec = loss.reconstruction.item<double>();
+    const double rec = rec_sum[0];
     const double reg = loss.dispersive.item<double>();
+    const double total = dist->active() ? rec + config.lambda * reg : loss.total.item<double>();
+    TRAJCAT_CHECK(std::isfinite(total), "training diverged at step {}: loss is {}", step, total);
     json record = {{"step", step},
                    {"loss", total},
                    {"rec", rec},
@@ -395,7 +432,9 @@ CatTrainResult run_training(const CatTrainOptions& o, data::Dataset train, const
                    {"lr", lr},
                    {"grad_norm", grad_norm},
                    {"fs", batch.fs[0].item<double>()}};
-    if (step % o.val_every == 0 || step == o.steps) {
+    const bool main_work = step % o.val_every == 0 || step == o.steps ||
+                           step % o.checkpoint_every == 0 || step == last;
+    if ((step % o.val_every == 0 || step == o.steps) && dist->is_main()) {
       last_val = validate_now();
       if (!last_val.is_null()) {
         record["val"] = last_val;
@@ -409,11 +448,12 @@ CatTrainResult run_training(const CatTrainOptions& o, data::Dataset train, const
         }
       }
     }
-    metrics.write(record);
+    if (metrics) metrics->write(record);
     if (!o.quiet) progress.update(step, {{"loss", total}, {"rec", rec}, {"reg", reg}, {"lr", lr}});
-    if (step % o.checkpoint_every == 0 || step == last) {
+    if ((step % o.checkpoint_every == 0 || step == last) && dist->is_main()) {
       save_cat_checkpoint(o.out, config, normalizer, model, &optimizer, training_json(last_val));
     }
+    if (main_work) dist->wait_for_main();  // rank 0 validated/saved
   }
   if (!o.quiet) progress.finish();
 

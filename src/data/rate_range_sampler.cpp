@@ -93,6 +93,10 @@ Chunk RateRangeSampler::draw_window(double fs) {
 }
 
 ChunkBatch RateRangeSampler::sample_batch(int64_t batch_size) {
+  return make_padded_batch(sample_chunks(batch_size), dataset_.episodes.front().action_kinds);
+}
+
+std::vector<Chunk> RateRangeSampler::sample_chunks(int64_t batch_size) {
   TRAJCAT_CHECK(batch_size >= 1, "rate-range sampler: batch size must be >= 1, got {}",
                 batch_size);
   std::vector<Chunk> chunks;
@@ -101,7 +105,7 @@ ChunkBatch RateRangeSampler::sample_batch(int64_t batch_size) {
   for (int64_t b = 0; b < batch_size; ++b) {
     chunks.push_back(draw_window(per_batch_ ? shared : draw_rate()));
   }
-  return make_padded_batch(chunks, dataset_.episodes.front().action_kinds);
+  return chunks;
 }
 
 std::string RateRangeSampler::state() const {

@@ -6,8 +6,10 @@
 #include <fmt/format.h>
 
 #include "commands.h"
+#include "distributed_flags.h"
 #include "flag_checks.h"
 #include "list_flags.h"
+#include "trajcat/nn/distributed.h"
 #include "training_checks.h"
 #include "trajcat/policy/policy_trainer.h"
 
@@ -17,6 +19,7 @@ void add_train_policy_command(CLI::App& app) {
   auto o = std::make_shared<policy::PolicyTrainOptions>();
   auto obs = std::make_shared<std::string>();
   auto overwrite = std::make_shared<bool>(false);
+  auto dist = std::make_shared<DistributedFlags>();
   CLI::App* cmd = app.add_subcommand(
       "train-policy", "Train a flow-matching policy on CAT latents or raw action chunks");
   cmd->add_option("--data", o->data, "demonstration files (e.g. trajcat sim collect output)")
@@ -62,13 +65,18 @@ void add_train_policy_command(CLI::App& app) {
       ->check(count());
   cmd->add_flag("--quiet", o->quiet, "no progress output");
   add_overwrite_flag(*cmd, *overwrite);
-  cmd->callback([o, obs, overwrite] {
+  dist->add_to(cmd);
+  cmd->callback([o, obs, overwrite, dist] {
     if (!obs->empty()) o->obs = parse_string_list(*obs);
     std::vector<std::string> inputs = o->data;
     inputs.push_back(o->tokenizer);
     inputs.push_back(o->codec);
     check_training_outputs(o->out, inputs, o->resume, *overwrite);
+    if (dist->launch(o->threads)) return;  // --nproc: the ranks did the work
+    o->distributed = dist->connect();
+    if (!o->distributed->is_main()) o->quiet = true;
     policy::PolicyTrainResult r = policy::train_policy(*o);
+    if (!o->distributed->is_main()) return;
     fmt::print("trained {} steps in {:.1f} s (final loss {:.4f}) → {} (metrics: {})\n", r.step,
                r.wall_s, r.final_loss, o->out, r.metrics_path);
   });

@@ -6,12 +6,14 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "distributed_flags.h"
 #include "flag_checks.h"
 #include "list_flags.h"
 #include "trajcat/codec/cat_trainer.h"
 #include "trajcat/core/error.h"
 #include "trajcat/core/output_guard.h"
 #include "trajcat/data/rate_range_sampler.h"
+#include "trajcat/nn/distributed.h"
 #include "training_checks.h"
 
 namespace trajcat::cli {
@@ -27,6 +29,7 @@ struct TrainTokenizerArgs {
   int64_t k = -1;        // -1: from the preset
   double lambda = -1.0;  // -1: from the preset
   bool overwrite = false;
+  DistributedFlags dist;
 };
 
 /// "--set key=value": value parsed as JSON when it parses (numbers, true/false), else a string.
@@ -117,6 +120,7 @@ void add_train_tokenizer_command(CLI::App& app) {
       ->check(count());
   cmd->add_flag("--quiet", o.quiet, "no progress output");
   add_overwrite_flag(*cmd, a->overwrite);
+  a->dist.add_to(cmd);
   cmd->callback([a] {
     auto& o = a->options;
     o.window_s = a->window;
@@ -135,7 +139,11 @@ void add_train_tokenizer_command(CLI::App& app) {
     if (!o.init.empty()) inputs.push_back(o.init);  // fine-tuning never overwrites its start
     check_training_outputs(o.out, inputs, o.resume, a->overwrite);
     check_cat_memory(o);
+    if (a->dist.launch(o.threads)) return;  // --nproc: the ranks did the work
+    o.distributed = a->dist.connect();
+    if (!o.distributed->is_main()) o.quiet = true;
     codec::CatTrainResult r = codec::train_cat(o);
+    if (!o.distributed->is_main()) return;
     fmt::print("trained {} steps in {:.1f} s → {} (metrics: {})\n", r.step, r.wall_s, o.out,
                r.metrics_path);
     if (!r.last_validation.is_null()) {

@@ -49,6 +49,8 @@ class RateRangeSampler {
   Chunk draw_window(double fs);
   /// B windows (each its own rate, or one rate with per_batch), padded to the largest N.
   ChunkBatch sample_batch(int64_t batch_size);
+  /// The same B windows unpadded (what sample_batch stacks); advances the generator alike.
+  std::vector<Chunk> sample_chunks(int64_t batch_size);
 
   std::string state() const;
   void set_state(const std::string& state);
