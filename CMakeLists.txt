@@ -12,6 +12,9 @@ endif()
 option(TRAJCAT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(TRAJCAT_BUILD_TESTS "Build the googletest suites" ON)
 option(TRAJCAT_BUILD_BENCH "Build the Google Benchmark programs" ON)
+# libFuzzer executables (fuzz/): needs clang (e.g. CC=clang-14 CXX=clang++-14); bench/fuzz.sh
+# configures such a build in build-fuzz/ with TRAJCAT_WITH_TORCH=OFF.
+option(TRAJCAT_FUZZ "Build the libFuzzer targets with AddressSanitizer (clang only)" OFF)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -22,6 +25,14 @@ endif()
 if(TRAJCAT_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+endif()
+
+if(TRAJCAT_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "TRAJCAT_FUZZ needs clang (libFuzzer); configure with CXX=clang++-14")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address)
 endif()
 
 include(cmake/Dependencies.cmake)
@@ -60,6 +71,7 @@ if(TRAJCAT_WITH_TORCH)
 endif()
 
 add_subdirectory(tools/trajcat)
+add_subdirectory(fuzz)
 
 if(TRAJCAT_BUILD_TESTS)
   enable_testing()

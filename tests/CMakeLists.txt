@@ -1,10 +1,11 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-add_library(trajcat_test_support STATIC support/test_support.cpp support/parquet_test_writer.cpp)
+add_library(trajcat_test_support STATIC support/test_support.cpp)
 target_include_directories(trajcat_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+# support/parquet_test_writer.cpp is the library trajcat_parquet_test_writer (fuzz/CMakeLists.txt).
 target_link_libraries(trajcat_test_support PUBLIC trajcat_core GTest::gtest
-                      PRIVATE trajcat::compression)
+                      trajcat_parquet_test_writer)
 target_compile_definitions(trajcat_test_support PUBLIC
   TRAJCAT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   TRAJCAT_BINARY_DIR="${PROJECT_BINARY_DIR}")
@@ -37,6 +38,7 @@ endfunction()
 trajcat_add_tests(core DEPS trajcat_core)
 trajcat_add_tests(data DEPS trajcat_data)
 trajcat_add_tests(sim DEPS trajcat_sim)
+trajcat_add_tests(fuzz DEPS trajcat_fuzz_targets)
 if(TARGET trajcat_codec)
   trajcat_add_tests(nn DEPS trajcat_nn)
   trajcat_add_tests(codec DEPS trajcat_codec)
@@ -61,12 +63,14 @@ endif()
 if(TARGET trajcat_codec)
   set(torch_cli_tests)
 else()
-  set(torch_cli_tests tokenizer_cli_test.cpp policy_cli_test.cpp bench_codecs_cli_test.cpp)
+  set(torch_cli_tests tokenizer_cli_test.cpp policy_cli_test.cpp bench_codecs_cli_test.cpp
+                      hostile_torch_cli_test.cpp)
 endif()
 trajcat_add_tests(tools DEPS trajcat_data nlohmann_json::nlohmann_json EXCLUDE ${torch_cli_tests})
 # The CLI tests run the built binary.
 foreach(t trajcat_tools_cli_test trajcat_tools_tokenizer_cli_test trajcat_tools_policy_cli_test
-          trajcat_tools_bench_codecs_cli_test trajcat_sim_cli_test)
+          trajcat_tools_bench_codecs_cli_test trajcat_sim_cli_test trajcat_tools_hostile_cli_test
+          trajcat_tools_hostile_torch_cli_test)
   if(TARGET ${t})
     add_dependencies(${t} trajcat)
   endif()

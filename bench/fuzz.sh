@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# Runs every libFuzzer target of fuzz/ for SECONDS each, one after another, niced, under
+# AddressSanitizer (leak checking on), starting from seeds made from the shared data:
+#   bash bench/fuzz.sh 300            # all targets, 300 s each
+#   bash bench/fuzz.sh 60 csv zarr    # only these
+# Configures and builds a clang-14 fuzz build in build-fuzz/ (no libtorch, only the readers).
+# Prints one line per target (executions, exec/s, new corpus, findings) and leaves the crash
+# and leak reproducers in build-fuzz/fuzz/findings/<target>/.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+SECONDS_PER_TARGET=${1:-60}
+shift || true
+TARGETS=("$@")
+if [ ${#TARGETS[@]} -eq 0 ]; then
+  TARGETS=(parquet lerobot_meta hdf5 zarr csv checkpoint dataset_wire)
+fi
+BUILD=${TRAJCAT_FUZZ_BUILD_DIR:-build-fuzz}
+CXX_FUZZ=${CXX_FUZZ:-clang++-14}
+CC_FUZZ=${CC_FUZZ:-clang-14}
+
+if ! echo 'extern "C" int LLVMFuzzerTestOneInput(const char*, unsigned long) { return 0; }' |
+    "$CXX_FUZZ" -x c++ -fsanitize=fuzzer,address - -o /tmp/trajcat-fuzz-probe 2>/dev/null; then
+  echo "fuzz.sh: $CXX_FUZZ cannot build libFuzzer programs (install clang-14 libclang-rt-14-dev)" >&2
+  exit 1
+fi
+if [ ! -f "$BUILD/CMakeCache.txt" ]; then
+  CC=$CC_FUZZ CXX=$CXX_FUZZ cmake -S . -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DTRAJCAT_FUZZ=ON -DTRAJCAT_WITH_TORCH=OFF -DTRAJCAT_BUILD_TESTS=OFF \
+    -DTRAJCAT_BUILD_BENCH=OFF >/dev/null
+fi
+build_targets=(trajcat_fuzz_seeds)
+for t in "${TARGETS[@]}"; do build_targets+=("fuzz_$t"); done
+cmake --build "$BUILD" -j "${FUZZ_BUILD_JOBS:-2}" --target "${build_targets[@]}" >/dev/null
+
+SHARED=$(cd .. && pwd)/shared/data
+[ -d "$SHARED" ] || SHARED=""
+SEEDS=$BUILD/fuzz/seeds
+rm -rf "$SEEDS"
+"$BUILD/fuzz/trajcat_fuzz_seeds" "$SEEDS" "$SHARED" >/dev/null
+
+export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:allocator_may_return_null=1}
+# libhdf5 leaks small buffers on some of its own error paths (not trajcat's memory).
+printf 'leak:libhdf5\n' >"$BUILD/fuzz/lsan.supp"
+export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$PWD/$BUILD/fuzz/lsan.supp}
+printf "%-13s %12s %9s %8s %8s\n" target executions exec/s corpus findings
+for t in "${TARGETS[@]}"; do
+  corpus=$BUILD/fuzz/corpus/$t
+  findings=$BUILD/fuzz/findings/$t
+  mkdir -p "$corpus" "$findings"
+  log=$BUILD/fuzz/$t.log
+  nice -n 10 "$BUILD/fuzz/fuzz_$t" "$corpus" "$SEEDS/$t" -max_total_time="$SECONDS_PER_TARGET" \
+    -rss_limit_mb=2048 -timeout=10 -artifact_prefix="$findings/" -print_final_stats=1 \
+    >"$log" 2>&1 || true
+  execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo 0)
+  speed=$(grep -o 'stat::average_exec_per_sec: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo 0)
+  found=$(find "$findings" -type f | wc -l)
+  printf "%-13s %12s %9s %8s %8s\n" "$t" "${execs:-0}" "${speed:-0}" \
+    "$(find "$corpus" -type f | wc -l)" "$found"
+done
