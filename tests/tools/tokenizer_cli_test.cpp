@@ -72,6 +72,19 @@ TEST(TokenizerCliTest, TrainInfoEncodeDecodeEval) {
   auto e = nlohmann::json::parse(ein);
   EXPECT_EQ(e["results"].size(), 2u);
   EXPECT_EQ(e["results"][0]["dim_mse"].size(), 2u);
+  EXPECT_TRUE(e["results"][0].contains("nmse_clipped"));
+
+  // Fine-tuning from the checkpoint on other episodes (same action dimension).
+  auto tune = run_command(trajcat("train-tokenizer --data " + csv + " --out " +
+                                  dir.file("tuned.ckpt") + " --init " + ckpt +
+                                  " --episodes 2 --steps 2 --batch 4 --threads 1"));
+  ASSERT_EQ(tune.exit_code, 0) << tune.output;
+  auto tuned = run_command(trajcat("info " + dir.file("tuned.ckpt")));
+  EXPECT_NE(tuned.output.find("K = 4"), std::string::npos) << tuned.output;
+  auto refused = run_command(trajcat("train-tokenizer --data " + csv + " --out " +
+                                     dir.file("x.ckpt") + " --init " + ckpt + " --K 2 --steps 2"));
+  EXPECT_NE(refused.exit_code, 0);
+  EXPECT_NE(refused.output.find("--init"), std::string::npos) << refused.output;
 }
 
 TEST(TokenizerCliTest, ErrorsAreOneLineAndNonZero) {

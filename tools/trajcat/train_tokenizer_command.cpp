@@ -23,7 +23,11 @@ struct TrainTokenizerArgs {
   std::vector<std::string> sets;
   int64_t k = -1;        // -1: from the preset
   double lambda = -1.0;  // -1: from the preset
+  bool native_rates = false;
 };
+
+/// The default rates when no rate flag is given: the measured recipe (docs/tokenizer.md).
+constexpr double kDefaultRangeLow = 8.0, kDefaultRangeHigh = 64.0;
 
 /// "--set key=value": value parsed as JSON when it parses (numbers, true/false), else a string.
 nlohmann::json parse_overrides(const std::vector<std::string>& sets) {
@@ -58,6 +62,9 @@ void add_train_tokenizer_command(CLI::App& app) {
                   "rate, drawn log-uniformly, resampled on the fly (excludes --fs-mix)");
   cmd->add_flag("--fs-range-per-batch", o.fs_range_per_batch,
                 "with --fs-range: one drawn rate per batch instead of per window");
+  cmd->add_flag("--native-rates", a->native_rates,
+                "train at the episodes' native rates only (default without --fs-mix/--fs-range: "
+                "--fs-range 8:64 --fs-range-per-batch)");
   cmd->add_option("--val-fs", a->val_fs,
                   "rates (Hz) to validate at (default: --fs-mix, the --fs-range ends and middle, "
                   "or native)");
@@ -102,6 +109,13 @@ void add_train_tokenizer_command(CLI::App& app) {
       const data::RateRange r = data::RateRange::parse(a->fs_range);
       o.fs_range_low = r.low;
       o.fs_range_high = r.high;
+    }
+    TRAJCAT_CHECK(!a->native_rates || (a->fs_mix.empty() && a->fs_range.empty()),
+                  "--native-rates excludes --fs-mix and --fs-range");
+    if (!a->native_rates && a->fs_mix.empty() && a->fs_range.empty()) {
+      o.fs_range_low = kDefaultRangeLow;
+      o.fs_range_high = kDefaultRangeHigh;
+      o.fs_range_per_batch = true;
     }
     if (!a->val_fs.empty()) o.val_fs = parse_number_list(a->val_fs, "--val-fs");
     o.config_overrides = parse_overrides(a->sets);
