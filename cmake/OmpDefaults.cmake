@@ -1,6 +1,6 @@
 # trajcat_use_omp_defaults(<executable>): OpenMP waits passively unless OMP_WAIT_POLICY or
-# GOMP_SPINCOUNT is set (src/runtime/omp_defaults.c). The executable must list the library after
-# libgomp so that the dynamic linker initializes it first; --no-as-needed keeps both entries.
+# GOMP_SPINCOUNT is set (src/runtime/omp_defaults.c: sets the variable and re-executes the
+# program before main when neither is set). --no-as-needed keeps the library's entry.
 find_library(TRAJCAT_GOMP_LIBRARY NAMES gomp libgomp.so.1)
 add_library(trajcat_omp_defaults SHARED ${PROJECT_SOURCE_DIR}/src/runtime/omp_defaults.c)
 set_target_properties(trajcat_omp_defaults PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -1,6 +1,7 @@
 // The trajcat binary makes OpenMP wait passively unless the user chose a policy
-// (src/runtime/omp_defaults.c): its environment hook must run before libgomp reads the
-// environment, i.e. the dynamic linker must initialize libtrajcat_omp_defaults first.
+// (src/runtime/omp_defaults.c): with neither OMP_WAIT_POLICY nor GOMP_SPINCOUNT set it sets the
+// variable and re-executes itself before main, so libgomp (initialized before any of trajcat's
+// code) reads it; with a policy set it starts once.
 #include <gtest/gtest.h>
 
 #include <string>
@@ -10,26 +11,32 @@
 namespace trajcat {
 namespace {
 
-/// Position of the "calling init" line of the first object whose path contains `name`.
-size_t init_position(const std::string& trace, const std::string& name) {
-  size_t pos = 0;
-  while ((pos = trace.find("calling init: ", pos)) != std::string::npos) {
-    const size_t end = trace.find('\n', pos);
-    if (trace.substr(pos, end - pos).find(name) != std::string::npos) return pos;
-    pos = end;
+/// How often the dynamic linker initialized libtrajcat_omp_defaults: once per program load, so
+/// 2 when the program re-executed itself (exec keeps the pid; LD_DEBUG=files logs both loads).
+int program_starts(const std::string& env) {
+  CommandResult r =
+      run_command("env " + env + " LD_DEBUG=files " + trajcat_binary() + " --version 2>&1");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("trajcat 0.1.0"), std::string::npos) << r.output;
+  int starts = 0;
+  const std::string init = "calling init: ";
+  for (size_t pos = 0; (pos = r.output.find(init, pos)) != std::string::npos; ++pos) {
+    const size_t end = r.output.find('\n', pos);
+    if (r.output.substr(pos, end - pos).find("libtrajcat_omp_defaults") == std::string::npos) {
+      continue;
+    }
+    ++starts;
   }
-  return std::string::npos;
+  return starts;
 }
 
-TEST(OmpDefaultsCli, EnvironmentHookRunsBeforeLibgompReadsTheEnvironment) {
-  CommandResult r = run_command("env -u OMP_WAIT_POLICY -u GOMP_SPINCOUNT LD_DEBUG=files " +
-                                trajcat_binary() + " --version");
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  const size_t hook = init_position(r.output, "libtrajcat_omp_defaults");
-  const size_t gomp = init_position(r.output, "libgomp");
-  ASSERT_NE(hook, std::string::npos) << r.output;
-  if (gomp == std::string::npos) GTEST_SKIP() << "this build does not load libgomp";
-  EXPECT_LT(hook, gomp) << r.output;
+TEST(OmpDefaultsCli, UnsetPolicyIsSetToPassiveBeforeLibgompStarts) {
+  EXPECT_EQ(program_starts("-u OMP_WAIT_POLICY -u GOMP_SPINCOUNT"), 2);
+}
+
+TEST(OmpDefaultsCli, TheUsersPolicyIsKept) {
+  EXPECT_EQ(program_starts("-u GOMP_SPINCOUNT OMP_WAIT_POLICY=active"), 1);
+  EXPECT_EQ(program_starts("-u OMP_WAIT_POLICY GOMP_SPINCOUNT=1000"), 1);
 }
 
 }  // namespace
