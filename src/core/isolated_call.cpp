@@ -1,5 +1,6 @@
 #include "trajcat/core/isolated_call.h"
 
+#include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -11,6 +12,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <exception>
+#include <vector>
 
 #include "trajcat/core/error.h"
 
@@ -63,7 +65,7 @@ ReadEnd read_all(int fd, std::string& out, size_t max_bytes, double timeout_s) {
   using Clock = std::chrono::steady_clock;
   const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                            std::chrono::duration<double>(timeout_s));
-  char buffer[1 << 16];
+  std::vector<char> buffer(size_t{1} << 20);
   while (true) {
     if (timeout_s > 0) {
       const auto left =
@@ -75,12 +77,12 @@ ReadEnd read_all(int fd, std::string& out, size_t max_bytes, double timeout_s) {
       if (ready < 0) return ReadEnd::kFailed;
       if (ready == 0) return ReadEnd::kTimeout;
     }
-    ssize_t n = ::read(fd, buffer, sizeof buffer);
+    ssize_t n = ::read(fd, buffer.data(), buffer.size());
     if (n < 0 && errno == EINTR) continue;
     if (n < 0) return ReadEnd::kFailed;
     if (n == 0) return ReadEnd::kComplete;
     if (out.size() + static_cast<size_t>(n) > max_bytes + kHeader) return ReadEnd::kTooLarge;
-    out.append(buffer, static_cast<size_t>(n));
+    out.append(buffer.data(), static_cast<size_t>(n));
   }
 }
 
@@ -145,6 +147,9 @@ IsolatedOutcome run_isolated_outcome(const std::function<std::string()>& work, s
   int fds[2];
   if (::pipe(fds) != 0)
     fail("cannot create a pipe for an isolated reader: {}", std::strerror(errno));
+  // A large pipe buffer: with the default 64 KiB a reply of megabytes takes one context
+  // switch per 64 KiB, which costs milliseconds each on a loaded machine.
+  ::fcntl(fds[0], F_SETPIPE_SZ, 1 << 20);
   pid_t pid = ::fork();
   if (pid < 0) {
     int err = errno;

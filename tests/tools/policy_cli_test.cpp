@@ -48,7 +48,8 @@ TEST(PolicyCliTest, CollectTrainEvaluate) {
   // Errors: a clear message and a non-zero exit, nothing written.
   auto bad_rate = run_command(trajcat("eval --policy " + ckpt + " --task lift --fs -3"));
   EXPECT_NE(bad_rate.exit_code, 0);
-  EXPECT_NE(bad_rate.output.find("impossible control rate"), std::string::npos) << bad_rate.output;
+  EXPECT_NE(bad_rate.output.find("--fs: -3 Hz is outside the supported rates"), std::string::npos)
+      << bad_rate.output;
   auto bad_task = run_command(trajcat("eval --policy " + ckpt + " --task juggle --fs 10"));
   EXPECT_NE(bad_task.exit_code, 0);
   EXPECT_NE(bad_task.output.find("juggle"), std::string::npos) << bad_task.output;

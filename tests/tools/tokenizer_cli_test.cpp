@@ -89,7 +89,7 @@ TEST(TokenizerCliTest, ErrorsAreOneLineAndNonZero) {
   auto k0 = run_command(trajcat("train-tokenizer --data " + csv + " --out " + dir.file("c.ckpt") +
                                 " --preset tiny --steps 2 --K 0"));
   EXPECT_NE(k0.exit_code, 0);
-  EXPECT_NE(k0.output.find("num_latents"), std::string::npos) << k0.output;
+  EXPECT_NE(k0.output.find("--K: 0 is outside 1 to 1024"), std::string::npos) << k0.output;
   EXPECT_FALSE(fs::exists(dir.file("c.ckpt")));
 
   auto rate = run_command(trajcat("train-tokenizer --data " + csv + " --out " + dir.file("c.ckpt") +
