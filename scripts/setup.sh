@@ -13,6 +13,11 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev libpng-dev
   gnuplot-nox
 )
+# Only for the libFuzzer build of bench/fuzz.sh (TRAJCAT_FUZZ_PACKAGES=1 bash scripts/setup.sh);
+# the normal build does not use clang.
+if [ "${TRAJCAT_FUZZ_PACKAGES:-0}" = 1 ]; then
+  PACKAGES+=(clang-14 libclang-rt-14-dev)
+fi
 
 missing=()
 for p in "${PACKAGES[@]}"; do
