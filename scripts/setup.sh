@@ -15,6 +15,11 @@ PACKAGES=(
   # bench/compare_reference.sh: the PyTorch reference on the same libtorch 1.13; perf profiles
   python3-torch linux-perf
 )
+# Only for the libFuzzer build of bench/fuzz.sh (TRAJCAT_FUZZ_PACKAGES=1 bash scripts/setup.sh);
+# the normal build does not use clang.
+if [ "${TRAJCAT_FUZZ_PACKAGES:-0}" = 1 ]; then
+  PACKAGES+=(clang-14 libclang-rt-14-dev)
+fi
 
 missing=()
 for p in "${PACKAGES[@]}"; do
