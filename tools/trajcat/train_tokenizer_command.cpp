@@ -56,7 +56,7 @@ void add_train_tokenizer_command(CLI::App& app) {
       cmd->add_option("--window", a->window, "chunk window in seconds")->capture_default_str();
   cmd->add_option("--chunk", o.chunk, "fixed chunk size N instead of a window")->excludes(window);
   cmd->add_option("--fs-mix", a->fs_mix,
-                  "rates (Hz) to resample every episode to, e.g. 10,16.7,25,50 (default: native)");
+                  "rates (Hz) to resample every episode to, e.g. 10,16.7,25,50 (default: --fs-range 8:64)");
   cmd->add_option("--fs-range", a->fs_range,
                   "continuous rates LO:HI (Hz), e.g. 8:64: every training window gets its own "
                   "rate, drawn log-uniformly, resampled on the fly (excludes --fs-mix)");
