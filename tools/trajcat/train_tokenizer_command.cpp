@@ -66,7 +66,8 @@ void add_train_tokenizer_command(CLI::App& app) {
       ->excludes(window)
       ->check(count(1, kMaxChunkSteps));
   cmd->add_option("--fs-mix", a->fs_mix,
-                  "rates (Hz) to resample every episode to, e.g. 10,16.7,25,50 (default: native)")
+                  "rates (Hz) to resample every episode to, e.g. 10,16.7,25,50 (default: "
+                  "--fs-range 8:64)")
       ->check(rate_list());
   cmd->add_option("--fs-range", a->fs_range,
                   "continuous rates LO:HI (Hz), e.g. 8:64: every training window gets its own "
