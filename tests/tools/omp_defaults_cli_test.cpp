@@ -6,10 +6,14 @@
 
 #include <string>
 
-#include "test_support.h"
+#include "support/test_support.h"
 
 namespace trajcat {
 namespace {
+
+using testing::CommandResult;
+using testing::run_command;
+using testing::trajcat_binary;
 
 /// How often the dynamic linker initialized libtrajcat_omp_defaults: once per program load, so
 /// 2 when the program re-executed itself (exec keeps the pid; LD_DEBUG=files logs both loads).
