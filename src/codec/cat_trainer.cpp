@@ -248,7 +248,7 @@ CatTrainResult run_training(const CatTrainOptions& o, data::Dataset train, const
     if (!o.quiet) spdlog::info("resumed '{}' at step {}", o.out, step);
   }
   dist->broadcast(model->parameters());  // every rank starts from rank 0's weights
-  std::optional<JsonlWriter> metrics;     // rank 0 alone writes
+  std::optional<JsonlWriter> metrics;    // rank 0 alone writes
   if (dist->is_main()) metrics.emplace(metrics_path, o.resume);
 
   int64_t parameters = 0;

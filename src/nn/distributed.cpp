@@ -76,8 +76,7 @@ std::optional<LaunchEnv> LaunchEnv::from_env() {
                 "environment variable RANK={}: expected 0 ≤ RANK < WORLD_SIZE = {}", env.rank,
                 env.world_size);
   env.local_rank = static_cast<int>(env_int("LOCAL_RANK").value_or(env.rank));
-  env.local_world_size =
-      static_cast<int>(env_int("LOCAL_WORLD_SIZE").value_or(env.world_size));
+  env.local_world_size = static_cast<int>(env_int("LOCAL_WORLD_SIZE").value_or(env.world_size));
   TRAJCAT_CHECK(env.local_rank >= 0, "environment variable LOCAL_RANK={}: must be ≥ 0",
                 env.local_rank);
   const char* addr = std::getenv("MASTER_ADDR");
@@ -196,8 +195,7 @@ std::shared_ptr<Distributed> Distributed::connect_tcp(int rank, int world_size,
 }
 
 std::shared_ptr<Distributed> Distributed::connect_file(int rank, int world_size,
-                                                       const std::string& path,
-                                                       double timeout_s) {
+                                                       const std::string& path, double timeout_s) {
   TRAJCAT_CHECK(world_size >= 1 && rank >= 0 && rank < world_size,
                 "distributed: rank {} of world size {} is impossible", rank, world_size);
   auto impl = std::make_unique<Impl>();
@@ -242,12 +240,11 @@ void Distributed::broadcast(const std::vector<at::Tensor>& tensors) {
           return views;
         }(),
         0)};
-    run_collective("broadcast of the parameters from rank 0", rank_, world_size_, timeout_s_,
-                   [&] {
-                     c10d::BroadcastOptions bo;
-                     bo.rootRank = 0;
-                     return impl_->group_for(flat[0], rank_, world_size_).broadcast(flat, bo);
-                   });
+    run_collective("broadcast of the parameters from rank 0", rank_, world_size_, timeout_s_, [&] {
+      c10d::BroadcastOptions bo;
+      bo.rootRank = 0;
+      return impl_->group_for(flat[0], rank_, world_size_).broadcast(flat, bo);
+    });
     int64_t offset = 0;
     for (auto& t : members) {
       const int64_t n = t.numel();
@@ -265,10 +262,10 @@ void Distributed::sum_gradients(const std::vector<at::Tensor>& parameters,
   size_t i = 0;
   bool scalars_done = !with_scalars;
   while (i < parameters.size() || !scalars_done) {
-    const auto options = i < parameters.size()
-                             ? at::TensorOptions(parameters[i].scalar_type())
-                                   .device(parameters[i].device())
-                             : at::TensorOptions(at::kFloat);
+    const auto options =
+        i < parameters.size()
+            ? at::TensorOptions(parameters[i].scalar_type()).device(parameters[i].device())
+            : at::TensorOptions(at::kFloat);
     const size_t head = i;
     std::vector<size_t> members;
     int64_t bytes = 0, numel = 0;
@@ -295,9 +292,8 @@ void Distributed::sum_gradients(const std::vector<at::Tensor>& parameters,
       flat.narrow(0, numel, extra).copy_(s);
     }
     std::vector<at::Tensor> buffers{flat};
-    run_collective("all-reduce of the gradients", rank_, world_size_, timeout_s_, [&] {
-      return impl_->group_for(flat, rank_, world_size_).allreduce(buffers);
-    });
+    run_collective("all-reduce of the gradients", rank_, world_size_, timeout_s_,
+                   [&] { return impl_->group_for(flat, rank_, world_size_).allreduce(buffers); });
     offset = 0;
     for (size_t m : members) {
       at::Tensor g = parameters[m].grad();
@@ -353,9 +349,9 @@ at::Tensor Distributed::all_gather_rows(const at::Tensor& local, int64_t global_
     }
     std::vector<int64_t> shape{rows[static_cast<size_t>(r)]};
     shape.insert(shape.end(), trailing.begin(), trailing.end());
-    pieces.push_back(
-        outputs[0][static_cast<size_t>(r)].narrow(0, 0, rows[static_cast<size_t>(r)] * row_numel)
-            .view(shape));
+    pieces.push_back(outputs[0][static_cast<size_t>(r)]
+                         .narrow(0, 0, rows[static_cast<size_t>(r)] * row_numel)
+                         .view(shape));
   }
   return at::cat(pieces, 0);
 }
@@ -386,8 +382,8 @@ struct Distributed::Impl {};
 
 bool Distributed::available() { return false; }
 
-std::shared_ptr<Distributed> Distributed::connect_tcp(int, int world_size, const std::string&,
-                                                      int, double) {
+std::shared_ptr<Distributed> Distributed::connect_tcp(int, int world_size, const std::string&, int,
+                                                      double) {
   throw trajcat::Error(fmt::format(
       "distributed training ({} ranks) needs libtorch's c10d with Gloo, and this build of "
       "trajcat has none (rebuild with libgloo-dev installed; see docs/distributed.md)",

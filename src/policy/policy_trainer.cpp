@@ -223,7 +223,7 @@ PolicyTrainResult train_policy(const PolicyTrainOptions& o) {
     return (p.parent_path() / (p.stem().string() + ".metrics.jsonl")).string();
   }();
   dist->broadcast(model->parameters());  // every rank starts from rank 0's weights
-  std::optional<JsonlWriter> metrics;     // rank 0 alone writes
+  std::optional<JsonlWriter> metrics;    // rank 0 alone writes
   if (dist->is_main()) metrics.emplace(metrics_path, o.resume);
   int64_t parameters = 0;
   for (const auto& p : model->parameters()) parameters += p.numel();
@@ -300,7 +300,9 @@ PolicyTrainResult train_policy(const PolicyTrainOptions& o) {
                   value);
     recent.push_back(value);
     if (recent.size() > 100) recent.pop_front();
-    if (metrics) metrics->write({{"step", step}, {"loss", value}, {"lr", lr}, {"grad_norm", grad_norm}});
+    if (metrics) {
+      metrics->write({{"step", step}, {"loss", value}, {"lr", lr}, {"grad_norm", grad_norm}});
+    }
     if (!o.quiet) progress.update(step, {{"loss", value}, {"lr", lr}});
     if (step % o.checkpoint_every == 0 || step == last) {
       if (dist->is_main()) {

@@ -48,13 +48,12 @@ CatTrainResult train(const CatTrainOptions& base, int world, const testing::Scra
                      const std::string& store) {
   if (world == 1) return train_cat(base, training_set());
   CatTrainResult rank0;
-  testing::run_ranks(world, dir.file(store), 30.0,
-                     [&](int r, std::shared_ptr<nn::Distributed> d) {
-                       CatTrainOptions o = base;
-                       o.distributed = d;
-                       CatTrainResult res = train_cat(o, training_set());
-                       if (r == 0) rank0 = res;
-                     });
+  testing::run_ranks(world, dir.file(store), 30.0, [&](int r, std::shared_ptr<nn::Distributed> d) {
+    CatTrainOptions o = base;
+    o.distributed = d;
+    CatTrainResult res = train_cat(o, training_set());
+    if (r == 0) rank0 = res;
+  });
   return rank0;
 }
 

@@ -55,10 +55,10 @@ TEST(DistributedTest, LaunchEnvReadsTorchrunVariables) {
   }
   {
     ScopedEnv env(ScopedEnv::Vars{{"RANK", "3"},
-                   {"WORLD_SIZE", "4"},
-                   {"LOCAL_RANK", "1"},
-                   {"MASTER_ADDR", "10.0.0.2"},
-                   {"MASTER_PORT", "29511"}});
+                                  {"WORLD_SIZE", "4"},
+                                  {"LOCAL_RANK", "1"},
+                                  {"MASTER_ADDR", "10.0.0.2"},
+                                  {"MASTER_PORT", "29511"}});
     auto e = LaunchEnv::from_env();
     ASSERT_TRUE(e.has_value());
     EXPECT_EQ(e->rank, 3);
@@ -113,8 +113,8 @@ TEST(DistributedTest, CollectivesAcrossTwoRanks) {
     EXPECT_EQ(d->rank(), r);
     EXPECT_EQ(d->world_size(), 2);
     // Uneven shards: 5 rows → [0, 2) and [2, 5).
-    const std::pair<int64_t, int64_t> expected_shard = r == 0 ? std::pair<int64_t, int64_t>(0, 2)
-                                                              : std::pair<int64_t, int64_t>(2, 5);
+    const std::pair<int64_t, int64_t> expected_shard =
+        r == 0 ? std::pair<int64_t, int64_t>(0, 2) : std::pair<int64_t, int64_t>(2, 5);
     EXPECT_EQ(d->shard(5), expected_shard);
     const std::vector<int64_t> expected_rows =
         r == 0 ? std::vector<int64_t>{9, 8} : std::vector<int64_t>{7, 6, 5};
@@ -143,15 +143,15 @@ TEST(DistributedTest, CollectivesAcrossTwoRanks) {
     EXPECT_DOUBLE_EQ(d->sum(0.5 + r), 2.0);
 
     // All-gather: rows in rank order, gradient only into this rank's rows.
-    at::Tensor local = at::full({r == 0 ? 2 : 3, 2}, static_cast<double>(r + 1), at::kFloat)
-                           .requires_grad_(true);
+    at::Tensor local =
+        at::full({r == 0 ? 2 : 3, 2}, static_cast<double>(r + 1), at::kFloat).requires_grad_(true);
     at::Tensor all = d->all_gather_rows(local, 5);
     ASSERT_EQ(all.sizes(), (std::vector<int64_t>{5, 2}));
     EXPECT_TRUE(all.narrow(0, 0, 2).allclose(at::ones({2, 2})));
     EXPECT_TRUE(all.narrow(0, 2, 3).allclose(at::full({3, 2}, 2.0)));
     (all * at::arange(10.0).view({5, 2})).sum().backward();
-    EXPECT_TRUE(local.grad().allclose(at::arange(10.0).view({5, 2}).narrow(0, r == 0 ? 0 : 2,
-                                                                          r == 0 ? 2 : 3)));
+    EXPECT_TRUE(local.grad().allclose(
+        at::arange(10.0).view({5, 2}).narrow(0, r == 0 ? 0 : 2, r == 0 ? 2 : 3)));
     EXPECT_THROW(d->all_gather_rows(at::zeros({4, 2}), 5), Error);
     d->wait_for_main();
   });

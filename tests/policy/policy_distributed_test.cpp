@@ -39,8 +39,7 @@ const std::string& demos() {
 /// rate and warmup. (With lr 2e-3 and no warmup, AdamW amplifies float rounding so much that
 /// merely changing the thread count of one process moves the parameters by 1e-4 in 20 steps:
 /// no sharding could then be compared at 1e-5; docs/distributed.md.)
-PolicyTrainOptions options(const testing::ScratchDir& dir, const std::string& name,
-                           int64_t batch) {
+PolicyTrainOptions options(const testing::ScratchDir& dir, const std::string& name, int64_t batch) {
   PolicyTrainOptions o;
   o.data = {demos()};
   o.out = dir.file(name);
@@ -63,12 +62,11 @@ void train(const PolicyTrainOptions& base, int world, const testing::ScratchDir&
     train_policy(base);
     return;
   }
-  testing::run_ranks(world, dir.file(store), 30.0,
-                     [&](int, std::shared_ptr<nn::Distributed> d) {
-                       PolicyTrainOptions o = base;
-                       o.distributed = d;
-                       train_policy(o);
-                     });
+  testing::run_ranks(world, dir.file(store), 30.0, [&](int, std::shared_ptr<nn::Distributed> d) {
+    PolicyTrainOptions o = base;
+    o.distributed = d;
+    train_policy(o);
+  });
 }
 
 double max_parameter_difference(const std::string& a, const std::string& b) {

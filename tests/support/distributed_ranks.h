@@ -37,9 +37,9 @@ void run_ranks(int world, const std::string& store, double timeout_s, Body body)
 }  // namespace trajcat::testing
 
 /// Skips the test when this build has no c10d.
-#define TRAJCAT_REQUIRE_C10D()                                                         \
-  do {                                                                                 \
-    if (!::trajcat::nn::Distributed::available()) {                                    \
-      GTEST_SKIP() << "this build has no c10d/Gloo (libgloo-dev missing); skipped";     \
-    }                                                                                  \
+#define TRAJCAT_REQUIRE_C10D()                                                      \
+  do {                                                                              \
+    if (!::trajcat::nn::Distributed::available()) {                                 \
+      GTEST_SKIP() << "this build has no c10d/Gloo (libgloo-dev missing); skipped"; \
+    }                                                                               \
   } while (false)

@@ -85,10 +85,11 @@ TEST(DistributedCliTest, AKilledRankStopsTheOthers) {
   const auto t0 = std::chrono::steady_clock::now();
   auto r = run_command("( " + trajcat(train_args(dir, 100000) + " --nproc 2 --quiet") +
                        " & p=$!; for i in $(seq 100); do sleep 0.2; "
-                       "[ -s " + dir.file("cat.metrics.jsonl") + " ] && break; done; "
+                       "[ -s " +
+                       dir.file("cat.metrics.jsonl") +
+                       " ] && break; done; "
                        "kill -9 $(pgrep -P $p | tail -n 1); wait $p )");
-  const double wall =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (no_c10d(r)) GTEST_SKIP() << "this build has no c10d";
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("rank 1 was killed by signal 9"), std::string::npos) << r.output;
@@ -100,12 +101,10 @@ TEST(DistributedCliTest, ARankWhosePeersNeverStartGivesUp) {
   const auto t0 = std::chrono::steady_clock::now();
   auto r = run_command("RANK=0 WORLD_SIZE=2 MASTER_ADDR=127.0.0.1 MASTER_PORT=29731 " +
                        trajcat(train_args(dir, 4) + " --dist-timeout 2"));
-  const double wall =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (no_c10d(r)) GTEST_SKIP() << "this build has no c10d";
   EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("rendezvous at 127.0.0.1:29731 failed"), std::string::npos)
-      << r.output;
+  EXPECT_NE(r.output.find("rendezvous at 127.0.0.1:29731 failed"), std::string::npos) << r.output;
   EXPECT_LT(wall, 30.0);
   EXPECT_FALSE(fs::exists(dir.file("cat.ckpt")));
 }

@@ -10,12 +10,12 @@
 namespace trajcat {
 
 struct LocalLaunchOptions {
-  int nproc = 2;                              ///< ranks to start (≥ 1)
-  std::vector<std::string> args;              ///< argv[1..] of every rank
-  std::string master_addr = "127.0.0.1";      ///< where rank 0 serves the rendezvous
-  int master_port = 0;                        ///< 0 = a free port of master_addr
-  std::vector<std::string> extra_env;         ///< "NAME=value" set in every rank (e.g. threads)
-  double stop_grace_s = 10.0;                 ///< SIGTERM → SIGKILL delay when stopping ranks
+  int nproc = 2;                          ///< ranks to start (≥ 1)
+  std::vector<std::string> args;          ///< argv[1..] of every rank
+  std::string master_addr = "127.0.0.1";  ///< where rank 0 serves the rendezvous
+  int master_port = 0;                    ///< 0 = a free port of master_addr
+  std::vector<std::string> extra_env;     ///< "NAME=value" set in every rank (e.g. threads)
+  double stop_grace_s = 10.0;             ///< SIGTERM → SIGKILL delay when stopping ranks
 };
 
 /// Starts the ranks and waits for all of them. Returns when every rank exited with status 0.

@@ -62,8 +62,8 @@ class Distributed {
   /// is reached from, loopback for 127.0.0.1/localhost).
   static std::shared_ptr<Distributed> from_env(double timeout_s = 0.0);
   /// TCPStore rendezvous at host:port (rank 0 serves it, waiting up to timeout_s for the others).
-  static std::shared_ptr<Distributed> connect_tcp(int rank, int world_size,
-                                                  const std::string& host, int port,
+  static std::shared_ptr<Distributed> connect_tcp(int rank, int world_size, const std::string& host,
+                                                  int port,
                                                   double timeout_s = kDefaultDistTimeoutS);
   /// FileStore rendezvous through `path` (a file on a filesystem every rank sees; it must not
   /// exist from an earlier run); Gloo binds 127.0.0.1, so all ranks are on this machine. Used by
