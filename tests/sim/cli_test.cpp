@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -145,7 +146,11 @@ TEST(SimCliTest, ErrorsAreOneLine) {
   EXPECT_FALSE(fs::exists(dir.file("x.hdf5")));
   r = run_command(trajcat("sim collect --task lift --fs 0 --out " + dir.file("x.hdf5")));
   EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("control rate 0 Hz"), std::string::npos) << r.output;
+  // Refused while the flags are parsed, with the accepted range (tools/trajcat/flag_checks.h).
+  EXPECT_NE(r.output.find("--fs: 0 Hz is outside the supported rates"), std::string::npos)
+      << r.output;
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+  EXPECT_FALSE(fs::exists(dir.file("x.hdf5")));
   r = run_command(trajcat("sim replay " + dir.file("missing.hdf5")));
   EXPECT_EQ(r.exit_code, 1) << r.output;
 }
