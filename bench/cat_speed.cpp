@@ -19,9 +19,9 @@
 #include <ATen/ATen.h>
 #include <ATen/Parallel.h>
 #include <c10/core/InferenceMode.h>
-#include <nlohmann/json.hpp>
 #include <torch/csrc/autograd/grad_mode.h>
 #include <torch/csrc/autograd/profiler_legacy.h>
+#include <nlohmann/json.hpp>
 // clip_grad.h uses torch::Tensor without including its definition: types.h first.
 #include <torch/types.h>
 
@@ -61,16 +61,26 @@ Args parse(int argc, char** argv) {
       }
       return argv[++i];
     };
-    if (key == "--preset") a.preset = value();
-    else if (key == "--N") a.n = std::stoll(value());
-    else if (key == "--batch") a.batch = std::stoll(value());
-    else if (key == "--A") a.action_dim = std::stoll(value());
-    else if (key == "--threads") a.threads = std::stoi(value());
-    else if (key == "--steps") a.steps = std::stoll(value());
-    else if (key == "--warmup") a.warmup = std::stoll(value());
-    else if (key == "--latency-iters") a.latency_iters = std::stoll(value());
-    else if (key == "--gemm") a.gemm = true;
-    else if (key == "--profile") a.profile = value();
+    if (key == "--preset")
+      a.preset = value();
+    else if (key == "--N")
+      a.n = std::stoll(value());
+    else if (key == "--batch")
+      a.batch = std::stoll(value());
+    else if (key == "--A")
+      a.action_dim = std::stoll(value());
+    else if (key == "--threads")
+      a.threads = std::stoi(value());
+    else if (key == "--steps")
+      a.steps = std::stoll(value());
+    else if (key == "--warmup")
+      a.warmup = std::stoll(value());
+    else if (key == "--latency-iters")
+      a.latency_iters = std::stoll(value());
+    else if (key == "--gemm")
+      a.gemm = true;
+    else if (key == "--profile")
+      a.profile = value();
     else {
       std::fprintf(stderr, "trajcat_cat_speed: unknown argument %s\n", key.c_str());
       std::exit(2);
@@ -187,8 +197,8 @@ struct Trainer {
 template <typename F>
 void profile_region(const char* what, int64_t reps, F&& body) {
   namespace prof = torch::autograd::profiler;
-  prof::enableProfilerLegacy(torch::profiler::impl::ProfilerConfig(
-      torch::profiler::impl::ProfilerState::CPU));
+  prof::enableProfilerLegacy(
+      torch::profiler::impl::ProfilerConfig(torch::profiler::impl::ProfilerState::CPU));
   for (int64_t i = 0; i < reps; ++i) body();
   std::fprintf(stderr, "profile: %s, %lld iterations\n", what, static_cast<long long>(reps));
   print_profile(prof::disableProfilerLegacy(), reps);
@@ -203,8 +213,11 @@ int main(int argc, char** argv) {
   CatConfig config = CatConfig::preset(a.preset);
   config.action_dim = a.action_dim;
 
-  nlohmann::json result = {{"impl", "trajcat"}, {"preset", a.preset}, {"N", a.n},
-                           {"batch", a.batch},   {"threads", a.threads}};
+  nlohmann::json result = {{"impl", "trajcat"},
+                           {"preset", a.preset},
+                           {"N", a.n},
+                           {"batch", a.batch},
+                           {"threads", a.threads}};
   if (a.gemm) result["gemm_peak_gflops"] = gemm_peak_gflops();
 
   Trainer trainer(config, a.batch, a.n);
@@ -231,7 +244,8 @@ int main(int argc, char** argv) {
   at::Tensor one = trainer.actions.narrow(0, 0, 1), fs1 = trainer.fs.narrow(0, 0, 1);
   at::Tensor z = model->encode(one, fs1);
   for (int i = 0; i < 5; ++i) model->decode(z, fs1, a.n);
-  if (a.profile == "decode") profile_region("batch-1 decode", 20, [&] { model->decode(z, fs1, a.n); });
+  if (a.profile == "decode")
+    profile_region("batch-1 decode", 20, [&] { model->decode(z, fs1, a.n); });
   t0 = Clock::now();
   for (int64_t i = 0; i < a.latency_iters; ++i) model->encode(one, fs1);
   result["encode_b1_ms"] = seconds_since(t0) / static_cast<double>(a.latency_iters) * 1e3;

@@ -61,12 +61,18 @@ int main(int argc, char** argv) {
   int threads = 2;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string key = argv[i], value = argv[i + 1];
-    if (key == "--preset") preset = value;
-    else if (key == "--repr") repr = value;
-    else if (key == "--batch") batch = std::stoll(value);
-    else if (key == "--threads") threads = std::stoi(value);
-    else if (key == "--steps") steps = std::stoll(value);
-    else if (key == "--iters") iters = std::stoll(value);
+    if (key == "--preset")
+      preset = value;
+    else if (key == "--repr")
+      repr = value;
+    else if (key == "--batch")
+      batch = std::stoll(value);
+    else if (key == "--threads")
+      threads = std::stoi(value);
+    else if (key == "--steps")
+      steps = std::stoll(value);
+    else if (key == "--iters")
+      iters = std::stoll(value);
     else {
       std::fprintf(stderr, "trajcat_policy_speed: unknown argument %s\n", key.c_str());
       return 2;
@@ -109,9 +115,9 @@ int main(int argc, char** argv) {
         static_cast<int64_t>(config.obs.size()) + 2 + config.target_tokens, config.d_model,
         std::max<int64_t>(3, config.ffn_mult) * config.d_model));
     const PolicyConditioning c = model->condition(o1, t1, f1, config.target_tokens);
-    return euler_sample(
-        [&](const at::Tensor& x_tau, const at::Tensor& tau) { return model->forward(c, x_tau, tau); },
-        noise, config.flow.sample_steps);
+    return euler_sample([&](const at::Tensor& x_tau,
+                            const at::Tensor& tau) { return model->forward(c, x_tau, tau); },
+                        noise, config.flow.sample_steps);
 #else  // older builds (before/after comparisons): the whole network per Euler step
     return euler_sample(
         [&](const at::Tensor& x_tau, const at::Tensor& tau) {

@@ -226,9 +226,8 @@ torch::Tensor CatModelImpl::decode_at(const torch::Tensor& latents, const torch:
   TRAJCAT_CHECK(seconds.isfinite().all().item<bool>(),
                 "CAT decode: timestamps must be finite seconds");
   at::Tensor rate = check_fs(fs, B, "decode");
-  return decode_tokens(
-      latents, seconds, rate,
-      decoder_attention_mask(config_.num_latents, seconds, config_.decoder_mask));
+  return decode_tokens(latents, seconds, rate,
+                       decoder_attention_mask(config_.num_latents, seconds, config_.decoder_mask));
 }
 
 void CatModelImpl::check_latents(const torch::Tensor& latents) const {
@@ -239,8 +238,9 @@ void CatModelImpl::check_latents(const torch::Tensor& latents) const {
                 "CAT decode: latents must be [B, {}, {}], got {}", K, Dz, nn::shape_of(latents));
 }
 
-torch::Tensor CatModelImpl::decode_tokens(const torch::Tensor& latents, const torch::Tensor& seconds,
-                                          const torch::Tensor& rate, const torch::Tensor& mask) {
+torch::Tensor CatModelImpl::decode_tokens(const torch::Tensor& latents,
+                                          const torch::Tensor& seconds, const torch::Tensor& rate,
+                                          const torch::Tensor& mask) {
   const int64_t K = config_.num_latents;
   const int64_t B = latents.size(0);
   const int64_t N = seconds.size(1);

@@ -88,9 +88,8 @@ class BatchSource {
  public:
   BatchSource(const CatTrainOptions& o, const data::ChunkSpec& spec, data::Dataset train) {
     if (uses_range(o)) {
-      range_.emplace(std::move(train), o.window_s,
-                     data::RateRange{o.fs_range_low, o.fs_range_high}, o.fs_range_per_batch,
-                     o.seed);
+      range_.emplace(std::move(train), o.window_s, data::RateRange{o.fs_range_low, o.fs_range_high},
+                     o.fs_range_per_batch, o.seed);
     } else {
       fixed_.emplace(std::move(train), spec, o.seed);
     }
@@ -127,8 +126,7 @@ class BatchSource {
 data::Normalizer fit_normalizer(const CatTrainOptions& o, const data::Dataset& train) {
   if (!uses_range(o)) return data::Normalizer::fit(train);
   data::Dataset spread;
-  for (double fs : {o.fs_range_low, std::sqrt(o.fs_range_low * o.fs_range_high),
-                    o.fs_range_high}) {
+  for (double fs : {o.fs_range_low, std::sqrt(o.fs_range_low * o.fs_range_high), o.fs_range_high}) {
     for (const auto& e : train.episodes) spread.episodes.push_back(data::resample(e, fs));
   }
   return data::Normalizer::fit(spread);
@@ -182,8 +180,8 @@ json validation_json(const std::vector<ReconMetrics>& metrics) {
 /// The options that must not change between a run and its resumption.
 json identity_of(const CatTrainOptions& o) {
   json j = o.to_json();
-  for (const char* volatile_key :
-       {"resume", "stop_at", "threads", "quiet", "checkpoint_every", "val_every", "out", "val_fs"}) {
+  for (const char* volatile_key : {"resume", "stop_at", "threads", "quiet", "checkpoint_every",
+                                   "val_every", "out", "val_fs"}) {
     j.erase(volatile_key);
   }
   return j;
@@ -205,8 +203,7 @@ void CatTrainOptions::validate(bool require_data) const {
     TRAJCAT_CHECK(fs_mix.empty(), "--fs-range and --fs-mix exclude each other: give one");
     TRAJCAT_CHECK(chunk == 0, "--fs-range needs a window in seconds (--window), not --chunk");
   }
-  TRAJCAT_CHECK(!fs_range_per_batch || fs_range_low > 0,
-                "--fs-range-per-batch needs --fs-range");
+  TRAJCAT_CHECK(!fs_range_per_batch || fs_range_low > 0, "--fs-range-per-batch needs --fs-range");
   for (double fs : val_fs) {
     TRAJCAT_CHECK(std::isfinite(fs) && fs > 0, "--val-fs: rate {} Hz is not a positive number", fs);
   }
@@ -361,23 +358,23 @@ CatTrainResult run_training(const CatTrainOptions& o, data::Dataset train, const
     if (!o.quiet) spdlog::info("resumed '{}' at step {}", o.out, step);
   }
   dist->broadcast(model->parameters());  // every rank starts from rank 0's weights
-  std::optional<JsonlWriter> metrics;  // rank 0 alone writes
+  std::optional<JsonlWriter> metrics;    // rank 0 alone writes
   if (dist->is_main()) metrics.emplace(metrics_path, o.resume, step);  // drops replayed lines
 
   int64_t parameters = 0;
   for (const auto& p : model->parameters()) parameters += p.numel();
   auto training_json = [&](const json& last_val) {
     json j{{"step", step},
-                {"options", o.to_json()},
-                {"identity", identity},
-                {"sampler_state", sampler.state()},
-                {"rates", rates},
-                {"window_s", o.window_s},
-                {"chunk", o.chunk},
-                {"train_episodes", sampler.dataset().episodes.size()},
-                {"train_frames", sampler.dataset().num_frames()},
-                {"parameters", parameters},
-                {"last_validation", last_val}};
+           {"options", o.to_json()},
+           {"identity", identity},
+           {"sampler_state", sampler.state()},
+           {"rates", rates},
+           {"window_s", o.window_s},
+           {"chunk", o.chunk},
+           {"train_episodes", sampler.dataset().episodes.size()},
+           {"train_frames", sampler.dataset().num_frames()},
+           {"parameters", parameters},
+           {"last_validation", last_val}};
     if (uses_range(o)) j["fs_range"] = {o.fs_range_low, o.fs_range_high};
     if (init) j["init"] = o.init;
     return j;

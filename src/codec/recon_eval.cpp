@@ -10,9 +10,13 @@
 namespace trajcat::codec {
 
 nlohmann::json ReconMetrics::to_json() const {
-  return {{"fs", fs},           {"chunks", chunks}, {"values", values},
-          {"nmse", nmse},       {"nmse_clipped", nmse_clipped},
-          {"mae", mae},         {"max_abs", max_abs},
+  return {{"fs", fs},
+          {"chunks", chunks},
+          {"values", values},
+          {"nmse", nmse},
+          {"nmse_clipped", nmse_clipped},
+          {"mae", mae},
+          {"max_abs", max_abs},
           {"dim_mse", dim_mse}};
 }
 
@@ -41,7 +45,7 @@ ReconMetrics evaluate_reconstruction(CatModel& model, const data::Normalizer& no
     at::Tensor recon = model->forward(t.actions, t.fs, t.mask, t.times).reconstruction;
     at::Tensor pred = recon.to(at::kDouble);
     if (quantile && normalizer.options().clip) pred = pred.clamp(-1.0, 1.0);  // as denormalized
-    at::Tensor real = t.mask.unsqueeze(-1).to(at::kDouble) * live;  // [B, N, D]
+    at::Tensor real = t.mask.unsqueeze(-1).to(at::kDouble) * live;            // [B, N, D]
     at::Tensor diff = (pred - target) * real;
     sq_sum += diff.pow(2).sum(at::IntArrayRef{0, 1});
     at::Tensor target_clipped = quantile ? target.clamp(-1.0, 1.0) : target;

@@ -69,9 +69,10 @@ int remove_stale_temporaries(const std::string& target_path) {
     std::error_code rm;
     if (fs::remove(it->path(), rm)) {
       ++removed;
-      spdlog::warn("removed '{}', a temporary file left by a process that died while writing "
-                   "'{}'",
-                   it->path().string(), target_path);
+      spdlog::warn(
+          "removed '{}', a temporary file left by a process that died while writing "
+          "'{}'",
+          it->path().string(), target_path);
     }
   }
   return removed;

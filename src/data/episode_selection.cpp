@@ -16,8 +16,8 @@ int64_t parse_index(const std::string& text, const std::string& whole) {
                   "episode selection '{}': '{}' is not a non-negative integer",
                   printable(whole, 60), printable(text, 20));
   }
-  TRAJCAT_CHECK(text.size() <= 15, "episode selection '{}': index '{}' too large", printable(whole, 60),
-                printable(text, 20));
+  TRAJCAT_CHECK(text.size() <= 15, "episode selection '{}': index '{}' too large",
+                printable(whole, 60), printable(text, 20));
   return std::stoll(text);
 }
 

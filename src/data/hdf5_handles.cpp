@@ -246,7 +246,11 @@ bool is_numeric(hid_t dataset) {
   return type_class == H5T_INTEGER || type_class == H5T_FLOAT;
 }
 
-std::vector<float> read_floats(hid_t dataset) {
+namespace {
+
+/// Reads every element of a numeric dataset converted to T (memory type `memory_type`).
+template <typename T>
+std::vector<T> read_numeric(hid_t dataset, hid_t memory_type) {
   Datatype type(check(H5Dget_type(dataset), dataset, "", "cannot read the datatype"));
   H5T_class_t type_class = H5Tget_class(type.get());
   if (type_class != H5T_INTEGER && type_class != H5T_FLOAT) {
@@ -255,69 +259,52 @@ std::vector<float> read_floats(hid_t dataset) {
   }
   Dataspace space(check(H5Dget_space(dataset), dataset, "", "cannot read the dataspace"));
   int64_t n = element_count(space.get(), dataset, "");
-  std::vector<float> values;
+  std::vector<T> values;
   try {
     values.resize(static_cast<size_t>(n));
-  } catch (const std::bad_alloc&) {
-    fail("{}: cannot allocate {} values (corrupt dimensions?)", describe(dataset), n);
-  } catch (const std::length_error&) {
+  } catch (const std::exception&) {  // bad_alloc or length_error
     fail("{}: cannot allocate {} values (corrupt dimensions?)", describe(dataset), n);
   }
   if (n > 0) {
-    check(H5Dread(dataset, H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), dataset,
-          "", "cannot read dataset values (truncated or corrupt file?)");
+    check(H5Dread(dataset, memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), dataset, "",
+          "cannot read dataset values (truncated or corrupt file?)");
   }
   return values;
+}
+
+/// Creates `name` with file type `file_type` and the given shape and writes `values` into it.
+void write_numeric(hid_t location, const std::string& name, const std::vector<int64_t>& shape,
+                   hid_t file_type, hid_t memory_type, const void* values) {
+  std::vector<hsize_t> dims(shape.begin(), shape.end());
+  Dataspace space(check(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr),
+                        location, name, "cannot create a dataspace"));
+  Dataset dataset(check(H5Dcreate2(location, name.c_str(), file_type, space.get(), H5P_DEFAULT,
+                                   H5P_DEFAULT, H5P_DEFAULT),
+                        location, name, "cannot create dataset"));
+  if (element_count(space.get(), location, name) > 0) {
+    check(H5Dwrite(dataset.get(), memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, values), location,
+          name, "cannot write dataset");
+  }
+}
+
+}  // namespace
+
+std::vector<float> read_floats(hid_t dataset) {
+  return read_numeric<float>(dataset, H5T_NATIVE_FLOAT);
 }
 
 void write_floats(hid_t location, const std::string& name, const std::vector<int64_t>& shape,
                   const float* values) {
-  std::vector<hsize_t> dims(shape.begin(), shape.end());
-  Dataspace space(check(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr),
-                        location, name, "cannot create a dataspace"));
-  Dataset dataset(check(H5Dcreate2(location, name.c_str(), H5T_IEEE_F32LE, space.get(), H5P_DEFAULT,
-                                   H5P_DEFAULT, H5P_DEFAULT),
-                        location, name, "cannot create dataset"));
-  if (element_count(space.get(), location, name) > 0) {
-    check(H5Dwrite(dataset.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, values),
-          location, name, "cannot write dataset");
-  }
+  write_numeric(location, name, shape, H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, values);
 }
 
 std::vector<double> read_doubles(hid_t dataset) {
-  Datatype type(check(H5Dget_type(dataset), dataset, "", "cannot read the datatype"));
-  H5T_class_t type_class = H5Tget_class(type.get());
-  if (type_class != H5T_INTEGER && type_class != H5T_FLOAT) {
-    fail("{}: expected a numeric dataset (integer or float), got {}", describe(dataset),
-         class_name(type_class));
-  }
-  Dataspace space(check(H5Dget_space(dataset), dataset, "", "cannot read the dataspace"));
-  int64_t n = element_count(space.get(), dataset, "");
-  std::vector<double> values;
-  try {
-    values.resize(static_cast<size_t>(n));
-  } catch (const std::exception&) {
-    fail("{}: cannot allocate {} values (corrupt dimensions?)", describe(dataset), n);
-  }
-  if (n > 0) {
-    check(H5Dread(dataset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()),
-          dataset, "", "cannot read dataset values (truncated or corrupt file?)");
-  }
-  return values;
+  return read_numeric<double>(dataset, H5T_NATIVE_DOUBLE);
 }
 
 void write_doubles(hid_t location, const std::string& name, const std::vector<int64_t>& shape,
                    const double* values) {
-  std::vector<hsize_t> dims(shape.begin(), shape.end());
-  Dataspace space(check(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr),
-                        location, name, "cannot create a dataspace"));
-  Dataset dataset(check(H5Dcreate2(location, name.c_str(), H5T_IEEE_F64LE, space.get(), H5P_DEFAULT,
-                                   H5P_DEFAULT, H5P_DEFAULT),
-                        location, name, "cannot create dataset"));
-  if (element_count(space.get(), location, name) > 0) {
-    check(H5Dwrite(dataset.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values),
-          location, name, "cannot write dataset");
-  }
+  write_numeric(location, name, shape, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, values);
 }
 
 bool has_attribute(hid_t object, const std::string& name) {

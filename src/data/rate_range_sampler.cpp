@@ -16,8 +16,7 @@ void RateRange::validate() const {
 
 RateRange RateRange::parse(const std::string& text, const std::string& flag) {
   const size_t colon = text.find(':');
-  TRAJCAT_CHECK(colon != std::string::npos, "{} '{}': expected LO:HI in Hz, e.g. 8:64", flag,
-                text);
+  TRAJCAT_CHECK(colon != std::string::npos, "{} '{}': expected LO:HI in Hz, e.g. 8:64", flag, text);
   RateRange r;
   try {
     size_t used_lo = 0, used_hi = 0;
@@ -66,9 +65,7 @@ int64_t RateRangeSampler::steps_at(double fs) const {
   return spec.steps_at(fs);
 }
 
-double RateRangeSampler::uniform01() {
-  return static_cast<double>(rng_() >> 11) * 0x1.0p-53;
-}
+double RateRangeSampler::uniform01() { return static_cast<double>(rng_() >> 11) * 0x1.0p-53; }
 
 double RateRangeSampler::draw_rate() {
   if (range_.high == range_.low) {
@@ -97,8 +94,7 @@ ChunkBatch RateRangeSampler::sample_batch(int64_t batch_size) {
 }
 
 std::vector<Chunk> RateRangeSampler::sample_chunks(int64_t batch_size) {
-  TRAJCAT_CHECK(batch_size >= 1, "rate-range sampler: batch size must be >= 1, got {}",
-                batch_size);
+  TRAJCAT_CHECK(batch_size >= 1, "rate-range sampler: batch size must be >= 1, got {}", batch_size);
   std::vector<Chunk> chunks;
   chunks.reserve(static_cast<size_t>(batch_size));
   const double shared = per_batch_ ? draw_rate() : 0.0;

@@ -11,8 +11,8 @@
 namespace trajcat::nn {
 
 AttentionContext attention_context(const at::Tensor& mask, const RotaryPositions& rotary,
-                                   int64_t batch, int64_t length, int64_t heads,
-                                   int64_t head_dim, at::ScalarType dtype) {
+                                   int64_t batch, int64_t length, int64_t heads, int64_t head_dim,
+                                   at::ScalarType dtype) {
   const int64_t B = batch;
   const int64_t L = length;
   AttentionContext context;
@@ -40,8 +40,9 @@ AttentionContext attention_context(const at::Tensor& mask, const RotaryPositions
                       mask.size(2) == L && (mask.size(0) == 1 || mask.size(0) == B),
                   "attention: mask must be bool [{} or 1, {}, {}], got {} ({})", B, L, L,
                   shape_of(mask), c10::toString(mask.scalar_type()));
-    at::Tensor bias = at::zeros(mask.sizes(), mask.options().dtype(dtype))
-                          .masked_fill_(mask.logical_not(), -std::numeric_limits<double>::infinity());
+    at::Tensor bias =
+        at::zeros(mask.sizes(), mask.options().dtype(dtype))
+            .masked_fill_(mask.logical_not(), -std::numeric_limits<double>::infinity());
     // One row per (chunk, head), as the batched matrix products see them.
     if (bias.size(0) == B && B > 1) {
       bias = bias.unsqueeze(1).expand({B, heads, L, L}).reshape({B * heads, L, L});
@@ -68,8 +69,8 @@ torch::Tensor MultiHeadAttentionImpl::forward(const torch::Tensor& x, const torc
   TRAJCAT_CHECK(x.dim() == 3 && x.size(2) == d, "attention: x must be [B, L, {}], got {}", d,
                 shape_of(x));
   const int64_t heads = options_.heads();
-  return forward_with(x, attention_context(mask, rotary, x.size(0), x.size(1), heads, d / heads,
-                                           x.scalar_type()));
+  return forward_with(
+      x, attention_context(mask, rotary, x.size(0), x.size(1), heads, d / heads, x.scalar_type()));
 }
 
 torch::Tensor MultiHeadAttentionImpl::forward_with(const torch::Tensor& x,

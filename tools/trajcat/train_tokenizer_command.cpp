@@ -9,12 +9,12 @@
 #include "distributed_flags.h"
 #include "flag_checks.h"
 #include "list_flags.h"
+#include "training_checks.h"
 #include "trajcat/codec/cat_trainer.h"
 #include "trajcat/core/error.h"
 #include "trajcat/core/output_guard.h"
 #include "trajcat/data/rate_range_sampler.h"
 #include "trajcat/nn/distributed.h"
-#include "training_checks.h"
 
 namespace trajcat::cli {
 namespace {
@@ -47,6 +47,62 @@ nlohmann::json parse_overrides(const std::vector<std::string>& sets) {
     out[key] = parsed.is_discarded() ? nlohmann::json(value) : parsed;
   }
   return out;
+}
+
+/// The trainer options from the parsed flags: rates (the default range when none is given),
+/// validation rates and config overrides.
+void resolve_options(TrainTokenizerArgs& a) {
+  auto& o = a.options;
+  o.window_s = a.window;
+  if (!a.fs_mix.empty()) o.fs_mix = parse_number_list(a.fs_mix, "--fs-mix");
+  if (!a.fs_range.empty()) {
+    const data::RateRange r = data::RateRange::parse(a.fs_range);
+    o.fs_range_low = r.low;
+    o.fs_range_high = r.high;
+  }
+  TRAJCAT_CHECK(!a.native_rates || (a.fs_mix.empty() && a.fs_range.empty()),
+                "--native-rates excludes --fs-mix and --fs-range");
+  if (!a.native_rates && a.fs_mix.empty() && a.fs_range.empty()) {
+    o.fs_range_low = kDefaultRangeLow;
+    o.fs_range_high = kDefaultRangeHigh;
+    o.fs_range_per_batch = true;
+  }
+  if (!a.val_fs.empty()) o.val_fs = parse_number_list(a.val_fs, "--val-fs");
+  o.config_overrides = parse_overrides(a.sets);
+  if (a.k >= 0) o.config_overrides["num_latents"] = a.k;
+  if (a.lambda >= 0) o.config_overrides["lambda"] = a.lambda;
+}
+
+/// Refuses outputs that are inputs (data, held-out data, the --init checkpoint) and windows
+/// that cannot fit in memory, before any work.
+void check_before_training(const TrainTokenizerArgs& a) {
+  const auto& o = a.options;
+  std::vector<std::string> inputs = o.data;
+  inputs.insert(inputs.end(), o.val_data.begin(), o.val_data.end());
+  if (!o.init.empty()) inputs.push_back(o.init);  // fine-tuning never overwrites its start
+  check_training_outputs(o.out, inputs, o.resume, a.overwrite);
+  check_cat_memory(o);
+}
+
+void print_result(const codec::CatTrainResult& r, const std::string& out) {
+  fmt::print("trained {} steps in {:.1f} s → {} (metrics: {})\n", r.step, r.wall_s, out,
+             r.metrics_path);
+  if (r.last_validation.is_null()) return;
+  for (const auto& m : r.last_validation) {
+    fmt::print("  held-out {:g} Hz: nmse {:.5f}, mae {:.5g}\n", m["fs"].get<double>(),
+               m["nmse"].get<double>(), m["mae"].get<double>());
+  }
+}
+
+void run_train_tokenizer(TrainTokenizerArgs& a) {
+  resolve_options(a);
+  check_before_training(a);
+  auto& o = a.options;
+  if (a.dist.launch(o.threads)) return;  // --nproc: the ranks did the work
+  o.distributed = a.dist.connect();
+  if (!o.distributed->is_main()) o.quiet = true;
+  codec::CatTrainResult r = codec::train_cat(o);
+  if (o.distributed->is_main()) print_result(r, o.out);
 }
 
 }  // namespace
@@ -123,51 +179,12 @@ void add_train_tokenizer_command(CLI::App& app) {
   cmd->add_option("--threads", o.threads, "CPU threads (0 or default: all cores)")
       ->check(threads());
   cmd->add_flag("--resume", o.resume, "continue from the checkpoint at --out");
-  cmd->add_option("--stop-at", o.stop_at,
-                  "stop after this step, as if interrupted (then --resume)")
+  cmd->add_option("--stop-at", o.stop_at, "stop after this step, as if interrupted (then --resume)")
       ->check(count());
   cmd->add_flag("--quiet", o.quiet, "no progress output");
   add_overwrite_flag(*cmd, a->overwrite);
   a->dist.add_to(cmd);
-  cmd->callback([a] {
-    auto& o = a->options;
-    o.window_s = a->window;
-    if (!a->fs_mix.empty()) o.fs_mix = parse_number_list(a->fs_mix, "--fs-mix");
-    if (!a->fs_range.empty()) {
-      const data::RateRange r = data::RateRange::parse(a->fs_range);
-      o.fs_range_low = r.low;
-      o.fs_range_high = r.high;
-    }
-    TRAJCAT_CHECK(!a->native_rates || (a->fs_mix.empty() && a->fs_range.empty()),
-                  "--native-rates excludes --fs-mix and --fs-range");
-    if (!a->native_rates && a->fs_mix.empty() && a->fs_range.empty()) {
-      o.fs_range_low = kDefaultRangeLow;
-      o.fs_range_high = kDefaultRangeHigh;
-      o.fs_range_per_batch = true;
-    }
-    if (!a->val_fs.empty()) o.val_fs = parse_number_list(a->val_fs, "--val-fs");
-    o.config_overrides = parse_overrides(a->sets);
-    if (a->k >= 0) o.config_overrides["num_latents"] = a->k;
-    if (a->lambda >= 0) o.config_overrides["lambda"] = a->lambda;
-    std::vector<std::string> inputs = o.data;
-    inputs.insert(inputs.end(), o.val_data.begin(), o.val_data.end());
-    if (!o.init.empty()) inputs.push_back(o.init);  // fine-tuning never overwrites its start
-    check_training_outputs(o.out, inputs, o.resume, a->overwrite);
-    check_cat_memory(o);
-    if (a->dist.launch(o.threads)) return;  // --nproc: the ranks did the work
-    o.distributed = a->dist.connect();
-    if (!o.distributed->is_main()) o.quiet = true;
-    codec::CatTrainResult r = codec::train_cat(o);
-    if (!o.distributed->is_main()) return;
-    fmt::print("trained {} steps in {:.1f} s → {} (metrics: {})\n", r.step, r.wall_s, o.out,
-               r.metrics_path);
-    if (!r.last_validation.is_null()) {
-      for (const auto& m : r.last_validation) {
-        fmt::print("  held-out {:g} Hz: nmse {:.5f}, mae {:.5g}\n", m["fs"].get<double>(),
-                   m["nmse"].get<double>(), m["mae"].get<double>());
-      }
-    }
-  });
+  cmd->callback([a] { run_train_tokenizer(*a); });
 }
 
 }  // namespace trajcat::cli

@@ -56,9 +56,9 @@ struct CatTrainOptions {
   /// fresh model ("" = off). The action dimension must match; preset and config overrides
   /// must not be given (the architecture is the checkpoint's). The optimizer starts fresh.
   std::string init;
-  double input_fs = 0.0;       ///< rate for sources that record none (0 = none)
-  std::string episodes;        ///< training selection, e.g. "0-89" ("" = all)
-  std::string val_episodes;    ///< held-out selection, e.g. "90-99" ("" = no validation)
+  double input_fs = 0.0;     ///< rate for sources that record none (0 = none)
+  std::string episodes;      ///< training selection, e.g. "0-89" ("" = all)
+  std::string val_episodes;  ///< held-out selection, e.g. "90-99" ("" = no validation)
   /// Held-out datasets (other files, e.g. another task); `val_episodes` selects inside them
   /// ("" = all). Empty: held-out episodes come from `data`.
   std::vector<std::string> val_data;

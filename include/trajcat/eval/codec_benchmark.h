@@ -135,8 +135,8 @@ struct BenchmarkRow {
   double size_per_chunk = 0.0;  ///< measured mean over the test windows
   double nominal_size = 0.0;    ///< ActionCodec::code_size(fs, N)
   double size_per_s = 0.0;
-  double nmse = 0.0;          ///< against the recorded actions (see the file comment)
-  double nmse_clipped = 0.0;  ///< against the clipped normalized actions
+  double nmse = 0.0;                ///< against the recorded actions (see the file comment)
+  double nmse_clipped = 0.0;        ///< against the clipped normalized actions
   double mae = 0.0, max_abs = 0.0;  ///< data units
   double encode_ms = 0.0, decode_ms = 0.0;
   double fit_s = 0.0;   ///< wall seconds fitting (0 when reused)

@@ -22,7 +22,7 @@ struct MultiHeadAttentionOptions {
 /// What every layer of one forward pass shares, prepared once by attention_context: the mask
 /// as an additive bias and the rotary cos/sin table.
 struct AttentionContext {
-  at::Tensor bias;    ///< float [B·heads or 1, L, L]: 0 = may attend, −inf = masked; undefined = full
+  at::Tensor bias;  ///< float [B·heads or 1, L, L]: 0 = may attend, −inf = masked; undefined = full
   RotaryTable rotary;  ///< undefined = no rotary
   int64_t batch = 0;
   int64_t length = 0;
@@ -33,8 +33,8 @@ struct AttentionContext {
 /// for x [batch, length, d_model] with `heads` heads of head_dim = d_model / heads, in `dtype`.
 /// Throws trajcat::Error on any shape or dtype mismatch.
 AttentionContext attention_context(const at::Tensor& mask, const RotaryPositions& rotary,
-                                   int64_t batch, int64_t length, int64_t heads,
-                                   int64_t head_dim, at::ScalarType dtype);
+                                   int64_t batch, int64_t length, int64_t heads, int64_t head_dim,
+                                   at::ScalarType dtype);
 
 class MultiHeadAttentionImpl : public torch::nn::Module {
  public:
