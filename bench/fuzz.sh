@@ -3,6 +3,7 @@
 # AddressSanitizer (leak checking on), starting from seeds made from the shared data:
 #   bash bench/fuzz.sh 300            # all targets, 300 s each
 #   bash bench/fuzz.sh 60 csv zarr    # only these
+#   FUZZ_RUNS=1000000 bash bench/fuzz.sh 1800   # each target until 1M executions (or 1800 s)
 # Configures and builds a clang-14 fuzz build in build-fuzz/ (no libtorch, only the readers).
 # Prints one line per target (executions, exec/s, new corpus, findings) and leaves the crash
 # and leak reproducers in build-fuzz/fuzz/findings/<target>/.
@@ -12,7 +13,7 @@ SECONDS_PER_TARGET=${1:-60}
 shift || true
 TARGETS=("$@")
 if [ ${#TARGETS[@]} -eq 0 ]; then
-  TARGETS=(parquet lerobot_meta hdf5 zarr csv checkpoint dataset_wire)
+  TARGETS=(parquet lerobot_meta hdf5 hdf5_worker zarr csv checkpoint dataset_wire)
 fi
 BUILD=${TRAJCAT_FUZZ_BUILD_DIR:-build-fuzz}
 CXX_FUZZ=${CXX_FUZZ:-clang++-14}
@@ -42,18 +43,20 @@ export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:allocator_may_return_null=1}
 # libhdf5 leaks small buffers on some of its own error paths (not trajcat's memory).
 printf 'leak:libhdf5\n' >"$BUILD/fuzz/lsan.supp"
 export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$PWD/$BUILD/fuzz/lsan.supp}
-printf "%-13s %12s %9s %8s %8s\n" target executions exec/s corpus findings
+printf "%-13s %12s %8s %9s %8s %8s\n" target executions seconds exec/s corpus findings
 for t in "${TARGETS[@]}"; do
   corpus=$BUILD/fuzz/corpus/$t
   findings=$BUILD/fuzz/findings/$t
   mkdir -p "$corpus" "$findings"
   log=$BUILD/fuzz/$t.log
-  nice -n 10 "$BUILD/fuzz/fuzz_$t" "$corpus" "$SEEDS/$t" -max_total_time="$SECONDS_PER_TARGET" \
+  nice -n 10 "$BUILD/fuzz/fuzz_$t" "$corpus" "$SEEDS/$t" -max_total_time="$SECONDS_PER_TARGET" ${FUZZ_RUNS:+-runs=$FUZZ_RUNS} \
     -rss_limit_mb=2048 -timeout=10 -artifact_prefix="$findings/" -print_final_stats=1 \
     >"$log" 2>&1 || true
   execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo 0)
   speed=$(grep -o 'stat::average_exec_per_sec: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo 0)
+  took=$(grep -o 'Done [0-9]* runs in [0-9]* second' "$log" | grep -o 'in [0-9]*' | grep -o '[0-9]*' ||
+    echo "$SECONDS_PER_TARGET")
   found=$(find "$findings" -type f | wc -l)
-  printf "%-13s %12s %9s %8s %8s\n" "$t" "${execs:-0}" "${speed:-0}" \
+  printf "%-13s %12s %8s %9s %8s %8s\n" "$t" "${execs:-0}" "${took:-?}" "${speed:-0}" \
     "$(find "$corpus" -type f | wc -l)" "$found"
 done

@@ -19,7 +19,7 @@ target_link_libraries(trajcat_fuzz_seeds PRIVATE trajcat_fuzz_targets)
 set_target_properties(trajcat_fuzz_seeds PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/fuzz)
 
 if(TRAJCAT_FUZZ)
-  foreach(target parquet lerobot_meta hdf5 zarr csv checkpoint dataset_wire)
+  foreach(target parquet lerobot_meta hdf5 hdf5_worker zarr csv checkpoint dataset_wire)
     add_executable(fuzz_${target} libfuzzer_main.cpp)
     target_compile_definitions(fuzz_${target} PRIVATE TRAJCAT_FUZZ_TARGET=${target})
     target_link_libraries(fuzz_${target} PRIVATE trajcat_fuzz_targets)

@@ -156,7 +156,7 @@ std::vector<std::string> checkpoint_seeds() {
 std::vector<std::string> make_seeds(const std::string& target, const std::string& shared) {
   if (target == "parquet") return parquet_seeds(shared);
   if (target == "lerobot_meta") return lerobot_meta_seeds(shared);
-  if (target == "hdf5") return hdf5_seeds(shared);
+  if (target == "hdf5" || target == "hdf5_worker") return hdf5_seeds(shared);
   if (target == "zarr") return zarr_seeds(shared);
   if (target == "csv") return csv_seeds();
   if (target == "checkpoint") return checkpoint_seeds();

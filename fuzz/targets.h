@@ -19,6 +19,7 @@ using Target = int (*)(const uint8_t* data, size_t size);
 int parquet(const uint8_t* data, size_t size);       ///< ParquetFile::from_buffer + every column
 int lerobot_meta(const uint8_t* data, size_t size);  ///< info.json / episodes / tasks (split)
 int hdf5(const uint8_t* data, size_t size);          ///< read_hdf5 (isolated) on the bytes
+int hdf5_worker(const uint8_t* data, size_t size);   ///< the same in a reused reader process
 int zarr(const uint8_t* data, size_t size);          ///< .zarray + one chunk, read whole
 int csv(const uint8_t* data, size_t size);           ///< read_csv on the bytes
 int checkpoint(const uint8_t* data, size_t size);    ///< CheckpointReader::from_bytes

@@ -68,7 +68,7 @@ else()
 endif()
 trajcat_add_tests(tools DEPS trajcat_data nlohmann_json::nlohmann_json EXCLUDE ${torch_cli_tests})
 # The CLI tests run the built binary.
-foreach(t trajcat_tools_cli_test trajcat_tools_omp_defaults_cli_test
+foreach(t trajcat_tools_cli_test trajcat_tools_omp_defaults_cli_test trajcat_tools_front_binary_cli_test
           trajcat_tools_tokenizer_cli_test trajcat_tools_policy_cli_test
           trajcat_tools_bench_codecs_cli_test trajcat_tools_timestamps_cli_test
           trajcat_tools_distributed_cli_test trajcat_sim_cli_test trajcat_tools_hostile_cli_test

@@ -13,6 +13,7 @@ const std::vector<TargetInfo>& all_targets() {
   static const std::vector<TargetInfo> targets = {{"parquet", parquet},
                                                   {"lerobot_meta", lerobot_meta},
                                                   {"hdf5", hdf5},
+                                                  {"hdf5_worker", hdf5_worker},
                                                   {"zarr", zarr},
                                                   {"csv", csv},
                                                   {"checkpoint", checkpoint},

@@ -12,25 +12,16 @@
 #include <cstdlib>
 #include <cstring>
 #include <exception>
+#include <memory>
 #include <vector>
 
+#include "isolation_framing.h"
 #include "trajcat/core/error.h"
 
 namespace trajcat {
 namespace {
 
-constexpr size_t kHeader = 9;  // status byte + 8-byte length
-
-bool write_all(int fd, const char* data, size_t size) {
-  while (size > 0) {
-    ssize_t n = ::write(fd, data, size);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) return false;
-    data += n;
-    size -= static_cast<size_t>(n);
-  }
-  return true;
-}
+using isolation::kHeader;
 
 /// Child side: runs the work, sends the framed message, never returns.
 [[noreturn]] void child_main(int fd, const std::function<std::string()>& work) {
@@ -48,11 +39,7 @@ bool write_all(int fd, const char* data, size_t size) {
     status = 'X';
     payload = "unknown exception";
   }
-  char header[kHeader];
-  header[0] = status;
-  uint64_t size = payload.size();
-  for (int i = 0; i < 8; ++i) header[1 + i] = static_cast<char>((size >> (8 * i)) & 0xff);
-  bool ok = write_all(fd, header, kHeader) && write_all(fd, payload.data(), payload.size());
+  bool ok = isolation::write_frame(fd, status, payload);
   ::close(fd);
   ::_exit(ok ? 0 : 3);
 }
@@ -65,7 +52,8 @@ ReadEnd read_all(int fd, std::string& out, size_t max_bytes, double timeout_s) {
   using Clock = std::chrono::steady_clock;
   const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                            std::chrono::duration<double>(timeout_s));
-  std::vector<char> buffer(size_t{1} << 20);
+  constexpr size_t kChunk = size_t{1} << 20;
+  std::unique_ptr<char[]> buffer(new char[kChunk]);  // not zero-filled: it is only written into
   while (true) {
     if (timeout_s > 0) {
       const auto left =
@@ -77,12 +65,12 @@ ReadEnd read_all(int fd, std::string& out, size_t max_bytes, double timeout_s) {
       if (ready < 0) return ReadEnd::kFailed;
       if (ready == 0) return ReadEnd::kTimeout;
     }
-    ssize_t n = ::read(fd, buffer.data(), buffer.size());
+    ssize_t n = ::read(fd, buffer.get(), kChunk);
     if (n < 0 && errno == EINTR) continue;
     if (n < 0) return ReadEnd::kFailed;
     if (n == 0) return ReadEnd::kComplete;
     if (out.size() + static_cast<size_t>(n) > max_bytes + kHeader) return ReadEnd::kTooLarge;
-    out.append(buffer.data(), static_cast<size_t>(n));
+    out.append(buffer.get(), static_cast<size_t>(n));
   }
 }
 
@@ -107,10 +95,7 @@ IsolatedOutcome decode(const std::string& bytes, int status) {
     out.code = exit_code;
     return out;
   }
-  uint64_t size = 0;
-  for (int i = 0; i < 8; ++i) {
-    size |= static_cast<uint64_t>(static_cast<unsigned char>(bytes[1 + i])) << (8 * i);
-  }
+  const uint64_t size = isolation::frame_size(bytes.data());
   if (size != bytes.size() - kHeader) {
     out.kind = IsolatedOutcome::Kind::kProtocol;
     out.payload = "the reader process sent a message of the wrong length";
@@ -182,7 +167,12 @@ IsolatedOutcome run_isolated_outcome(const std::function<std::string()>& work, s
 
 std::string run_isolated(const std::function<std::string()>& work, const std::string& what,
                          const std::string& library, double timeout_s) {
-  IsolatedOutcome r = run_isolated_outcome(work, kDefaultMaxBytes, timeout_s);
+  return value_or_throw(run_isolated_outcome(work, kDefaultMaxBytes, timeout_s), what, library,
+                        timeout_s);
+}
+
+std::string value_or_throw(IsolatedOutcome r, const std::string& what, const std::string& library,
+                           double timeout_s) {
   switch (r.kind) {
     case IsolatedOutcome::Kind::kValue:
       return std::move(r.payload);

@@ -28,6 +28,7 @@ std::string fixture(const std::string& relative) {
 }
 
 std::string trajcat_binary() { return std::string(TRAJCAT_BINARY_DIR) + "/trajcat"; }
+std::string trajcat_full_binary() { return std::string(TRAJCAT_BINARY_DIR) + "/trajcat-full"; }
 
 ScratchDir::ScratchDir() {
   static std::atomic<int> counter{0};

@@ -16,6 +16,8 @@ std::string shared_data(const std::string& relative);
 std::string fixture(const std::string& relative);
 /// Path of the built trajcat binary.
 std::string trajcat_binary();
+/// The build's trajcat-full (every command; `trajcat` hands it all but the data commands).
+std::string trajcat_full_binary();
 
 /// A fresh empty directory under the build tree, removed when the object dies.
 class ScratchDir {

@@ -1,5 +1,9 @@
 // trajcat: command-line tool over the trajcat library. Every subcommand lives in its own file
 // and registers itself here; errors are printed on one line and exit non-zero.
+//
+// Built twice (tools/trajcat/CMakeLists.txt, full_binary.h): as `trajcat`, the front, with the
+// data commands only (TRAJCAT_FRONT: no libtorch, no MuJoCo, fast start-up), which hands every
+// other command to `trajcat-full`, built from the same sources with all of them.
 
 #include <cstdio>
 #include <exception>
@@ -10,6 +14,7 @@
 #include <CLI/CLI.hpp>
 
 #include "commands.h"
+#include "full_binary.h"
 #include "trajcat/core/error.h"
 #include "trajcat/core/message_text.h"
 
@@ -25,6 +30,9 @@ void print_error(const std::string& message) {
 }  // namespace
 
 int main(int argc, char** argv) {
+#ifdef TRAJCAT_FRONT
+  if (!trajcat::cli::front_handles(argc, argv)) return trajcat::cli::exec_full_binary(argv);
+#endif
   CLI::App app{
       "trajcat: trajectory-level continuous action representations (CAT) for robot "
       "learning"};
@@ -34,8 +42,10 @@ int main(int argc, char** argv) {
   trajcat::cli::add_inspect_command(app);
   trajcat::cli::add_convert_command(app);
   trajcat::cli::add_resample_command(app);
+#ifndef TRAJCAT_FRONT
   trajcat::cli::add_sim_command(app);
-#ifdef TRAJCAT_WITH_TORCH
+#endif
+#if defined(TRAJCAT_WITH_TORCH) && !defined(TRAJCAT_FRONT)
   trajcat::cli::add_train_tokenizer_command(app);
   trajcat::cli::add_tokenizer_commands(app);
   trajcat::cli::add_bench_codecs_command(app);

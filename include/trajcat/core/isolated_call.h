@@ -54,6 +54,11 @@ IsolatedOutcome run_isolated_outcome(const std::function<std::string()>& work,
 std::string run_isolated(const std::function<std::string()>& work, const std::string& what,
                          const std::string& library, double timeout_s = 0);
 
+/// The payload of a kValue outcome; every other outcome becomes the trajcat::Error that
+/// run_isolated throws for it (same sentences).
+std::string value_or_throw(IsolatedOutcome outcome, const std::string& what,
+                           const std::string& library, double timeout_s);
+
 /// True unless the environment sets TRAJCAT_ISOLATE=0 (debugging a reader under gdb).
 bool isolation_enabled();
 

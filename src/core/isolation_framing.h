@@ -1,0 +1,23 @@
+#pragma once
+// Internal to core: the framing shared by run_isolated (isolated_call.cpp) and IsolatedWorker
+// (isolated_worker.cpp). A frame is one status byte, an 8-byte little-endian length and that
+// many bytes.
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+namespace trajcat::isolation {
+
+constexpr size_t kHeader = 9;  // status byte + 8-byte length
+
+/// Writes all bytes, retrying on EINTR; false when the other end is gone.
+bool write_all(int fd, const char* data, size_t size);
+/// The 9-byte header of a frame of `size` payload bytes.
+std::string frame_header(char status, uint64_t size);
+/// The payload length stored in a header (the first kHeader bytes of `header`).
+uint64_t frame_size(const char* header);
+/// Writes one frame; false when the other end is gone.
+bool write_frame(int fd, char status, const std::string& payload);
+
+}  // namespace trajcat::isolation
