@@ -93,6 +93,8 @@ void CatConfig::validate(bool require_action_dim) const {
   check_at_least("max_length", max_length, 1);
   TRAJCAT_CHECK(std::isfinite(time_scale) && time_scale > 0,
                 "CAT config: time_scale must be finite and > 0, got {}", time_scale);
+  TRAJCAT_CHECK(std::isfinite(latent_span_s) && latent_span_s >= 0,
+                "CAT config: latent_span_s must be finite and >= 0 seconds, got {}", latent_span_s);
   TRAJCAT_CHECK(std::isfinite(rope_base) && rope_base > 1,
                 "CAT config: rope_base must be finite and > 1, got {}", rope_base);
   TRAJCAT_CHECK(std::isfinite(lambda) && lambda >= 0,
@@ -122,6 +124,7 @@ Json CatConfig::to_json() const {
       {"time_scale", time_scale},
       {"rope_base", rope_base},
       {"max_length", max_length},
+      {"latent_span_s", latent_span_s},
       {"decoder_mask", to_string(decoder_mask)},
       {"freq_conditioning", freq_conditioning},
       {"query_time_embedding", query_time_embedding},
@@ -153,6 +156,7 @@ CatConfig CatConfig::from_json(const Json& json) {
     if (key == "time_scale") c.time_scale = read_number(v, k);
     if (key == "rope_base") c.rope_base = read_number(v, k);
     if (key == "max_length") c.max_length = read_integer(v, k);
+    if (key == "latent_span_s") c.latent_span_s = read_number(v, k);
     if (key == "decoder_mask") c.decoder_mask = parse_decoder_mask(read_string(v, k));
     if (key == "freq_conditioning") c.freq_conditioning = read_switch(v, k);
     if (key == "query_time_embedding") c.query_time_embedding = read_switch(v, k);

@@ -56,15 +56,23 @@ double largest_product(const CatConfig& c, int64_t B, int64_t tokens) {
 }
 
 /// F-RoPE positions for [K latent tokens ; N action tokens at seconds [B, N]]: the latent tokens
-/// are inactive (no rotation).
+/// are inactive (no rotation), or, with latent_span_s > 0, at (k + ½) / K · latent_span_s.
 nn::RotaryPositions action_rotary(const CatConfig& config, const torch::Tensor& seconds) {
   const int64_t B = seconds.size(0);
   const int64_t K = config.num_latents;
   const int64_t N = seconds.size(1);
+  const bool anchored = config.latent_span_s > 0;
+  at::Tensor latent_seconds =
+      anchored ? ((at::arange(K, seconds.options()) + 0.5) * (config.latent_span_s / K))
+                     .unsqueeze(0)
+                     .expand({B, K})
+               : at::zeros({B, K}, seconds.options());
   nn::RotaryPositions rotary;
-  rotary.seconds = at::cat({at::zeros({B, K}, seconds.options()), seconds}, 1);
+  rotary.seconds = at::cat({latent_seconds, seconds}, 1);
   at::TensorOptions bools = seconds.options().dtype(at::kBool);
-  rotary.active = at::cat({at::zeros({1, K}, bools), at::ones({1, N}, bools)}, 1);
+  rotary.active = at::cat({anchored ? at::ones({1, K}, bools) : at::zeros({1, K}, bools),
+                           at::ones({1, N}, bools)},
+                          1);
   rotary.options.time_scale(config.time_scale).base(config.rope_base);
   return rotary;
 }

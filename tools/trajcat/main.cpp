@@ -16,6 +16,7 @@
 #include "commands.h"
 #include "full_binary.h"
 #include "trajcat/core/error.h"
+#include "trajcat/core/malloc_tuning.h"
 #include "trajcat/core/message_text.h"
 
 namespace {
@@ -33,6 +34,7 @@ int main(int argc, char** argv) {
 #ifdef TRAJCAT_FRONT
   if (!trajcat::cli::front_handles(argc, argv)) return trajcat::cli::exec_full_binary(argv);
 #endif
+  trajcat::tune_malloc_for_large_buffers();
   CLI::App app{
       "trajcat: trajectory-level continuous action representations (CAT) for robot "
       "learning"};

@@ -58,6 +58,11 @@ struct CatConfig {
   double time_scale = 100.0;   ///< F-RoPE position = (t / fs) · time_scale (100: units of 10 ms)
   double rope_base = 10000.0;  ///< F-RoPE frequency base
   int64_t max_length = 256;    ///< learned encoding: steps t in [0, max_length)
+  /// Time anchors of the latent tokens under F-RoPE. 0 (the paper): latent tokens are not
+  /// rotated, they attend to every time alike. > 0: latent token k is rotated at
+  /// (k + ½) / K · latent_span_s seconds, like an action at that time, so attention between
+  /// latents and actions starts out local in time (set it to the window length in seconds).
+  double latent_span_s = 0.0;
   DecoderMask decoder_mask = DecoderMask::kCausal;
   bool freq_conditioning = true;     ///< add an embedding of log(fs) to every token
   bool query_time_embedding = true;  ///< e_t = e + MLP(sinusoidal(t / fs)); off: e_t = e
