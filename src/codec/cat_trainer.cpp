@@ -145,6 +145,10 @@ CatConfig build_config(const CatTrainOptions& o, int64_t action_dim) {
   // on synthetic data and on G1 (docs/cat-model.md, docs/results.md); --set latent_norm=rms
   // restores them.
   merged["latent_norm"] = "none";
+  // Latent tokens anchored across the window under F-RoPE: 2.6x lower held-out error on G1 at
+  // the same steps (docs/results.md, "CAT quality on G1"). A fixed-step --chunk spans a
+  // different time at every rate, so it keeps the paper's unanchored latents.
+  if (o.chunk == 0 && o.window_s > 0) merged["latent_span_s"] = o.window_s;
   for (const auto& [key, value] : o.config_overrides.items()) merged[key] = value;
   merged["action_dim"] = action_dim;
   CatConfig config = CatConfig::from_json(merged);

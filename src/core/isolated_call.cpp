@@ -144,6 +144,7 @@ IsolatedOutcome run_isolated_outcome(const std::function<std::string()>& work, s
   }
   if (pid == 0) {
     ::close(fds[0]);
+    isolation::reset_crash_signals();
     child_main(fds[1], work);
   }
   ::close(fds[1]);

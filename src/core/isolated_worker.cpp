@@ -106,6 +106,7 @@ void IsolatedWorker::start() {
   if (pid == 0) {
     ::close(requests[1]);
     ::close(replies[0]);
+    isolation::reset_crash_signals();
     serve(requests[0], replies[1]);
   }
   ::close(requests[0]);

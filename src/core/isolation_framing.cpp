@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <csignal>
 
 namespace trajcat::isolation {
 
@@ -36,6 +37,10 @@ bool write_frame(int fd, char status, const std::string& payload) {
   const std::string header = frame_header(status, payload.size());
   return write_all(fd, header.data(), header.size()) &&
          write_all(fd, payload.data(), payload.size());
+}
+
+void reset_crash_signals() {
+  for (int sig : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT}) std::signal(sig, SIG_DFL);
 }
 
 }  // namespace trajcat::isolation

@@ -19,5 +19,10 @@ std::string frame_header(char status, uint64_t size);
 uint64_t frame_size(const char* header);
 /// Writes one frame; false when the other end is gone.
 bool write_frame(int fd, char status, const std::string& payload);
+/// In a freshly forked child: SIGSEGV, SIGBUS, SIGFPE, SIGILL and SIGABRT back to their default
+/// action, so a crash of the library the child exists for ends it with that signal (what the
+/// parent reports) instead of running handlers inherited from the parent (a crash reporter,
+/// a sanitizer or fuzzer that would report it as the parent's crash).
+void reset_crash_signals();
 
 }  // namespace trajcat::isolation

@@ -1,5 +1,6 @@
 #include "data/hdf5_handles.h"
 
+#include <algorithm>
 #include <filesystem>
 #include <memory>
 #include <new>
@@ -200,7 +201,7 @@ std::vector<std::string> child_names(hid_t group) {
   H5G_info_t info;
   check(H5Gget_info(group, &info), group, "", "cannot list group members");
   std::vector<std::string> names;
-  names.reserve(info.nlinks);
+  names.reserve(std::min<hsize_t>(info.nlinks, 4096));  // a corrupt count must not allocate
   for (hsize_t i = 0; i < info.nlinks; ++i) {
     ssize_t n = check(
         H5Lget_name_by_idx(group, ".", H5_INDEX_NAME, H5_ITER_INC, i, nullptr, 0, H5P_DEFAULT),
@@ -248,6 +249,23 @@ bool is_numeric(hid_t dataset) {
 
 namespace {
 
+/// Refuses a dataset whose dimensions promise far more data than the file holds for it, before
+/// anything is allocated: corrupt dimensions otherwise ask for hundreds of gigabytes (found by
+/// fuzzing, docs/reliability.md). gzip, the filter of robomimic files, expands at most ~1,032:1;
+/// a small allowance keeps tiny, compact or fill-value datasets readable.
+void check_declared_size(hid_t dataset, hid_t file_type, int64_t n) {
+  constexpr double kMaxExpansion = 1100.0;
+  constexpr double kAllowance = 1 << 20;
+  const double stored = static_cast<double>(H5Dget_storage_size(dataset));
+  const double declared = static_cast<double>(n) * static_cast<double>(H5Tget_size(file_type));
+  if (declared > stored * kMaxExpansion + kAllowance) {
+    fail(
+        "{}: its dimensions declare {} values ({:.0f} bytes) but the file stores {:.0f} bytes "
+        "for it: the file is corrupt",
+        describe(dataset), n, declared, stored);
+  }
+}
+
 /// Reads every element of a numeric dataset converted to T (memory type `memory_type`).
 template <typename T>
 std::vector<T> read_numeric(hid_t dataset, hid_t memory_type) {
@@ -259,6 +277,7 @@ std::vector<T> read_numeric(hid_t dataset, hid_t memory_type) {
   }
   Dataspace space(check(H5Dget_space(dataset), dataset, "", "cannot read the dataspace"));
   int64_t n = element_count(space.get(), dataset, "");
+  check_declared_size(dataset, type.get(), n);
   std::vector<T> values;
   try {
     values.resize(static_cast<size_t>(n));
@@ -337,6 +356,11 @@ std::optional<std::string> read_string_attribute(hid_t object, const std::string
   }
   size_t size = H5Tget_size(file_type.get());
   if (size == 0) fail_at(object, "", "cannot read the size of attribute '" + name + "'");
+  constexpr size_t kMaxAttributeBytes = size_t{64} << 20;  // robomimic's largest: tens of kB
+  if (size > kMaxAttributeBytes) {
+    fail("{}: attribute '{}' declares a string of {} bytes (more than {} MiB): the file is corrupt",
+         describe(object), name, size, kMaxAttributeBytes >> 20);
+  }
   std::string text(size, '\0');
   check(H5Aread(attribute.get(), file_type.get(), text.data()), object, "",
         ("cannot read attribute '" + name + "'").c_str());
