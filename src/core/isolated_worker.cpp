@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <poll.h>
+#include <pthread.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -157,13 +158,19 @@ IsolatedOutcome IsolatedWorker::call(const std::string& request, double timeout_
   const bool limited = timeout_s > 0;
   const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                            std::chrono::duration<double>(timeout_s));
-  // SIGPIPE from a child that died before reading the request must not kill the caller.
-  struct sigaction ignore {
-  }, previous{};
-  ignore.sa_handler = SIG_IGN;
-  ::sigaction(SIGPIPE, &ignore, &previous);
+  // SIGPIPE from a child that died before reading the request must not kill the caller:
+  // blocked in this thread for the write, and a pending one is consumed (other threads and the
+  // process-wide disposition are left alone).
+  sigset_t pipe_signal, previous;
+  sigemptyset(&pipe_signal);
+  sigaddset(&pipe_signal, SIGPIPE);
+  ::pthread_sigmask(SIG_BLOCK, &pipe_signal, &previous);
   const bool sent = isolation::write_frame(request_fd_, 'R', request);
-  ::sigaction(SIGPIPE, &previous, nullptr);
+  if (!sent) {
+    const timespec no_wait{0, 0};
+    ::sigtimedwait(&pipe_signal, nullptr, &no_wait);
+  }
+  ::pthread_sigmask(SIG_SETMASK, &previous, nullptr);
 
   std::string reply;
   ReadEnd end = sent ? read_exact(reply_fd_, kHeader, reply, limited, deadline) : ReadEnd::kClosed;

@@ -34,6 +34,7 @@ TEST(CatConfigTest, DefaultsFollowTheDesign) {
   EXPECT_EQ(c.dispersive_distance, DispersiveDistance::kCosine);
   EXPECT_TRUE(c.freq_conditioning);
   EXPECT_TRUE(c.query_time_embedding);
+  EXPECT_DOUBLE_EQ(c.latent_span_s, 0.0);  // the paper's unanchored registers; the trainer anchors
   c.action_dim = 7;
   EXPECT_EQ(c.resolved_latent_dim(), 7);
   c.latent_dim = 5;
@@ -56,6 +57,7 @@ TEST(CatConfigTest, JsonRoundTripKeepsEveryField) {
   c.dispersive_distance = DispersiveDistance::kCosine;
   c.lambda = 0.25;
   c.eta = 0.5;
+  c.latent_span_s = 1.5;
   const Json j = c.to_json();
   const CatConfig back = CatConfig::from_json(Json::parse(j.dump()));
   EXPECT_EQ(back.to_json(), j);
@@ -65,6 +67,11 @@ TEST(CatConfigTest, JsonRoundTripKeepsEveryField) {
   EXPECT_EQ(back.num_latents, 6);
   EXPECT_EQ(back.max_length, 64);
   EXPECT_DOUBLE_EQ(back.eta, 0.5);
+  EXPECT_DOUBLE_EQ(back.latent_span_s, 1.5);
+  // A checkpoint written before the field existed loads unanchored.
+  Json old = j;
+  old.erase("latent_span_s");
+  EXPECT_DOUBLE_EQ(CatConfig::from_json(old).latent_span_s, 0.0);
 }
 
 TEST(CatConfigTest, FromJsonOverridesDefaultsAndAcceptsOnOff) {
@@ -118,6 +125,7 @@ TEST(CatConfigTest, BadValuesAreRefusedWithTheFieldNamed) {
   expect_invalid([](CatConfig& c) { c.decoder_layers = -1; }, "decoder_layers");
   expect_invalid([](CatConfig& c) { c.latent_dim = -2; }, "latent_dim");
   expect_invalid([](CatConfig& c) { c.time_scale = 0; }, "time_scale");
+  expect_invalid([](CatConfig& c) { c.latent_span_s = -1; }, "latent_span_s");
   expect_invalid([](CatConfig& c) { c.rope_base = 1; }, "rope_base");
   expect_invalid([](CatConfig& c) { c.max_length = 0; }, "max_length");
   expect_invalid([](CatConfig& c) { c.lambda = -0.1; }, "lambda");

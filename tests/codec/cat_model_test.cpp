@@ -137,6 +137,7 @@ TEST_F(CatModelTest, EveryAblationSwitchTrains) {
       [](CatConfig& c) { c.dispersive_distance = DispersiveDistance::kL2; },
       [](CatConfig& c) { c.num_latents = 1; },
       [](CatConfig& c) { c.lambda = 0; },
+      [](CatConfig& c) { c.latent_span_s = 1.0; },
   };
   for (size_t i = 0; i < switches.size(); ++i) {
     CatConfig c = tiny_config();
@@ -154,6 +155,30 @@ TEST_F(CatModelTest, EveryAblationSwitchTrains) {
     }
     EXPECT_GT(grad, 0.0) << "switch " << i;
   }
+}
+
+TEST_F(CatModelTest, LatentAnchorsActOnlyThroughTheirRotation) {
+  // Same weights, latents anchored over 1 s, over a vanishing span (rotation ~0: the same as no
+  // anchors) and not at all.
+  auto model_with_span = [](double span) {
+    torch::manual_seed(3);
+    CatConfig c = tiny_config();
+    c.latent_span_s = span;
+    return CatModel(c);
+  };
+  CatModel plain = model_with_span(0.0), vanishing = model_with_span(1e-9),
+           anchored = model_with_span(1.0);
+  at::Tensor actions = at::randn({2, 10, kD});
+  at::Tensor fs = at::tensor({10.0, 20.0});
+  at::Tensor z = plain->encode(actions, fs);
+  EXPECT_TRUE(at::allclose(vanishing->encode(actions, fs), z, 1e-5, 1e-6));
+  EXPECT_FALSE(at::allclose(anchored->encode(actions, fs), z, 1e-3, 1e-3));
+  EXPECT_TRUE(at::allclose(vanishing->decode(z, fs, 10), plain->decode(z, fs, 10), 1e-5, 1e-6));
+  EXPECT_FALSE(at::allclose(anchored->decode(z, fs, 10), plain->decode(z, fs, 10), 1e-3, 1e-3));
+  // Anchored decode at the step times is decode.
+  at::Tensor ts = at::arange(10, at::kFloat).unsqueeze(0) / fs.unsqueeze(1);
+  EXPECT_TRUE(
+      at::allclose(anchored->decode(z, fs, 10), anchored->decode_at(z, ts, fs), 1e-6, 1e-7));
 }
 
 TEST_F(CatModelTest, FrequencyConditioningMakesTheRateVisible) {

@@ -72,6 +72,17 @@ TEST(IsolatedWorkerTest, ACrashIsReportedAndTheNextCallGetsANewChild) {
   EXPECT_EQ(worker.call("echo:ok").payload, "ok");
 }
 
+TEST(IsolatedWorkerTest, AChildKilledBetweenCallsIsReportedWithoutSigpipe) {
+  IsolatedWorker worker(serve);
+  const pid_t child = std::stoi(worker.call("pid").payload);
+  ASSERT_EQ(::kill(child, SIGKILL), 0);
+  ::usleep(100000);  // dead, not yet reaped: the request's write meets a closed pipe
+  IsolatedOutcome r = worker.call("echo:" + std::string(1 << 20, 'z'));
+  EXPECT_EQ(r.kind, Kind::kSignal);
+  EXPECT_EQ(r.code, SIGKILL);
+  EXPECT_EQ(worker.call("echo:alive").payload, "alive");
+}
+
 TEST(IsolatedWorkerTest, AHungChildIsKilledAfterTheTimeout) {
   IsolatedWorker worker(serve);
   IsolatedOutcome r = worker.call("hang", 0.2);
