@@ -52,10 +52,12 @@ for t in "${TARGETS[@]}"; do
   nice -n 10 "$BUILD/fuzz/fuzz_$t" "$corpus" "$SEEDS/$t" -max_total_time="$SECONDS_PER_TARGET" ${FUZZ_RUNS:+-runs=$FUZZ_RUNS} \
     -rss_limit_mb=2048 -timeout=10 -artifact_prefix="$findings/" -print_final_stats=1 \
     >"$log" 2>&1 || true
-  execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo 0)
-  speed=$(grep -o 'stat::average_exec_per_sec: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo 0)
-  took=$(grep -o 'Done [0-9]* runs in [0-9]* second' "$log" | grep -o 'in [0-9]*' | grep -o '[0-9]*' ||
-    echo "$SECONDS_PER_TARGET")
+  # The last statistics block is the fuzzer's own (sanitizer deaths of an isolated child print
+  # their own blocks earlier in the log).
+  execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | tail -1 | grep -o '[0-9]*$' || echo 0)
+  speed=$(grep -o 'stat::average_exec_per_sec: *[0-9]*' "$log" | tail -1 | grep -o '[0-9]*$' || echo 0)
+  took=$(grep -o 'Done [0-9]* runs in [0-9]* second' "$log" | tail -1 | grep -o 'in [0-9]*' |
+    grep -o '[0-9]*' || echo "$SECONDS_PER_TARGET")
   found=$(find "$findings" -type f | wc -l)
   printf "%-13s %12s %8s %9s %8s %8s\n" "$t" "${execs:-0}" "${took:-?}" "${speed:-0}" \
     "$(find "$corpus" -type f | wc -l)" "$found"

@@ -3,10 +3,10 @@
 
     python3 bench/tokenizer_runs_table.py NAME=RUN.metrics.jsonl ... > table.csv
 
-One row per run and validation step: name, step, wall-independent figures only (nmse and
-nmse_clipped against the recorded actions per validated rate, as train-tokenizer computed them),
-the mean train reconstruction loss per dimension over the last 10% of steps before it, and, for
-every rate, whether it was a training rate. `--last` keeps each run's final validation only.
+One row per run, validation step and validated rate: the held-out nmse (against the recorded
+actions) and nmse_clipped and mae as train-tokenizer computed them, and the mean training
+reconstruction loss per action dimension over the last 10% of steps before that validation (on
+augmented training windows). `--last` keeps each run's final validation only.
 """
 import csv
 import json
@@ -28,7 +28,6 @@ def rows_of(name, path, last_only):
                 "run": name,
                 "step": step,
                 "fs": m["fs"],
-                "seen_in_training": m.get("seen_in_training", ""),
                 "nmse": m["nmse"],
                 "nmse_clipped": m.get("nmse_clipped", ""),
                 "mae": m.get("mae", ""),

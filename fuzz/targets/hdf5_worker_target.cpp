@@ -23,8 +23,12 @@ int hdf5_worker(const uint8_t* data, size_t size) {
   const std::string path = scratch_dir() + "/fuzz-worker.hdf5";
   write_bytes(path, std::string(reinterpret_cast<const char*>(data), size));
   try {
+    // A valid file of the seed sizes reads in milliseconds; libhdf5's endless loops on corrupt
+    // ones are cut after kHangS, short so that such inputs (whose timeout path is new coverage
+    // for the fuzzer, so they enter the corpus) do not slow the run to a few inputs per second.
+    constexpr double kHangS = 0.3;
     const std::string bytes =
-        value_or_throw(worker.call(path, /*timeout_s=*/2), "'fuzz.hdf5'", "libhdf5", 2);
+        value_or_throw(worker.call(path, kHangS), "'fuzz.hdf5'", "libhdf5", kHangS);
     (void)data::decode_dataset(bytes, "'fuzz.hdf5' (isolated HDF5 reader)");
   } catch (const Error&) {
   }

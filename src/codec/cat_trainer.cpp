@@ -149,6 +149,9 @@ CatConfig build_config(const CatTrainOptions& o, int64_t action_dim) {
   // the same steps (docs/results.md, "CAT quality on G1"). A fixed-step --chunk spans a
   // different time at every rate, so it keeps the paper's unanchored latents.
   if (o.chunk == 0 && o.window_s > 0) merged["latent_span_s"] = o.window_s;
+  // No log(fs) embedding: with F-RoPE at real seconds it only hurt, 1.8x the held-out error at
+  // every rate and 2x beyond the trained range (docs/results.md, the rate study).
+  merged["freq_conditioning"] = false;
   for (const auto& [key, value] : o.config_overrides.items()) merged[key] = value;
   merged["action_dim"] = action_dim;
   CatConfig config = CatConfig::from_json(merged);

@@ -90,6 +90,29 @@ TEST(CatTrainerTest, TrainsWritesCheckpointMetricsAndLoads) {
   EXPECT_EQ(loaded.training["step"], 24);
   EXPECT_TRUE(loaded.optimizer_state.has_value());
   EXPECT_GT(loaded.parameter_count, 1000);
+  // The measured recipe (docs/tokenizer.md "Defaults"): unnormalized latents, anchored over
+  // the 1 s window, no log(fs) embedding.
+  EXPECT_EQ(loaded.config.latent_norm, LatentNorm::kNone);
+  EXPECT_DOUBLE_EQ(loaded.config.latent_span_s, 1.0);
+  EXPECT_FALSE(loaded.config.freq_conditioning);
+}
+
+TEST(CatTrainerTest, RecipeDefaultsYieldToOverridesAndFixedChunks) {
+  testing::ScratchDir dir;
+  CatTrainOptions o = tiny_options(dir);
+  o.steps = 2;
+  o.val_episodes.clear();
+  o.config_overrides = {{"freq_conditioning", true}, {"latent_span_s", 0.0}};
+  train_cat(o);
+  LoadedCat paper = load_cat_checkpoint(o.out);
+  EXPECT_TRUE(paper.config.freq_conditioning);
+  EXPECT_DOUBLE_EQ(paper.config.latent_span_s, 0.0);
+  // A fixed-step chunk spans another time at every rate: no anchors.
+  o.config_overrides = nlohmann::json::object();
+  o.chunk = 8;
+  o.out = dir.file("chunk.ckpt");
+  train_cat(o);
+  EXPECT_DOUBLE_EQ(load_cat_checkpoint(o.out).config.latent_span_s, 0.0);
 }
 
 TEST(CatTrainerTest, HeldOutDataCanBeOtherFiles) {
