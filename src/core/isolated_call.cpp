@@ -101,23 +101,7 @@ IsolatedOutcome decode(const std::string& bytes, int status) {
     out.payload = "the reader process sent a message of the wrong length";
     return out;
   }
-  switch (bytes[0]) {
-    case 'V':
-      out.kind = IsolatedOutcome::Kind::kValue;
-      break;
-    case 'E':
-      out.kind = IsolatedOutcome::Kind::kError;
-      break;
-    case 'X':
-      out.kind = IsolatedOutcome::Kind::kException;
-      break;
-    default:
-      out.kind = IsolatedOutcome::Kind::kProtocol;
-      out.payload = "the reader process sent an unknown status";
-      return out;
-  }
-  out.payload = bytes.substr(kHeader);
-  return out;
+  return isolation::outcome_of(bytes[0], bytes.substr(kHeader));
 }
 
 }  // namespace

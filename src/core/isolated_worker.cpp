@@ -60,26 +60,6 @@ bool read_request(int fd, std::string& request) {
          ReadEnd::kComplete;
 }
 
-IsolatedOutcome outcome_of(char status, std::string payload) {
-  IsolatedOutcome out;
-  out.payload = std::move(payload);
-  switch (status) {
-    case 'V':
-      out.kind = IsolatedOutcome::Kind::kValue;
-      break;
-    case 'E':
-      out.kind = IsolatedOutcome::Kind::kError;
-      break;
-    case 'X':
-      out.kind = IsolatedOutcome::Kind::kException;
-      break;
-    default:
-      out.kind = IsolatedOutcome::Kind::kProtocol;
-      out.payload = "the reader process sent an unknown status";
-  }
-  return out;
-}
-
 }  // namespace
 
 IsolatedWorker::IsolatedWorker(Work work, size_t max_bytes)
@@ -183,7 +163,7 @@ IsolatedOutcome IsolatedWorker::call(const std::string& request, double timeout_
       return out;  // kProtocol
     }
     end = read_exact(reply_fd_, size, reply, limited, deadline);
-    if (end == ReadEnd::kComplete) return outcome_of(reply[0], reply.substr(kHeader));
+    if (end == ReadEnd::kComplete) return isolation::outcome_of(reply[0], reply.substr(kHeader));
   }
   // The child is dead, hung or out of step: find out which, then discard it.
   IsolatedOutcome out;

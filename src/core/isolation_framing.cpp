@@ -4,6 +4,7 @@
 
 #include <cerrno>
 #include <csignal>
+#include <utility>
 
 namespace trajcat::isolation {
 
@@ -37,6 +38,26 @@ bool write_frame(int fd, char status, const std::string& payload) {
   const std::string header = frame_header(status, payload.size());
   return write_all(fd, header.data(), header.size()) &&
          write_all(fd, payload.data(), payload.size());
+}
+
+IsolatedOutcome outcome_of(char status, std::string payload) {
+  IsolatedOutcome out;
+  out.payload = std::move(payload);
+  switch (status) {
+    case 'V':
+      out.kind = IsolatedOutcome::Kind::kValue;
+      break;
+    case 'E':
+      out.kind = IsolatedOutcome::Kind::kError;
+      break;
+    case 'X':
+      out.kind = IsolatedOutcome::Kind::kException;
+      break;
+    default:
+      out.kind = IsolatedOutcome::Kind::kProtocol;
+      out.payload = "the reader process sent an unknown status";
+  }
+  return out;
 }
 
 void reset_crash_signals() {

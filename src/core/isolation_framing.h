@@ -7,6 +7,8 @@
 #include <cstdint>
 #include <string>
 
+#include "trajcat/core/isolated_call.h"
+
 namespace trajcat::isolation {
 
 constexpr size_t kHeader = 9;  // status byte + 8-byte length
@@ -17,6 +19,9 @@ bool write_all(int fd, const char* data, size_t size);
 std::string frame_header(char status, uint64_t size);
 /// The payload length stored in a header (the first kHeader bytes of `header`).
 uint64_t frame_size(const char* header);
+/// The outcome a complete frame stands for: 'V' value, 'E' trajcat::Error, 'X' another
+/// exception (payload kept), anything else kProtocol.
+IsolatedOutcome outcome_of(char status, std::string payload);
 /// Writes one frame; false when the other end is gone.
 bool write_frame(int fd, char status, const std::string& payload);
 /// In a freshly forked child: SIGSEGV, SIGBUS, SIGFPE, SIGILL and SIGABRT back to their default
