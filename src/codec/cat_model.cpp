@@ -70,9 +70,8 @@ nn::RotaryPositions action_rotary(const CatConfig& config, const torch::Tensor& 
   nn::RotaryPositions rotary;
   rotary.seconds = at::cat({latent_seconds, seconds}, 1);
   at::TensorOptions bools = seconds.options().dtype(at::kBool);
-  rotary.active = at::cat({anchored ? at::ones({1, K}, bools) : at::zeros({1, K}, bools),
-                           at::ones({1, N}, bools)},
-                          1);
+  rotary.active = at::cat(
+      {anchored ? at::ones({1, K}, bools) : at::zeros({1, K}, bools), at::ones({1, N}, bools)}, 1);
   rotary.options.time_scale(config.time_scale).base(config.rope_base);
   return rotary;
 }

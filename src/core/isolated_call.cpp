@@ -25,21 +25,7 @@ using isolation::kHeader;
 
 /// Child side: runs the work, sends the framed message, never returns.
 [[noreturn]] void child_main(int fd, const std::function<std::string()>& work) {
-  char status = 'V';
-  std::string payload;
-  try {
-    payload = work();
-  } catch (const Error& e) {
-    status = 'E';
-    payload = e.what();
-  } catch (const std::exception& e) {
-    status = 'X';
-    payload = e.what();
-  } catch (...) {
-    status = 'X';
-    payload = "unknown exception";
-  }
-  bool ok = isolation::write_frame(fd, status, payload);
+  const bool ok = isolation::run_and_reply(fd, work);
   ::close(fd);
   ::_exit(ok ? 0 : 3);
 }

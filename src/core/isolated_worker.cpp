@@ -101,21 +101,7 @@ void IsolatedWorker::start() {
 void IsolatedWorker::serve(int request_fd, int reply_fd) {
   std::string request;
   while (read_request(request_fd, request)) {
-    char status = 'V';
-    std::string payload;
-    try {
-      payload = work_(request);
-    } catch (const Error& e) {
-      status = 'E';
-      payload = e.what();
-    } catch (const std::exception& e) {
-      status = 'X';
-      payload = e.what();
-    } catch (...) {
-      status = 'X';
-      payload = "unknown exception";
-    }
-    if (!isolation::write_frame(reply_fd, status, payload)) ::_exit(3);
+    if (!isolation::run_and_reply(reply_fd, [&] { return work_(request); })) ::_exit(3);
   }
   ::_exit(0);
 }

@@ -4,7 +4,10 @@
 
 #include <cerrno>
 #include <csignal>
+#include <exception>
 #include <utility>
+
+#include "trajcat/core/error.h"
 
 namespace trajcat::isolation {
 
@@ -38,6 +41,24 @@ bool write_frame(int fd, char status, const std::string& payload) {
   const std::string header = frame_header(status, payload.size());
   return write_all(fd, header.data(), header.size()) &&
          write_all(fd, payload.data(), payload.size());
+}
+
+bool run_and_reply(int fd, const std::function<std::string()>& work) {
+  char status = 'V';
+  std::string payload;
+  try {
+    payload = work();
+  } catch (const Error& e) {
+    status = 'E';
+    payload = e.what();
+  } catch (const std::exception& e) {
+    status = 'X';
+    payload = e.what();
+  } catch (...) {
+    status = 'X';
+    payload = "unknown exception";
+  }
+  return write_frame(fd, status, payload);
 }
 
 IsolatedOutcome outcome_of(char status, std::string payload) {

@@ -5,6 +5,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <string>
 
 #include "trajcat/core/isolated_call.h"
@@ -24,6 +25,9 @@ uint64_t frame_size(const char* header);
 IsolatedOutcome outcome_of(char status, std::string payload);
 /// Writes one frame; false when the other end is gone.
 bool write_frame(int fd, char status, const std::string& payload);
+/// Child side: runs `work` and writes its frame — 'V' and the result, 'E' and a trajcat::Error's
+/// message, 'X' and any other exception's what(). False when the other end is gone.
+bool run_and_reply(int fd, const std::function<std::string()>& work);
 /// In a freshly forked child: SIGSEGV, SIGBUS, SIGFPE, SIGILL and SIGABRT back to their default
 /// action, so a crash of the library the child exists for ends it with that signal (what the
 /// parent reports) instead of running handlers inherited from the parent (a crash reporter,

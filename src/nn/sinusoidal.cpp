@@ -50,8 +50,8 @@ SinusoidalEmbeddingImpl::SinusoidalEmbeddingImpl(const SinusoidalEmbeddingOption
   in_ = register_module("hidden",
                         torch::nn::Linear(2 * options_.num_frequencies(), options_.out_dim()));
   out_ = register_module("output", torch::nn::Linear(options_.out_dim(), options_.out_dim()));
-  omega_ = angular_frequencies(options_.num_frequencies(), options_.min_period(),
-                               options_.max_period());
+  omega_ =
+      angular_frequencies(options_.num_frequencies(), options_.min_period(), options_.max_period());
   omega_float_ = omega_.to(at::kFloat);
 }
 

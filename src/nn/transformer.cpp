@@ -25,8 +25,7 @@ TransformerBlockImpl::TransformerBlockImpl(const TransformerBlockOptions& option
 torch::Tensor TransformerBlockImpl::forward(const torch::Tensor& x, const torch::Tensor& mask,
                                             const RotaryPositions& rotary) {
   TRAJCAT_CHECK(x.dim() == 3 && x.size(2) == options_.d_model(),
-                "transformer block: x must be [B, L, {}], got {}", options_.d_model(),
-                shape_of(x));
+                "transformer block: x must be [B, L, {}], got {}", options_.d_model(), shape_of(x));
   const int64_t heads = options_.heads();
   return forward_with(x, attention_context(mask, rotary, x.size(0), x.size(1), heads,
                                            options_.d_model() / heads, x.scalar_type()));
@@ -55,8 +54,8 @@ torch::Tensor TransformerImpl::forward(torch::Tensor x, const torch::Tensor& mas
   TRAJCAT_CHECK(x.dim() == 3 && x.size(2) == d, "transformer: x must be [B, L, {}], got {}", d,
                 shape_of(x));
   const int64_t heads = options_.heads();
-  const AttentionContext context = attention_context(mask, rotary, x.size(0), x.size(1), heads,
-                                                     d / heads, x.scalar_type());
+  const AttentionContext context =
+      attention_context(mask, rotary, x.size(0), x.size(1), heads, d / heads, x.scalar_type());
   for (TransformerBlock& block : blocks_) x = block->forward_with(x, context);
   return x;
 }

@@ -51,11 +51,10 @@ data::Array2f Policy::act(const ObservationMap& obs, double fs, const std::strin
   PolicyNet& model = loaded_.model;
   // Observation, task, rate and position embeddings are computed once for all Euler steps.
   const PolicyConditioning conditioning = model->condition(o, t, rate, L);
-  const at::Tensor x = euler_sample(
-      [&](const at::Tensor& x_tau, const at::Tensor& tau) {
-        return model->forward(conditioning, x_tau, tau);
-      },
-      noise, c.flow.sample_steps);
+  const at::Tensor x =
+      euler_sample([&](const at::Tensor& x_tau,
+                       const at::Tensor& tau) { return model->forward(conditioning, x_tau, tau); },
+                   noise, c.flow.sample_steps);
   return loaded_.representation->decode(x[0], fs, n);
 }
 

@@ -223,7 +223,7 @@ PolicyTrainResult train_policy(const PolicyTrainOptions& o) {
     return (p.parent_path() / (p.stem().string() + ".metrics.jsonl")).string();
   }();
   dist->broadcast(model->parameters());  // every rank starts from rank 0's weights
-  std::optional<JsonlWriter> metrics;  // rank 0 alone writes
+  std::optional<JsonlWriter> metrics;    // rank 0 alone writes
   if (dist->is_main()) metrics.emplace(metrics_path, o.resume, step);  // drops replayed lines
   int64_t parameters = 0;
   for (const auto& p : model->parameters()) parameters += p.numel();

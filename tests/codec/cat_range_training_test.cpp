@@ -20,8 +20,7 @@ namespace trajcat::codec {
 namespace {
 
 /// Smooth D-dim trajectories (sinusoids of `f_low` to `f_low` + 0.5 Hz) at fs.
-data::Dataset synthetic(int episodes, int64_t dim, double fs, uint32_t seed,
-                        float f_low = 0.2f) {
+data::Dataset synthetic(int episodes, int64_t dim, double fs, uint32_t seed, float f_low = 0.2f) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<float> u(0.0f, 1.0f);
   data::Dataset ds;
@@ -33,8 +32,7 @@ data::Dataset synthetic(int episodes, int64_t dim, double fs, uint32_t seed,
     for (int64_t d = 0; d < dim; ++d) {
       const float f = f_low + 0.5f * u(rng), ph = 6.28f * u(rng), amp = 0.5f + u(rng);
       for (int64_t t = 0; t < ep.actions.rows; ++t) {
-        ep.actions.at(t, d) =
-            amp * std::sin(6.2832f * f * static_cast<float>(t / fs) + ph);
+        ep.actions.at(t, d) = amp * std::sin(6.2832f * f * static_cast<float>(t / fs) + ph);
       }
     }
     ds.episodes.push_back(std::move(ep));
@@ -161,9 +159,10 @@ TEST(CatRangeTrainingTest, OutOfRangeChunkReconstructsWithinTheInRangeError) {
   const ReconMetrics out = evaluate_reconstruction(cat.model, cat.normalizer, shifted, spec, 5);
   const ReconMetrics clipped =
       evaluate_reconstruction(cat.model, cat.normalizer.with_clip(true), shifted, spec, 5);
-  std::printf("in-range nmse %.4g, out-of-range nmse %.4g (clipped targets %.4g), clipping "
-              "normalizer %.4g\n",
-              in.nmse, out.nmse, out.nmse_clipped, clipped.nmse);
+  std::printf(
+      "in-range nmse %.4g, out-of-range nmse %.4g (clipped targets %.4g), clipping "
+      "normalizer %.4g\n",
+      in.nmse, out.nmse, out.nmse_clipped, clipped.nmse);
   // The shifted chunks lie outside [−1, 1] ...
   EXPECT_GT(out.nmse_clipped, 0.02);
   // ... and still come back about as well as the in-range ones,

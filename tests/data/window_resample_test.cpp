@@ -116,7 +116,8 @@ TEST(RateRangeSamplerTest, RatesAreLogUniformOverTheRange) {
     const int64_t n = std::llround(batch.fs[static_cast<size_t>(b)]);
     largest = std::max(largest, n);
     int64_t real = 0;
-    for (int64_t t = 0; t < batch.steps; ++t) real += batch.mask[static_cast<size_t>(b * batch.steps + t)];
+    for (int64_t t = 0; t < batch.steps; ++t)
+      real += batch.mask[static_cast<size_t>(b * batch.steps + t)];
     EXPECT_LE(real, n);
   }
   EXPECT_EQ(batch.steps, largest);

@@ -88,7 +88,8 @@ TEST_F(AttentionTest, PreparedPathMatchesTheTextbookFormula) {
   heads.clear();
   for (int64_t i = 0; i < H; ++i) {
     auto part = [&](int64_t which) { return qkv.narrow(2, which * d + i * h, h); };
-    at::Tensor s = at::matmul(part(0), part(1).transpose(-2, -1)) / std::sqrt(static_cast<double>(h));
+    at::Tensor s =
+        at::matmul(part(0), part(1).transpose(-2, -1)) / std::sqrt(static_cast<double>(h));
     heads.push_back(at::matmul(at::softmax(s, -1), part(2)));
   }
   expected = at::linear(at::cat(heads, -1), params["out.weight"], params["out.bias"]);

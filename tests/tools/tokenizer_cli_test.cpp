@@ -75,9 +75,9 @@ TEST(TokenizerCliTest, TrainInfoEncodeDecodeEval) {
   EXPECT_TRUE(e["results"][0].contains("nmse_clipped"));
 
   // Fine-tuning from the checkpoint on other episodes (same action dimension).
-  auto tune = run_command(trajcat("train-tokenizer --data " + csv + " --out " +
-                                  dir.file("tuned.ckpt") + " --init " + ckpt +
-                                  " --episodes 2 --steps 2 --batch 4 --threads 1"));
+  auto tune =
+      run_command(trajcat("train-tokenizer --data " + csv + " --out " + dir.file("tuned.ckpt") +
+                          " --init " + ckpt + " --episodes 2 --steps 2 --batch 4 --threads 1"));
   ASSERT_EQ(tune.exit_code, 0) << tune.output;
   auto tuned = run_command(trajcat("info " + dir.file("tuned.ckpt")));
   EXPECT_NE(tuned.output.find("K = 4"), std::string::npos) << tuned.output;

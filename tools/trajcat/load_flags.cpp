@@ -6,9 +6,10 @@
 namespace trajcat::cli {
 
 void LoadFlags::add_to(CLI::App& command, const std::string& fs_flag) {
-  command.add_option(fs_flag, fs,
-                     "control rate in Hz of the input, for sources that record none "
-                     "(old robosuite HDF5, zarr, CSV without a time column)")
+  command
+      .add_option(fs_flag, fs,
+                  "control rate in Hz of the input, for sources that record none "
+                  "(old robosuite HDF5, zarr, CSV without a time column)")
       ->check(rate_hz());
   command
       .add_option("--episodes", episodes, "episodes to read, e.g. 0-89 or 0,3,7-9 (default all)")

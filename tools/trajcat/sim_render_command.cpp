@@ -98,8 +98,7 @@ void run(const RenderArgs& a) {
   TRAJCAT_CHECK(a.from.empty() || a.task.empty(),
                 "render: give either --task (an expert rollout) or --from (a recorded episode)");
   if (video || sheet) {
-    check_output({"--out", a.out, video ? FileKind::kMp4 : FileKind::kPng}, {a.from},
-                 a.overwrite);
+    check_output({"--out", a.out, video ? FileKind::kMp4 : FileKind::kPng}, {a.from}, a.overwrite);
   } else {
     check_output_directory("--out", a.out, {a.from});
   }
