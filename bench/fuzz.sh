@@ -4,6 +4,8 @@
 #   bash bench/fuzz.sh 300            # all targets, 300 s each
 #   bash bench/fuzz.sh 60 csv zarr    # only these
 #   FUZZ_RUNS=1000000 bash bench/fuzz.sh 1800   # each target until 1M executions (or 1800 s)
+#   FUZZ_JOBS=2 FUZZ_RUNS=1000000 bash bench/fuzz.sh 5400 hdf5_worker
+#                                     # two copies on one corpus, 500,000 executions each
 # Configures and builds a clang-14 fuzz build in build-fuzz/ (no libtorch, only the readers).
 # Prints one line per target (executions, exec/s, new corpus, findings) and leaves the crash
 # and leak reproducers in build-fuzz/fuzz/findings/<target>/.
@@ -43,22 +45,50 @@ export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:allocator_may_return_null=1}
 # libhdf5 leaks small buffers on some of its own error paths (not trajcat's memory).
 printf 'leak:libhdf5\n' >"$BUILD/fuzz/lsan.supp"
 export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$PWD/$BUILD/fuzz/lsan.supp}
+# In the isolated HDF5 reader's child, libhdf5 1.10 reads out of bounds and after free on corrupt
+# files (memcpy from H5O__msg_iterate_real under H5Aexists, from H5HG_read): ASan's memcpy
+# interceptor aborts the child on each (2,141 in 36,867 inputs), which the parent survives by
+# design but which costs a fork per input and buries real findings in the log. Only memcpy calls
+# made by libhdf5 are exempt; trajcat's own stay checked.
+printf 'interceptor_via_lib:libhdf5_serial.so\n' >"$BUILD/fuzz/asan-hdf5-child.supp"
+JOBS=${FUZZ_JOBS:-1}
+
+# Runs copy $2 of target $1 with its share of FUZZ_RUNS; its log is $3.
+run_copy() {
+  local t=$1 log=$3 asan=$ASAN_OPTIONS
+  [ "$t" = hdf5_worker ] && asan="$asan:suppressions=$PWD/$BUILD/fuzz/asan-hdf5-child.supp"
+  ASAN_OPTIONS=$asan nice -n 10 "$BUILD/fuzz/fuzz_$t" "$BUILD/fuzz/corpus/$t" "$SEEDS/$t" \
+    -max_total_time="$SECONDS_PER_TARGET" ${FUZZ_RUNS:+-runs=$((FUZZ_RUNS / JOBS))} \
+    -rss_limit_mb=2048 -timeout=10 -artifact_prefix="$BUILD/fuzz/findings/$t/" \
+    -print_final_stats=1 >"$log" 2>&1 || true
+}
+
+# The last statistics block of a log is the fuzzer's own (sanitizer deaths of an isolated child
+# print their own blocks earlier in it). Prints "executions seconds".
+copy_stats() {
+  local execs took
+  execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$1" | tail -1 | grep -o '[0-9]*$' || echo 0)
+  took=$(grep -o 'Done [0-9]* runs in [0-9]* second' "$1" | tail -1 | grep -o 'in [0-9]*' |
+    grep -o '[0-9]*' || echo "$SECONDS_PER_TARGET")
+  echo "${execs:-0} ${took:-$SECONDS_PER_TARGET}"
+}
+
 printf "%-13s %12s %8s %9s %8s %8s\n" target executions seconds exec/s corpus findings
 for t in "${TARGETS[@]}"; do
-  corpus=$BUILD/fuzz/corpus/$t
-  findings=$BUILD/fuzz/findings/$t
-  mkdir -p "$corpus" "$findings"
-  log=$BUILD/fuzz/$t.log
-  nice -n 10 "$BUILD/fuzz/fuzz_$t" "$corpus" "$SEEDS/$t" -max_total_time="$SECONDS_PER_TARGET" ${FUZZ_RUNS:+-runs=$FUZZ_RUNS} \
-    -rss_limit_mb=2048 -timeout=10 -artifact_prefix="$findings/" -print_final_stats=1 \
-    >"$log" 2>&1 || true
-  # The last statistics block is the fuzzer's own (sanitizer deaths of an isolated child print
-  # their own blocks earlier in the log).
-  execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | tail -1 | grep -o '[0-9]*$' || echo 0)
-  speed=$(grep -o 'stat::average_exec_per_sec: *[0-9]*' "$log" | tail -1 | grep -o '[0-9]*$' || echo 0)
-  took=$(grep -o 'Done [0-9]* runs in [0-9]* second' "$log" | tail -1 | grep -o 'in [0-9]*' |
-    grep -o '[0-9]*' || echo "$SECONDS_PER_TARGET")
-  found=$(find "$findings" -type f | wc -l)
-  printf "%-13s %12s %8s %9s %8s %8s\n" "$t" "${execs:-0}" "${took:-?}" "${speed:-0}" \
-    "$(find "$corpus" -type f | wc -l)" "$found"
+  mkdir -p "$BUILD/fuzz/corpus/$t" "$BUILD/fuzz/findings/$t"
+  logs=()
+  for ((j = 0; j < JOBS; ++j)); do
+    logs+=("$BUILD/fuzz/$t.$j.log")
+    run_copy "$t" "$j" "${logs[$j]}" &
+  done
+  wait
+  execs=0
+  took=0
+  for log in "${logs[@]}"; do
+    read -r e s < <(copy_stats "$log")
+    execs=$((execs + e))
+    [ "$s" -gt "$took" ] && took=$s
+  done
+  printf "%-13s %12s %8s %9s %8s %8s\n" "$t" "$execs" "$took" "$((execs / (took > 0 ? took : 1)))" \
+    "$(find "$BUILD/fuzz/corpus/$t" -type f | wc -l)" "$(find "$BUILD/fuzz/findings/$t" -type f | wc -l)"
 done

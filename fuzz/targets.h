@@ -1,7 +1,8 @@
 #pragma once
 /// In-process fuzz targets, one per reader of untrusted bytes. Each takes arbitrary bytes and
-/// must return normally: a trajcat::Error is the expected answer to bad input; a crash, a
-/// sanitizer report, a leak, an uncaught exception or a hang is a finding.
+/// must return normally, 0 or -1 (libFuzzer's "keep this input out of the corpus"): a
+/// trajcat::Error is the expected answer to bad input; a crash, a sanitizer report, a leak, an
+/// uncaught exception or a hang is a finding.
 ///
 /// The same functions are built twice: into libFuzzer executables (fuzz/CMakeLists.txt, clang
 /// with -fsanitize=fuzzer,address; bench/fuzz.sh runs them) and into the unit suite's corpus

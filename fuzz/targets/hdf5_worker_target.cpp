@@ -1,4 +1,5 @@
 #include <cstdlib>
+#include <utility>
 
 #include "fuzz/targets.h"
 #include "trajcat/core/error.h"
@@ -23,12 +24,16 @@ int hdf5_worker(const uint8_t* data, size_t size) {
   const std::string path = scratch_dir() + "/fuzz-worker.hdf5";
   write_bytes(path, std::string(reinterpret_cast<const char*>(data), size));
   try {
-    // A valid file of the seed sizes reads in milliseconds; libhdf5's endless loops on corrupt
-    // ones are cut after kHangS, short so that such inputs (whose timeout path is new coverage
-    // for the fuzzer, so they enter the corpus) do not slow the run to a few inputs per second.
-    constexpr double kHangS = 0.3;
-    const std::string bytes =
-        value_or_throw(worker.call(path, kHangS), "'fuzz.hdf5'", "libhdf5", kHangS);
+    // A valid file of the seed sizes reads in about 5 ms under ASan; libhdf5's endless loops on
+    // corrupt ones (a corrupt global heap is walked object by object) are cut after kHangS.
+    constexpr double kHangS = 0.1;
+    IsolatedOutcome outcome = worker.call(path, kHangS);
+    // Such an input is kept out of the corpus (libFuzzer's -1): its timeout path is new coverage,
+    // so it would enter it, and its mutants loop too. A corpus that breeds them spends most of
+    // the run waiting for the limit: 38 executions per second with a 0.3 s limit and looping
+    // inputs kept, about 130 with this. The timeout path is tested in isolated_worker_test.
+    if (outcome.kind == IsolatedOutcome::Kind::kTimeout) return -1;
+    const std::string bytes = value_or_throw(std::move(outcome), "'fuzz.hdf5'", "libhdf5", kHangS);
     (void)data::decode_dataset(bytes, "'fuzz.hdf5' (isolated HDF5 reader)");
   } catch (const Error&) {
   }
