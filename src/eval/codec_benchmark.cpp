@@ -6,10 +6,12 @@
 #include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <memory>
 #include <set>
 #include <tuple>
+#include <utility>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -20,7 +22,6 @@
 #include "trajcat/data/chunk_sampler.h"
 #include "trajcat/data/normalizer.h"
 #include "trajcat/data/resample.h"
-#include "trajcat/eval/line_plot.h"
 
 namespace trajcat::eval {
 namespace {
@@ -239,78 +240,297 @@ void measure(const codec::ActionCodec& codec, const TestSet& set, const ErrorSca
   });
 }
 
-std::string csv_field(const std::string& text) {
-  if (text.find_first_of(",\"\n") == std::string::npos) return text;
-  std::string out = "\"";
-  for (char c : text) {
-    if (c == '"') out += '"';
-    out += c;
-  }
-  return out + "\"";
+using MakeCodec =
+    std::function<std::unique_ptr<codec::ActionCodec>(const std::string&, const nlohmann::json&)>;
+using LoadCodec = std::function<std::unique_ptr<codec::ActionCodec>(const std::string&)>;
+
+/// The codec factories of the options, or the registry's.
+std::pair<MakeCodec, LoadCodec> factories(const BenchmarkOptions& options) {
+  MakeCodec make = options.make_codec ? options.make_codec
+                                      : [](const std::string& name, const nlohmann::json& o) {
+                                          return codec::make_codec(name, o);
+                                        };
+  LoadCodec load = options.load_codec ? options.load_codec : [](const std::string& path) {
+    return codec::load_codec(path);
+  };
+  return {make, load};
 }
 
-std::string md_cell(const std::string& text) {
-  std::string out;
-  for (char c : text) {
-    if (c == '|') out += '\\';
-    out += c == '\n' ? ' ' : c;
+void check_inputs(const std::vector<BenchmarkDataset>& datasets, const BenchmarkOptions& options) {
+  TRAJCAT_CHECK(!datasets.empty(), "codec benchmark: no dataset");
+  TRAJCAT_CHECK(!options.rates.empty(), "codec benchmark: no rate");
+  TRAJCAT_CHECK(!options.codecs.empty(), "codec benchmark: no codec");
+  TRAJCAT_CHECK(!options.out_dir.empty(), "codec benchmark: no output directory");
+  for (double fs : options.rates) {
+    TRAJCAT_CHECK(std::isfinite(fs) && fs > 0, "codec benchmark: rate {} Hz is not positive", fs);
+    TRAJCAT_CHECK(std::count(options.rates.begin(), options.rates.end(), fs) == 1,
+                  "codec benchmark: rate {:g} Hz given twice", fs);
   }
-  return out;
+  std::set<std::string> names;
+  for (const BenchmarkDataset& ds : datasets) {
+    TRAJCAT_CHECK(!ds.train.episodes.empty(),
+                  "codec benchmark: dataset '{}' has no training episode", ds.name);
+    TRAJCAT_CHECK(!ds.test.episodes.empty(), "codec benchmark: dataset '{}' has no test episode",
+                  ds.name);
+    TRAJCAT_CHECK(ds.train.action_dim() == ds.test.action_dim(),
+                  "codec benchmark: dataset '{}': training actions have {} dimensions, test "
+                  "actions {}",
+                  ds.name, ds.train.action_dim(), ds.test.action_dim());
+    TRAJCAT_CHECK(names.insert(ds.name).second, "codec benchmark: dataset name '{}' given twice",
+                  ds.name);
+  }
+  data::ChunkSpec spec;
+  spec.window_s = options.window_s;
+  for (double fs : options.rates) spec.steps_at(fs);  // checks window × rate ≥ 1 step
 }
 
-void write_plot(const std::vector<BenchmarkRow>& rows, const std::string& path,
-                bool several_datasets) {
-  std::vector<Panel> panels;
-  std::map<std::pair<std::string, double>, size_t> panel_of;
-  for (const BenchmarkRow& r : rows) {
-    if (!r.error.empty()) continue;
-    auto key = std::make_pair(r.dataset, r.fs);
-    auto it = panel_of.find(key);
-    if (it == panel_of.end()) {
-      Panel p;
-      p.title = several_datasets ? fmt::format("{} @ {:g} Hz", r.dataset, r.fs)
-                                 : fmt::format("{:g} Hz", r.fs);
-      p.xlabel = "code size per second of motion (numbers or tokens / s)";
-      p.ylabel = "normalized MSE";
-      p.log_x = p.log_y = true;
-      it = panel_of.emplace(key, panels.size()).first;
-      panels.push_back(p);
-    }
-    Panel& p = panels[it->second];
-    // A measured file is its own series (one point), not part of its codec's sweep line.
-    const std::string series = r.knob.find("(file)") != std::string::npos ? r.knob : r.codec;
-    auto s = std::find_if(p.series.begin(), p.series.end(),
-                          [&](const Series& x) { return x.name == series; });
-    if (s == p.series.end()) {
-      p.series.push_back({series, {}, {}});
-      s = p.series.end() - 1;
-    }
-    s->x.push_back(r.size_per_s);
-    // Exact codecs (raw: ~1e-17) would stretch the log axis over ten decades: floor them.
-    constexpr double kFloor = 1e-7;
-    if (r.nmse < kFloor) {
-      p.ylabel = "normalized MSE (values below 1e-7 drawn at 1e-7)";
-    }
-    s->y.push_back(std::max(r.nmse, kFloor));
+/// Every variant built once before any work: its label, distinct. A codec file is
+/// "<label> (file)", or "<label> (file <name>)" when several files share a codec label (a
+/// pretrained and a fine-tuned tokenizer, say).
+std::vector<std::string> variant_labels(const BenchmarkOptions& options) {
+  auto [make, load] = factories(options);
+  std::vector<std::string> codec_labels;
+  for (const CodecVariant& v : options.codecs) {
+    codec_labels.push_back((v.file.empty() ? make(v.name, v.options) : load(v.file))->label());
   }
-  TRAJCAT_CHECK(!panels.empty(), "no successful result to plot");
-  for (Panel& p : panels) {  // lines along increasing size
-    for (Series& s : p.series) {
-      std::vector<size_t> order(s.x.size());
-      for (size_t i = 0; i < order.size(); ++i) order[i] = i;
-      std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return s.x[a] < s.x[b]; });
-      Series sorted{s.name, {}, {}};
-      for (size_t i : order) {
-        sorted.x.push_back(s.x[i]);
-        sorted.y.push_back(s.y[i]);
+  std::vector<std::string> labels;
+  for (size_t i = 0; i < options.codecs.size(); ++i) {
+    const CodecVariant& v = options.codecs[i];
+    std::string label = codec_labels[i];
+    if (!v.file.empty()) {
+      size_t same = 0;
+      for (size_t j = 0; j < options.codecs.size(); ++j) {
+        same += !options.codecs[j].file.empty() && codec_labels[j] == codec_labels[i] ? 1 : 0;
       }
-      s = sorted;
+      label += same > 1 ? " (file " + fs::path(v.file).filename().string() + ")" : " (file)";
     }
+    TRAJCAT_CHECK(std::find(labels.begin(), labels.end(), label) == labels.end(),
+                  "codec benchmark: two variants are both '{}'", label);
+    labels.push_back(label);
   }
-  const int columns = static_cast<int>(std::ceil(std::sqrt(static_cast<double>(panels.size()))));
-  const int rows_n = (static_cast<int>(panels.size()) + columns - 1) / columns;
-  write_line_plot_png(path, panels, "Codec rate-distortion (held-out windows)",
-                      std::max(700, 560 * columns), std::max(500, 460 * rows_n + 40));
+  return labels;
+}
+
+void create_directory(const std::string& dir) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  TRAJCAT_CHECK(fs::is_directory(dir), "cannot create output directory '{}': {}", dir,
+                ec.message());
+}
+
+/// One dataset ready to measure on: the mixed-rate training union, the error scale fitted on
+/// it, the test windows per rate and where its codec files go.
+struct PreparedDataset {
+  data::Dataset train;
+  std::unique_ptr<ErrorScale> scale;
+  std::vector<TestSet> tests;
+  std::string fingerprint;
+  std::string codec_dir;
+};
+
+PreparedDataset prepare_dataset(const BenchmarkDataset& ds, const BenchmarkOptions& options,
+                                bool several, RunLog& log) {
+  PreparedDataset p;
+  p.train.source = ds.train.source;
+  p.train.format = ds.train.format;
+  for (double fs : options.rates) {
+    for (const data::Episode& e : ds.train.episodes)
+      p.train.episodes.push_back(data::resample(e, fs));
+  }
+  data::NormalizerOptions norm_options;
+  norm_options.mode = data::NormMode::kQuantile;
+  p.scale = std::make_unique<ErrorScale>(data::Normalizer::fit(p.train, norm_options));
+  data::ChunkSpec spec;
+  spec.window_s = options.window_s;
+  for (double fs : options.rates) {
+    p.tests.push_back(make_test_set(ds.test, fs, spec, options.max_test_windows));
+    log.line(fmt::format("{}: {:g} Hz: N = {}, {} test window(s)", ds.name, fs,
+                         p.tests.back().steps, p.tests.back().chunks.size()));
+  }
+  p.fingerprint = fingerprint(ds.train);
+  p.codec_dir = options.out_dir + "/codecs" + (several ? "/" + file_stem(ds.name) : "");
+  create_directory(p.codec_dir);
+  log.line(
+      fmt::format("{}: training set {} episode(s) × {} rate(s) = {} frames; test {} episode(s)",
+                  ds.name, ds.train.episodes.size(), options.rates.size(), p.train.num_frames(),
+                  ds.test.episodes.size()));
+  return p;
+}
+
+/// What a variant's fit depends on: a codec file is reused only when this matches its .json.
+nlohmann::json fit_key(const CodecVariant& variant, const BenchmarkDataset& ds,
+                       const PreparedDataset& p, const BenchmarkOptions& options) {
+  return {{"codec", variant.name},
+          {"options", variant.options},
+          {"dataset", ds.name},
+          {"train_fingerprint", p.fingerprint},
+          {"train_episodes", ds.train.episodes.size()},
+          {"rates", options.rates},
+          {"window_s", options.window_s},
+          {"steps", options.fit.steps},
+          {"batch", options.fit.batch},
+          {"seed", options.fit.seed},
+          {"max_chunks", options.fit.max_chunks}};
+}
+
+/// True when stem.codec exists and was fitted as `key` says; an error when it was fitted
+/// otherwise (the user decides whether to throw away a possibly expensive fit).
+bool reusable_fit(const std::string& stem, const nlohmann::json& key) {
+  if (!fs::exists(stem + ".codec")) return false;
+  TRAJCAT_CHECK(fs::exists(stem + ".json"),
+                "'{}.codec' exists without its '{}.json' (fit description); remove it or "
+                "choose another output directory",
+                stem, stem);
+  nlohmann::json stored = nlohmann::json::parse(read_file(stem + ".json"), nullptr,
+                                                /*allow_exceptions=*/false);
+  TRAJCAT_CHECK(!stored.is_discarded() && stored == key,
+                "'{}.codec' was fitted with other settings ({}.json: {} vs now {}); remove "
+                "it or choose another output directory",
+                stem, stem, stored.is_discarded() ? "unreadable" : stored.dump(), key.dump());
+  return true;
+}
+
+/// Fits `variant` on the training union, saves it as stem.codec with its fit description.
+std::unique_ptr<codec::ActionCodec> fit_variant(const CodecVariant& variant,
+                                                const PreparedDataset& p,
+                                                const BenchmarkOptions& options,
+                                                const std::string& stem, const nlohmann::json& key,
+                                                BenchmarkRow& base) {
+  auto codec = factories(options).first(variant.name, variant.options);
+  data::ChunkSpec spec;
+  spec.window_s = options.window_s;
+  data::ChunkSampler sampler(p.train, spec, options.fit.seed);
+  codec::FitOptions fit = options.fit;
+  fit.quiet = fit.quiet || options.quiet;
+  const bool own_work_dir = fit.work_dir.empty();
+  std::error_code ec;
+  if (own_work_dir) {
+    fit.work_dir = stem + ".work";
+    fs::create_directories(fit.work_dir, ec);
+  }
+  auto start = Clock::now();
+  codec->fit(sampler, fit);
+  base.fit_s = seconds_since(start);
+  if (own_work_dir && fs::is_empty(fit.work_dir, ec)) fs::remove(fit.work_dir, ec);
+  codec->save(stem + ".codec");
+  write_file_atomic(stem + ".json", key.dump(2) + "\n");
+  return codec;
+}
+
+/// Where a variant's fit is kept and what it depends on.
+struct FitPlace {
+  std::string stem;  ///< codec_dir/<label>: .codec, .json, .work
+  nlohmann::json key;
+  bool reuse = false;  ///< stem.codec holds this very fit
+};
+
+/// The variant's codec: its file measured as is, a matching earlier fit reused, or fitted now.
+/// Fills the row fields every rate shares.
+std::unique_ptr<codec::ActionCodec> obtain_codec(const CodecVariant& variant,
+                                                 const std::string& label, size_t index,
+                                                 const BenchmarkDataset& ds,
+                                                 const PreparedDataset& p, const FitPlace& place,
+                                                 const BenchmarkOptions& options, RunLog& log,
+                                                 BenchmarkRow& base) {
+  const std::string progress =
+      fmt::format("{}: {} [{}/{}]", ds.name, label, index + 1, options.codecs.size());
+  const std::string& stem = place.stem;
+  const nlohmann::json& key = place.key;
+  const bool resume = place.reuse;
+  std::unique_ptr<codec::ActionCodec> codec;
+  if (!variant.file.empty()) {
+    codec = factories(options).second(variant.file);
+    base.reused = true;
+    base.codec = codec->name();
+    base.options = codec->options();
+    base.knob = label;
+    log.line(fmt::format("{}: measuring the fitted file {}", progress, variant.file));
+  } else if (resume) {
+    codec = factories(options).second(stem + ".codec");
+    base.reused = true;
+    log.line(fmt::format("{}: reusing {}.codec", progress, stem));
+  } else {
+    log.line(progress + ": fitting");
+    codec = fit_variant(variant, p, options, stem, key, base);
+    log.line(
+        fmt::format("{}: {}: fitted in {:.2f} s → {}.codec", ds.name, label, base.fit_s, stem));
+  }
+  TRAJCAT_CHECK(codec->action_dim() == ds.test.action_dim(),
+                "{}: codec has {} action dimensions, the data {}", label, codec->action_dim(),
+                ds.test.action_dim());
+  return codec;
+}
+
+/// One row per rate for a variant: measured, or the error that stopped it.
+void measure_variant(const codec::ActionCodec* codec, const std::string& failure,
+                     const BenchmarkRow& base, const PreparedDataset& p,
+                     const BenchmarkOptions& options, RunLog& log,
+                     std::vector<BenchmarkRow>& rows) {
+  for (const TestSet& t : p.tests) {
+    BenchmarkRow row = base;
+    row.fs = t.fs;
+    row.steps = t.steps;
+    row.error = failure;
+    if (codec != nullptr) {
+      try {
+        measure(*codec, t, *p.scale, options.timing_repeats, options.quiet, row);
+        log.line(fmt::format(
+            "{}: {} @ {:g} Hz: size {:.4g}/chunk ({:.4g}/s), nmse {:.4g}, mae {:.4g}, max "
+            "{:.4g}, encode {:.3g} ms, decode {:.3g} ms",
+            row.dataset, row.label, t.fs, row.size_per_chunk, row.size_per_s, row.nmse, row.mae,
+            row.max_abs, row.encode_ms, row.decode_ms));
+      } catch (const Error& e) {
+        row.error = e.what();
+        log.line(
+            fmt::format("{}: {} @ {:g} Hz: FAILED: {}", row.dataset, row.label, t.fs, e.what()));
+      }
+    }
+    rows.push_back(row);
+  }
+}
+
+/// Every variant on one dataset; a variant that cannot be fitted or loaded gets failed rows.
+void benchmark_dataset(const BenchmarkDataset& ds, const BenchmarkOptions& options,
+                       const std::vector<std::string>& labels, bool several, RunLog& log,
+                       std::vector<BenchmarkRow>& rows) {
+  const PreparedDataset p = prepare_dataset(ds, options, several, log);
+  for (size_t v = 0; v < options.codecs.size(); ++v) {
+    const CodecVariant& variant = options.codecs[v];
+    BenchmarkRow base;
+    base.dataset = ds.name;
+    base.codec = variant.name;
+    base.label = labels[v];
+    base.knob = variant.knob_text();
+    base.options = variant.options;
+    FitPlace place;
+    place.stem = p.codec_dir + "/" + file_stem(labels[v]);
+    place.key = fit_key(variant, ds, p, options);
+    // A codec file fitted otherwise stops the run (outside the per-variant failure handling).
+    place.reuse = variant.file.empty() && reusable_fit(place.stem, place.key);
+    std::unique_ptr<codec::ActionCodec> codec;
+    std::string failure;
+    try {
+      codec = obtain_codec(variant, labels[v], v, ds, p, place, options, log, base);
+    } catch (const Error& e) {
+      failure = e.what();
+      log.line(fmt::format("{}: {}: FAILED: {}", ds.name, labels[v], failure));
+    }
+    measure_variant(codec.get(), failure, base, p, options, log, rows);
+  }
+}
+
+/// Rows: dataset, then rate as given, then codec order.
+void sort_rows(std::vector<BenchmarkRow>& rows, const std::vector<BenchmarkDataset>& datasets,
+               const BenchmarkOptions& options, const std::vector<std::string>& labels) {
+  auto key = [&](const BenchmarkRow& r) {
+    size_t d = 0;
+    while (d < datasets.size() && datasets[d].name != r.dataset) ++d;
+    auto f = std::find(options.rates.begin(), options.rates.end(), r.fs);
+    auto l = std::find(labels.begin(), labels.end(), r.label);
+    return std::make_tuple(d, f - options.rates.begin(), l - labels.begin());
+  };
+  std::stable_sort(rows.begin(), rows.end(),
+                   [&](const BenchmarkRow& a, const BenchmarkRow& b) { return key(a) < key(b); });
 }
 
 }  // namespace
@@ -423,314 +643,27 @@ nlohmann::json BenchmarkRow::to_json() const {
   return j;
 }
 
-std::string benchmark_markdown(const std::vector<BenchmarkRow>& rows) {
-  std::string out =
-      "| dataset | rate (Hz) | codec | knob | size/chunk | size/s | NMSE | MAE | max abs | "
-      "encode ms | decode ms |\n"
-      "|---|---|---|---|---|---|---|---|---|---|---|\n";
-  for (const BenchmarkRow& r : rows) {
-    std::string unit = r.discrete ? " tok" : "";
-    if (!r.error.empty()) {
-      out += fmt::format("| {} | {:g} | {} | {} | failed: {} | | | | | | |\n", md_cell(r.dataset),
-                         r.fs, md_cell(r.codec), md_cell(r.knob.empty() ? "-" : r.knob),
-                         md_cell(r.error));
-      continue;
-    }
-    out += fmt::format(
-        "| {} | {:g} | {} | {} | {:.4g}{} | {:.4g}{} | {:.3g} | {:.3g} | {:.3g} | {:.3g} | "
-        "{:.3g} |\n",
-        md_cell(r.dataset), r.fs, md_cell(r.codec), md_cell(r.knob.empty() ? "-" : r.knob),
-        r.size_per_chunk, unit, r.size_per_s, unit, r.nmse, r.mae, r.max_abs, r.encode_ms,
-        r.decode_ms);
-  }
-  return out;
-}
-
-std::string benchmark_csv(const std::vector<BenchmarkRow>& rows) {
-  std::string out =
-      "dataset,fs,steps,codec,label,knob,discrete,chunks,values,size_per_chunk,nominal_size,"
-      "size_per_s,nmse,nmse_clipped,mae,max_abs,encode_ms,decode_ms,fit_s,reused,error\n";
-  for (const BenchmarkRow& r : rows) {
-    out += fmt::format(
-        "{},{:.17g},{},{},{},{},{},{},{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},"
-        "{:.17g},{:.17g},{:.17g},{:.17g},{},{}\n",
-        csv_field(r.dataset), r.fs, r.steps, csv_field(r.codec), csv_field(r.label),
-        csv_field(r.knob), r.discrete ? 1 : 0, r.chunks, r.values, r.size_per_chunk, r.nominal_size,
-        r.size_per_s, r.nmse, r.nmse_clipped, r.mae, r.max_abs, r.encode_ms, r.decode_ms, r.fit_s,
-        r.reused ? 1 : 0, csv_field(r.error));
-  }
-  return out;
-}
-
 BenchmarkResult run_codec_benchmark(const std::vector<BenchmarkDataset>& datasets,
                                     const BenchmarkOptions& options) {
-  TRAJCAT_CHECK(!datasets.empty(), "codec benchmark: no dataset");
-  TRAJCAT_CHECK(!options.rates.empty(), "codec benchmark: no rate");
-  TRAJCAT_CHECK(!options.codecs.empty(), "codec benchmark: no codec");
-  TRAJCAT_CHECK(!options.out_dir.empty(), "codec benchmark: no output directory");
-  for (double fs : options.rates) {
-    TRAJCAT_CHECK(std::isfinite(fs) && fs > 0, "codec benchmark: rate {} Hz is not positive", fs);
-    TRAJCAT_CHECK(std::count(options.rates.begin(), options.rates.end(), fs) == 1,
-                  "codec benchmark: rate {:g} Hz given twice", fs);
-  }
-  std::set<std::string> names;
-  for (const BenchmarkDataset& ds : datasets) {
-    TRAJCAT_CHECK(!ds.train.episodes.empty(),
-                  "codec benchmark: dataset '{}' has no training "
-                  "episode",
-                  ds.name);
-    TRAJCAT_CHECK(!ds.test.episodes.empty(), "codec benchmark: dataset '{}' has no test episode",
-                  ds.name);
-    TRAJCAT_CHECK(ds.train.action_dim() == ds.test.action_dim(),
-                  "codec benchmark: dataset '{}': training actions have {} dimensions, test "
-                  "actions {}",
-                  ds.name, ds.train.action_dim(), ds.test.action_dim());
-    TRAJCAT_CHECK(names.insert(ds.name).second, "codec benchmark: dataset name '{}' given twice",
-                  ds.name);
-  }
-  data::ChunkSpec spec;
-  spec.window_s = options.window_s;
-  for (double fs : options.rates) spec.steps_at(fs);  // checks window × rate ≥ 1 step
-  auto make = options.make_codec ? options.make_codec
-                                 : [](const std::string& name, const nlohmann::json& o) {
-                                     return codec::make_codec(name, o);
-                                   };
-  auto load = options.load_codec ? options.load_codec
-                                 : [](const std::string& path) { return codec::load_codec(path); };
-  // Every variant must be constructible before any work; labels must be distinct.
-  std::vector<std::string> labels;
-  for (const CodecVariant& v : options.codecs) {
-    auto codec = v.file.empty() ? make(v.name, v.options) : load(v.file);
-    std::string label = codec->label() + (v.file.empty() ? "" : " (file)");
-    TRAJCAT_CHECK(std::find(labels.begin(), labels.end(), label) == labels.end(),
-                  "codec benchmark: two variants are both '{}'", label);
-    labels.push_back(label);
-  }
-
-  std::error_code ec;
-  fs::create_directories(options.out_dir, ec);
-  TRAJCAT_CHECK(fs::is_directory(options.out_dir), "cannot create output directory '{}': {}",
-                options.out_dir, ec.message());
+  check_inputs(datasets, options);
+  const std::vector<std::string> labels = variant_labels(options);
+  create_directory(options.out_dir);
   RunLog log(options.out_dir + "/bench.log", options.quiet);
   log.line(fmt::format("bench-codecs start: {} dataset(s), rates {}, {} codec variant(s); {}",
                        datasets.size(), nlohmann::json(options.rates).dump(), options.codecs.size(),
                        options.run_info.dump()));
-
   BenchmarkResult result;
-  const bool several = datasets.size() > 1;
   for (const BenchmarkDataset& ds : datasets) {
-    // Training set: the union of every training episode at every rate.
-    data::Dataset train;
-    train.source = ds.train.source;
-    train.format = ds.train.format;
-    for (double fs : options.rates) {
-      for (const data::Episode& e : ds.train.episodes) {
-        train.episodes.push_back(data::resample(e, fs));
-      }
-    }
-    data::NormalizerOptions norm_options;
-    norm_options.mode = data::NormMode::kQuantile;
-    data::Normalizer normalizer = data::Normalizer::fit(train, norm_options);
-    const ErrorScale scale(normalizer);
-    std::vector<TestSet> tests;
-    for (double fs : options.rates) {
-      tests.push_back(make_test_set(ds.test, fs, spec, options.max_test_windows));
-      log.line(fmt::format("{}: {:g} Hz: N = {}, {} test window(s)", ds.name, fs,
-                           tests.back().steps, tests.back().chunks.size()));
-    }
-    const std::string print = fingerprint(ds.train);
-    std::string codec_dir = options.out_dir + "/codecs" + (several ? "/" + file_stem(ds.name) : "");
-    fs::create_directories(codec_dir, ec);
-    TRAJCAT_CHECK(fs::is_directory(codec_dir), "cannot create '{}': {}", codec_dir, ec.message());
-    log.line(
-        fmt::format("{}: training set {} episode(s) × {} rate(s) = {} frames; test {} "
-                    "episode(s)",
-                    ds.name, ds.train.episodes.size(), options.rates.size(), train.num_frames(),
-                    ds.test.episodes.size()));
-
-    for (size_t v = 0; v < options.codecs.size(); ++v) {
-      const CodecVariant& variant = options.codecs[v];
-      const std::string& label = labels[v];
-      const std::string stem = codec_dir + "/" + file_stem(label);
-      nlohmann::json fit_key = {{"codec", variant.name},
-                                {"options", variant.options},
-                                {"dataset", ds.name},
-                                {"train_fingerprint", print},
-                                {"train_episodes", ds.train.episodes.size()},
-                                {"rates", options.rates},
-                                {"window_s", options.window_s},
-                                {"steps", options.fit.steps},
-                                {"batch", options.fit.batch},
-                                {"seed", options.fit.seed},
-                                {"max_chunks", options.fit.max_chunks}};
-      BenchmarkRow base;
-      base.dataset = ds.name;
-      base.codec = variant.name;
-      base.label = label;
-      base.knob = variant.knob_text();
-      base.options = variant.options;
-      // Resume: a codec file is reused only when its fit description matches (else an error:
-      // the user decides whether to throw away a possibly expensive fit).
-      const bool resume = variant.file.empty() && fs::exists(stem + ".codec");
-      if (resume) {
-        TRAJCAT_CHECK(fs::exists(stem + ".json"),
-                      "'{}.codec' exists without its '{}.json' (fit description); remove it or "
-                      "choose another output directory",
-                      stem, stem);
-        nlohmann::json stored = nlohmann::json::parse(read_file(stem + ".json"), nullptr,
-                                                      /*allow_exceptions=*/false);
-        TRAJCAT_CHECK(!stored.is_discarded() && stored == fit_key,
-                      "'{}.codec' was fitted with other settings ({}.json: {} vs now {}); remove "
-                      "it or choose another output directory",
-                      stem, stem, stored.is_discarded() ? "unreadable" : stored.dump(),
-                      fit_key.dump());
-      }
-      std::unique_ptr<codec::ActionCodec> codec;
-      try {
-        if (!variant.file.empty()) {
-          codec = load(variant.file);
-          base.reused = true;
-          base.codec = codec->name();
-          base.options = codec->options();
-          base.knob = codec->label() + " (file)";
-          log.line(fmt::format("{}: {} [{}/{}]: measuring the fitted file {}", ds.name, label,
-                               v + 1, options.codecs.size(), variant.file));
-        } else if (resume) {
-          codec = load(stem + ".codec");
-          base.reused = true;
-          log.line(fmt::format("{}: {} [{}/{}]: reusing {}.codec", ds.name, label, v + 1,
-                               options.codecs.size(), stem));
-        } else {
-          log.line(
-              fmt::format("{}: {} [{}/{}]: fitting", ds.name, label, v + 1, options.codecs.size()));
-          codec = make(variant.name, variant.options);
-          data::ChunkSampler sampler(train, spec, options.fit.seed);
-          codec::FitOptions fit = options.fit;
-          fit.quiet = fit.quiet || options.quiet;
-          const bool own_work_dir = fit.work_dir.empty();
-          if (own_work_dir) {
-            fit.work_dir = stem + ".work";
-            fs::create_directories(fit.work_dir, ec);
-          }
-          auto start = Clock::now();
-          codec->fit(sampler, fit);
-          base.fit_s = seconds_since(start);
-          if (own_work_dir && fs::is_empty(fit.work_dir, ec)) fs::remove(fit.work_dir, ec);
-          codec->save(stem + ".codec");
-          write_file_atomic(stem + ".json", fit_key.dump(2) + "\n");
-          log.line(fmt::format("{}: {}: fitted in {:.2f} s → {}.codec", ds.name, label, base.fit_s,
-                               stem));
-        }
-        TRAJCAT_CHECK(codec->action_dim() == ds.test.action_dim(),
-                      "{}: codec has {} action dimensions, the data {}", label, codec->action_dim(),
-                      ds.test.action_dim());
-      } catch (const Error& e) {
-        log.line(fmt::format("{}: {}: FAILED: {}", ds.name, label, e.what()));
-        for (const TestSet& t : tests) {
-          BenchmarkRow row = base;
-          row.fs = t.fs;
-          row.steps = t.steps;
-          row.error = e.what();
-          result.rows.push_back(row);
-        }
-        continue;
-      }
-      for (const TestSet& t : tests) {
-        BenchmarkRow row = base;
-        row.fs = t.fs;
-        row.steps = t.steps;
-        try {
-          measure(*codec, t, scale, options.timing_repeats, options.quiet, row);
-          log.line(
-              fmt::format("{}: {} @ {:g} Hz: size {:.4g}/chunk ({:.4g}/s), nmse {:.4g}, mae "
-                          "{:.4g}, max {:.4g}, encode {:.3g} ms, decode {:.3g} ms",
-                          ds.name, label, t.fs, row.size_per_chunk, row.size_per_s, row.nmse,
-                          row.mae, row.max_abs, row.encode_ms, row.decode_ms));
-        } catch (const Error& e) {
-          row.error = e.what();
-          log.line(fmt::format("{}: {} @ {:g} Hz: FAILED: {}", ds.name, label, t.fs, e.what()));
-        }
-        result.rows.push_back(row);
-      }
-    }
+    benchmark_dataset(ds, options, labels, datasets.size() > 1, log, result.rows);
   }
-  // Rows: dataset, then rate as given, then codec order (they were made codec by codec).
-  std::stable_sort(result.rows.begin(), result.rows.end(),
-                   [&](const BenchmarkRow& a, const BenchmarkRow& b) {
-                     auto key = [&](const BenchmarkRow& r) {
-                       size_t d = 0;
-                       while (d < datasets.size() && datasets[d].name != r.dataset) ++d;
-                       auto f = std::find(options.rates.begin(), options.rates.end(), r.fs);
-                       auto l = std::find(labels.begin(), labels.end(), r.label);
-                       return std::make_tuple(d, f - options.rates.begin(), l - labels.begin());
-                     };
-                     return key(a) < key(b);
-                   });
-
-  nlohmann::json rows = nlohmann::json::array();
-  for (const BenchmarkRow& r : result.rows) rows.push_back(r.to_json());
-  nlohmann::json config = {{"rates", options.rates},
-                           {"window_s", options.window_s},
-                           {"fit",
-                            {{"steps", options.fit.steps},
-                             {"batch", options.fit.batch},
-                             {"seed", options.fit.seed},
-                             {"max_chunks", options.fit.max_chunks},
-                             {"threads", options.fit.threads}}},
-                           {"max_test_windows", options.max_test_windows},
-                           {"timing_repeats", options.timing_repeats},
-                           {"run", options.run_info}};
-  nlohmann::json variants = nlohmann::json::array();
-  for (const CodecVariant& v : options.codecs) {
-    variants.push_back({{"codec", v.name}, {"options", v.options}, {"knob", v.knob}});
-  }
-  config["codecs"] = variants;
-  nlohmann::json sets = nlohmann::json::array();
-  for (const BenchmarkDataset& ds : datasets) {
-    sets.push_back({{"name", ds.name},
-                    {"train_source", ds.train.source},
-                    {"train_episodes", ds.train.episodes.size()},
-                    {"test_source", ds.test.source},
-                    {"test_episodes", ds.test.episodes.size()},
-                    {"action_dim", ds.train.action_dim()}});
-  }
-  config["datasets"] = sets;
-  nlohmann::json doc = {{"format", "trajcat.codec-benchmark"},
-                        {"version", 1},
-                        {"nmse",
-                         "mean over real test steps and dimensions of (n(decoded) - n(actual))^2 "
-                         "with n(x) = 2 (x - q01) / (q99 - q01) - 1, quantiles per dimension "
-                         "over the training set at all rates, no clip (against the recorded "
-                         "actions, eval-recon's definition); nmse_clipped: against "
-                         "clip(n(actual), -1, 1)"},
-                        {"config", config},
-                        {"results", rows}};
-  const std::string dir = options.out_dir;
-  write_file_atomic(dir + "/results.json", doc.dump(2) + "\n");
-  write_file_atomic(dir + "/results.csv", benchmark_csv(result.rows));
-  std::string md = "# Codec benchmark\n\n";
-  md += fmt::format(
-      "Window {:g} s; stride N/2 over the held-out episodes. NMSE: squared error in the "
-      "training set's quantile-normalized units (q01/q99 → [−1, 1], not clipped) against the "
-      "recorded actions, as `trajcat eval-recon` reports it (results.csv/json also have "
-      "nmse_clipped, against the clipped normalized actions), mean over real steps and "
-      "dimensions; "
-      "MAE and max abs in the data's units, against the actions; size in numbers (continuous) "
-      "or tokens (tok) per chunk and per second of motion; encode/decode: median wall-clock ms "
-      "per chunk at batch 1.\n\n",
-      options.window_s);
-  md += benchmark_markdown(result.rows);
-  write_file_atomic(dir + "/results.md", md);
+  sort_rows(result.rows, datasets, options, labels);
+  result.plot_error = write_benchmark_report(datasets, options, result.rows);
   if (options.plot) {
-    try {
-      write_plot(result.rows, dir + "/rd.png", several);
-      log.line("wrote " + dir + "/rd.png");
-    } catch (const Error& e) {
-      result.plot_error = e.what();
-      log.line(fmt::format("rd.png not written: {}", e.what()));
-    }
+    log.line(result.plot_error.empty() ? "wrote " + options.out_dir + "/rd.png"
+                                       : "rd.png not written: " + result.plot_error);
   }
-  log.line(fmt::format("bench-codecs done: {} row(s) → {}/results.md", result.rows.size(), dir));
+  log.line(fmt::format("bench-codecs done: {} row(s) → {}/results.md", result.rows.size(),
+                       options.out_dir));
   return result;
 }
 

@@ -79,6 +79,19 @@ TEST(BenchCodecsCliTest, RawAndDctOutputsAndResume) {
             std::string::npos)
       << with_file.output;
 
+  // Two files of the same codec label (a pretrained and a fine-tuned tokenizer, say) are told
+  // apart by their file names.
+  std::filesystem::copy_file(out + "/codecs/dct_M=4.codec", dir.file("tuned.codec"));
+  auto two_files = run_command(trajcat(
+      "bench-codecs --data " + csv + " --fs 10,20 --out " + dir.file("bench-two") +
+      " --test-episodes 3 --codecs raw --codec-file " + out + "/codecs/dct_M=4.codec " +
+      "--codec-file " + dir.file("tuned.codec") + " --quiet --threads 1 --timing-repeats 3"));
+  ASSERT_EQ(two_files.exit_code, 0) << two_files.output;
+  EXPECT_NE(two_files.output.find("dct M=4 (file dct_M=4.codec)"), std::string::npos)
+      << two_files.output;
+  EXPECT_NE(two_files.output.find("dct M=4 (file tuned.codec)"), std::string::npos)
+      << two_files.output;
+
   // Other rates with the same --out: the stored codecs do not match.
   auto other = run_command(trajcat("bench-codecs --data " + csv + " --fs 10,40 --out " + out +
                                    " --test-episodes 3 --codecs raw --quiet"));

@@ -188,6 +188,33 @@ TEST(CliTest, RateMissingForRobosuiteConvertAsksForFs) {
   EXPECT_EQ(ok.exit_code, 0) << ok.output;
 }
 
+TEST(CliTest, FramesSplitsADemonstrationIntoTwoParts) {
+  TRAJCAT_REQUIRE_SHARED_DATA();
+  ScratchDir dir;
+  const std::string door = testing::shared_data("robosuite-demos/door/demo.hdf5");
+  auto head = run_command(
+      trajcat("convert " + door + " " + dir.file("head.hdf5") + " --fs 20 --frames 0:174"));
+  ASSERT_EQ(head.exit_code, 0) << head.output;
+  auto tail = run_command(trajcat("resample " + door + " " + dir.file("tail.hdf5") +
+                                  " --input-fs 20 --fs 20 --frames 174:"));
+  ASSERT_EQ(tail.exit_code, 0) << tail.output;
+  auto all = nlohmann::json::parse(run_command(trajcat("inspect --json " + door)).output);
+  auto h =
+      nlohmann::json::parse(run_command(trajcat("inspect --json " + dir.file("head.hdf5"))).output);
+  auto t =
+      nlohmann::json::parse(run_command(trajcat("inspect --json " + dir.file("tail.hdf5"))).output);
+  EXPECT_EQ(h["frames"], 174);
+  EXPECT_EQ(h["frames"].get<int>() + t["frames"].get<int>(), all["frames"].get<int>());
+  EXPECT_EQ(t["action_dim"], 7);
+
+  for (const char* bad : {"5:3", "a:b", ":4", "4", "-2:3", "0:999"}) {
+    auto r = run_command(
+        trajcat("convert " + door + " " + dir.file("bad.hdf5") + " --fs 20 --frames " + bad));
+    expect_one_line_error(r, bad == std::string("0:999") ? "frames 0:999" : "--frames");
+    EXPECT_FALSE(fs::exists(dir.file("bad.hdf5"))) << bad;
+  }
+}
+
 TEST(CliTest, BadActionKindsAreAnError) {
   ScratchDir dir;
   std::ofstream(dir.file("a.csv")) << "time,action_0,action_1\n0,1,2\n0.1,1,2\n";

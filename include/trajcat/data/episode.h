@@ -59,6 +59,13 @@ struct Episode {
   void validate(bool require_rate = true, bool check_finite = true) const;
 };
 
+/// Frames [begin, end) of `episode`: actions, observation streams and timestamps cut to those
+/// rows, everything else (rate, kinds, names, task, source, index, metadata) copied. A delta
+/// dimension keeps its per-step increments, so the slice moves exactly as the frames did.
+/// end = -1 means the last frame. Throws trajcat::Error naming the episode unless
+/// 0 ≤ begin < end ≤ T.
+Episode slice_frames(const Episode& episode, int64_t begin, int64_t end = -1);
+
 /// A collection of episodes; episodes may differ in rate (mixed-rate training sets).
 struct Dataset {
   std::vector<Episode> episodes;

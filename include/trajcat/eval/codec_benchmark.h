@@ -158,6 +158,13 @@ struct BenchmarkResult {
 BenchmarkResult run_codec_benchmark(const std::vector<BenchmarkDataset>& datasets,
                                     const BenchmarkOptions& options);
 
+/// Writes results.json (config, datasets, rows), results.csv, results.md and, with
+/// options.plot, rd.png into options.out_dir (atomically). Returns why rd.png was not written
+/// ("" when it was or was not asked for); throws trajcat::Error when another output cannot be.
+std::string write_benchmark_report(const std::vector<BenchmarkDataset>& datasets,
+                                   const BenchmarkOptions& options,
+                                   const std::vector<BenchmarkRow>& rows);
+
 /// Markdown table of `rows` (dataset, rate, codec, knob, size/chunk, size/s, NMSE, MAE, max,
 /// encode ms, decode ms), as results.md holds it.
 std::string benchmark_markdown(const std::vector<BenchmarkRow>& rows);
