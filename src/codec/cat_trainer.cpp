@@ -3,9 +3,11 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <thread>
+#include <vector>
 
 #include <ATen/ATen.h>
 #include <ATen/CPUGeneratorImpl.h>
@@ -312,157 +314,192 @@ int resolve_threads(int threads) {
                      : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 }
 
-/// The training loop shared by both entry points. `identity` is what a resumed run must match.
-CatTrainResult run_training(const CatTrainOptions& o, data::Dataset train, const data::Dataset& val,
-                            json identity, std::chrono::steady_clock::time_point wall_start) {
-  const std::shared_ptr<nn::Distributed> dist =
-      o.distributed ? o.distributed : nn::Distributed::single();
-  std::vector<double> rates = train.rates();
-  const int64_t action_dim = train.action_dim();
-  if (!o.quiet) {
-    spdlog::info("training data: {} episodes, {} frames, action dim {}, rates {}; held out: {}",
-                 train.episodes.size(), train.num_frames(), action_dim, fmt::join(rates, "/"),
-                 val.episodes.empty() ? std::string("none")
-                                      : fmt::format("{} episodes", val.episodes.size()));
-  }
+/// Everything a run trains and records: built by build_run, advanced by train_step.
+struct TrainingRun {
+  CatConfig config;
+  data::Normalizer normalizer;
+  CatModel model{nullptr};
+  std::unique_ptr<torch::optim::AdamW> optimizer;
+  std::unique_ptr<BatchSource> sampler;
+  std::vector<double> rates;  ///< recorded training rates (empty with fs_range)
+  bool from_init = false;
+  int64_t step = 0;
+  int64_t parameters = 0;
+};
 
-  const data::ChunkSpec spec = chunk_spec(o);
+/// Model (from --init or fresh, seeded), optimizer and batch source of a new run.
+TrainingRun build_run(const CatTrainOptions& o, data::Dataset train) {
+  TrainingRun run;
+  const int64_t action_dim = train.action_dim();
   std::optional<LoadedCat> init;
   if (!o.init.empty()) init = load_init(o, action_dim);
-  CatConfig config = init ? init->config : build_config(o, action_dim);
-  data::Normalizer normalizer = init ? init->normalizer : fit_normalizer(o, train);
-  CatModel model{nullptr};
+  run.from_init = init.has_value();
+  run.config = init ? init->config : build_config(o, action_dim);
+  run.normalizer = init ? init->normalizer : fit_normalizer(o, train);
   {
     // Initialization draws from libtorch's global generator: seed and build under a lock so
     // tokenizers trained on several threads at once (ranks as threads) start as if alone.
     static std::mutex init_mutex;
     std::lock_guard<std::mutex> lock(init_mutex);
     torch::manual_seed(o.seed);
-    model = CatModel(config);
+    run.model = CatModel(run.config);
   }
-  if (init) copy_parameters(init->model, model);
-  torch::optim::AdamW optimizer(model->parameters(),
-                                torch::optim::AdamWOptions(o.lr).weight_decay(o.weight_decay));
-  if (uses_range(o)) rates.clear();  // every rate of the range, recorded as fs_range
-  BatchSource sampler(o, spec, std::move(train));
+  if (init) copy_parameters(init->model, run.model);
+  run.optimizer = std::make_unique<torch::optim::AdamW>(
+      run.model->parameters(), torch::optim::AdamWOptions(o.lr).weight_decay(o.weight_decay));
+  run.rates = uses_range(o) ? std::vector<double>() : train.rates();  // a range: fs_range
+  run.sampler = std::make_unique<BatchSource>(o, chunk_spec(o), std::move(train));
+  for (const auto& p : run.model->parameters()) run.parameters += p.numel();
+  return run;
+}
 
-  int64_t step = 0;
-  json history = json::array();
+/// --resume: weights, optimizer, sampler state, step and normalizer from o.out, which must
+/// have been trained with the same identity and config.
+void resume_run(const CatTrainOptions& o, const json& identity, TrainingRun& run) {
+  LoadedCat loaded = load_cat_checkpoint(o.out);
+  TRAJCAT_CHECK(loaded.training.contains("options") && identity == loaded.training["identity"],
+                "--resume: '{}' was trained with other data or settings ({}); rerun without "
+                "--resume or with the same flags",
+                o.out, loaded.training.value("identity", json()).dump());
+  TRAJCAT_CHECK(loaded.config.to_json() == run.config.to_json(),
+                "--resume: '{}' has another model config", o.out);
+  copy_parameters(loaded.model, run.model);
+  load_optimizer_state(loaded, *run.optimizer, o.out);
+  run.sampler->set_state(loaded.training.at("sampler_state").get<std::string>());
+  run.step = loaded.training.at("step").get<int64_t>();
+  run.normalizer = loaded.normalizer;
+  if (!o.quiet) spdlog::info("resumed '{}' at step {}", o.out, run.step);
+}
+
+/// The checkpoint's training section: what resume and `trajcat info` read.
+json training_json(const CatTrainOptions& o, const json& identity, const TrainingRun& run,
+                   const json& last_validation) {
+  json j{{"step", run.step},
+         {"options", o.to_json()},
+         {"identity", identity},
+         {"sampler_state", run.sampler->state()},
+         {"rates", run.rates},
+         {"window_s", o.window_s},
+         {"chunk", o.chunk},
+         {"train_episodes", run.sampler->dataset().episodes.size()},
+         {"train_frames", run.sampler->dataset().num_frames()},
+         {"parameters", run.parameters},
+         {"last_validation", last_validation}};
+  if (uses_range(o)) j["fs_range"] = {o.fs_range_low, o.fs_range_high};
+  if (run.from_init) j["init"] = o.init;
+  return j;
+}
+
+/// Held-out reconstruction at every validation rate (null without held-out episodes).
+json validate_run(const CatTrainOptions& o, TrainingRun& run, const data::Dataset& val) {
+  if (val.episodes.empty()) return nullptr;
+  const data::ChunkSpec spec = chunk_spec(o);
+  std::vector<ReconMetrics> per_rate;
+  for (double fs : val.rates()) {
+    data::Dataset at = at_rate(val, fs);
+    const int64_t n = spec.steps_at(fs);
+    per_rate.push_back(
+        evaluate_reconstruction(run.model, run.normalizer, at, spec,
+                                o.val_stride > 0 ? o.val_stride : std::max<int64_t>(1, n / 2)));
+  }
+  return validation_json(per_rate);
+}
+
+void log_validation(int64_t step, const json& validation) {
+  std::string summary;
+  for (const auto& m : validation) {
+    summary += fmt::format(" {:g}Hz {:.5f}", m["fs"].get<double>(), m["nmse"].get<double>());
+  }
+  spdlog::info("step {} validation nmse:{}", step, summary);
+}
+
+/// One optimizer step on this rank's shard of a global batch; returns the step's metrics.
+json train_step(const CatTrainOptions& o, nn::Distributed& dist, TrainingRun& run) {
+  const double lr = cat_learning_rate(o, run.step);
+  for (auto& group : run.optimizer->param_groups()) {
+    static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
+  }
+  // Every rank draws the global batch and keeps its shard (all of it at world size 1).
+  ChunkTensors batch = to_tensors(run.sampler->next_shard(o.batch, dist), run.normalizer);
+  if (o.augment_shift > 0) {
+    augment_shift(batch, o.augment_shift, o.seed, run.step, o.batch, dist.shard(o.batch).first);
+  }
+  CatOutput out = run.model->forward(batch.actions, batch.fs, batch.mask, batch.times);
+  CatLoss loss = cat_loss_shard(run.config, dist, o.batch, out.reconstruction, out.latents,
+                                batch.actions, batch.mask);
+  run.optimizer->zero_grad();
+  loss.total.backward();
+  std::vector<double> rec_sum{loss.reconstruction.item<double>()};
+  dist.sum_gradients(run.model->parameters(), &rec_sum);  // world size 1: nothing
+  const double grad_norm = torch::nn::utils::clip_grad_norm_(run.model->parameters(), o.grad_clip);
+  run.optimizer->step();
+  ++run.step;
+
+  const double rec = rec_sum[0];
+  const double reg = loss.dispersive.item<double>();
+  const double total = dist.active() ? rec + run.config.lambda * reg : loss.total.item<double>();
+  TRAJCAT_CHECK(std::isfinite(total), "training diverged at step {}: loss is {}", run.step, total);
+  return {{"step", run.step},
+          {"loss", total},
+          {"rec", rec},
+          {"reg", reg},
+          {"lr", lr},
+          {"grad_norm", grad_norm},
+          {"fs", batch.fs[0].item<double>()}};
+}
+
+/// The training loop shared by both entry points. `identity` is what a resumed run must match.
+CatTrainResult run_training(const CatTrainOptions& o, data::Dataset train, const data::Dataset& val,
+                            json identity, std::chrono::steady_clock::time_point wall_start) {
+  const std::shared_ptr<nn::Distributed> dist =
+      o.distributed ? o.distributed : nn::Distributed::single();
+  if (!o.quiet) {
+    spdlog::info("training data: {} episodes, {} frames, action dim {}, rates {}; held out: {}",
+                 train.episodes.size(), train.num_frames(), train.action_dim(),
+                 fmt::join(train.rates(), "/"),
+                 val.episodes.empty() ? std::string("none")
+                                      : fmt::format("{} episodes", val.episodes.size()));
+  }
+  TrainingRun run = build_run(o, std::move(train));
+  if (o.resume) resume_run(o, identity, run);
+  dist->broadcast(run.model->parameters());  // every rank starts from rank 0's weights
   const std::string metrics_path = metrics_path_for(o.out);
-  if (o.resume) {
-    LoadedCat loaded = load_cat_checkpoint(o.out);
-    TRAJCAT_CHECK(loaded.training.contains("options") && identity == loaded.training["identity"],
-                  "--resume: '{}' was trained with other data or settings ({}); rerun without "
-                  "--resume or with the same flags",
-                  o.out, loaded.training.value("identity", json()).dump());
-    TRAJCAT_CHECK(loaded.config.to_json() == config.to_json(),
-                  "--resume: '{}' has another model config", o.out);
-    copy_parameters(loaded.model, model);
-    load_optimizer_state(loaded, optimizer, o.out);
-    sampler.set_state(loaded.training.at("sampler_state").get<std::string>());
-    step = loaded.training.at("step").get<int64_t>();
-    normalizer = loaded.normalizer;
-    if (!o.quiet) spdlog::info("resumed '{}' at step {}", o.out, step);
-  }
-  dist->broadcast(model->parameters());  // every rank starts from rank 0's weights
-  std::optional<JsonlWriter> metrics;    // rank 0 alone writes
-  if (dist->is_main()) metrics.emplace(metrics_path, o.resume, step);  // drops replayed lines
-
-  int64_t parameters = 0;
-  for (const auto& p : model->parameters()) parameters += p.numel();
-  auto training_json = [&](const json& last_val) {
-    json j{{"step", step},
-           {"options", o.to_json()},
-           {"identity", identity},
-           {"sampler_state", sampler.state()},
-           {"rates", rates},
-           {"window_s", o.window_s},
-           {"chunk", o.chunk},
-           {"train_episodes", sampler.dataset().episodes.size()},
-           {"train_frames", sampler.dataset().num_frames()},
-           {"parameters", parameters},
-           {"last_validation", last_val}};
-    if (uses_range(o)) j["fs_range"] = {o.fs_range_low, o.fs_range_high};
-    if (init) j["init"] = o.init;
-    return j;
-  };
-
-  auto validate_now = [&]() -> json {
-    if (val.episodes.empty()) return nullptr;
-    std::vector<ReconMetrics> per_rate;
-    for (double fs : val.rates()) {
-      data::Dataset at = at_rate(val, fs);
-      const int64_t n = spec.steps_at(fs);
-      per_rate.push_back(
-          evaluate_reconstruction(model, normalizer, at, spec,
-                                  o.val_stride > 0 ? o.val_stride : std::max<int64_t>(1, n / 2)));
-    }
-    return validation_json(per_rate);
-  };
+  std::optional<JsonlWriter> metrics;                                      // rank 0 alone writes
+  if (dist->is_main()) metrics.emplace(metrics_path, o.resume, run.step);  // drops replayed lines
 
   const int64_t last = o.stop_at > 0 ? std::min(o.stop_at, o.steps) : o.steps;
   ProgressLine progress("train-tokenizer", o.steps, 5.0);
   json last_val = nullptr;
-  model->train();
-  while (step < last) {
-    const double lr = cat_learning_rate(o, step);
-    for (auto& group : optimizer.param_groups()) {
-      static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
-    }
-    // Every rank draws the global batch and keeps its shard (all of it at world size 1).
-    ChunkTensors batch = to_tensors(sampler.next_shard(o.batch, *dist), normalizer);
-    if (o.augment_shift > 0) {
-      augment_shift(batch, o.augment_shift, o.seed, step, o.batch, dist->shard(o.batch).first);
-    }
-    CatOutput out = model->forward(batch.actions, batch.fs, batch.mask, batch.times);
-    CatLoss loss = cat_loss_shard(config, *dist, o.batch, out.reconstruction, out.latents,
-                                  batch.actions, batch.mask);
-    optimizer.zero_grad();
-    loss.total.backward();
-    std::vector<double> rec_sum{loss.reconstruction.item<double>()};
-    dist->sum_gradients(model->parameters(), &rec_sum);  // world size 1: nothing
-    const double grad_norm = torch::nn::utils::clip_grad_norm_(model->parameters(), o.grad_clip);
-    optimizer.step();
-    ++step;
-
-    const double rec = rec_sum[0];
-    const double reg = loss.dispersive.item<double>();
-    const double total = dist->active() ? rec + config.lambda * reg : loss.total.item<double>();
-    TRAJCAT_CHECK(std::isfinite(total), "training diverged at step {}: loss is {}", step, total);
-    json record = {{"step", step},
-                   {"loss", total},
-                   {"rec", rec},
-                   {"reg", reg},
-                   {"lr", lr},
-                   {"grad_norm", grad_norm},
-                   {"fs", batch.fs[0].item<double>()}};
-    const bool main_work = step % o.val_every == 0 || step == o.steps ||
-                           step % o.checkpoint_every == 0 || step == last;
-    if ((step % o.val_every == 0 || step == o.steps) && dist->is_main()) {
-      last_val = validate_now();
+  run.model->train();
+  while (run.step < last) {
+    json record = train_step(o, *dist, run);
+    const int64_t step = run.step;
+    const bool validate = step % o.val_every == 0 || step == o.steps;
+    const bool save = step % o.checkpoint_every == 0 || step == last;
+    if (validate && dist->is_main()) {
+      last_val = validate_run(o, run, val);
       if (!last_val.is_null()) {
         record["val"] = last_val;
-        if (!o.quiet) {
-          std::string summary;
-          for (const auto& m : last_val) {
-            summary +=
-                fmt::format(" {:g}Hz {:.5f}", m["fs"].get<double>(), m["nmse"].get<double>());
-          }
-          spdlog::info("step {} validation nmse:{}", step, summary);
-        }
+        if (!o.quiet) log_validation(step, last_val);
       }
     }
     if (metrics) metrics->write(record);
-    if (!o.quiet) progress.update(step, {{"loss", total}, {"rec", rec}, {"reg", reg}, {"lr", lr}});
-    if ((step % o.checkpoint_every == 0 || step == last) && dist->is_main()) {
-      save_cat_checkpoint(o.out, config, normalizer, model, &optimizer, training_json(last_val));
+    if (!o.quiet) {
+      progress.update(step, {{"loss", record["loss"].get<double>()},
+                             {"rec", record["rec"].get<double>()},
+                             {"reg", record["reg"].get<double>()},
+                             {"lr", record["lr"].get<double>()}});
     }
-    if (main_work) dist->wait_for_main();  // rank 0 validated/saved
+    if (save && dist->is_main()) {
+      save_cat_checkpoint(o.out, run.config, run.normalizer, run.model, run.optimizer.get(),
+                          training_json(o, identity, run, last_val));
+    }
+    if (validate || save) dist->wait_for_main();  // rank 0 validated/saved
   }
   if (!o.quiet) progress.finish();
 
   CatTrainResult result;
-  result.step = step;
+  result.step = run.step;
   result.wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   result.last_validation = last_val;

@@ -191,6 +191,25 @@ const json& VqCodec::training() const {
   return state_ ? state_->training : kNull;
 }
 
+namespace {
+
+/// Codebooks from data: k-means on the (untrained) encoder's outputs of a first sample of at
+/// least `batch` chunks and kInitVectorsPerCode vectors per code.
+void initialize_codebooks(VqModel& model, data::ChunkSampler& chunks,
+                          const data::Normalizer& normalizer, const VqCodecOptions& options,
+                          int64_t batch) {
+  const int64_t init_chunks = std::max<int64_t>(
+      batch, (options.codebook_size * kInitVectorsPerCode + options.tokens - 1) / options.tokens);
+  ChunkTensors init = to_tensors(chunks.sample_batch(init_chunks), normalizer);
+  model->initialize(init.actions, init.fs, init.mask);
+}
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+}  // namespace
+
 void VqCodec::fit(data::ChunkSampler& chunks, const FitOptions& fit_options) {
   const auto wall_start = std::chrono::steady_clock::now();
   const int64_t steps = fit_options.steps > 0 ? fit_options.steps : kDefaultSteps;
@@ -220,14 +239,7 @@ void VqCodec::fit(data::ChunkSampler& chunks, const FitOptions& fit_options) {
   schedule.warmup = std::min(options_.warmup, steps / 5);
 
   model->train();
-  {
-    // Codebooks from data: k-means on the (untrained) encoder's outputs of a first sample.
-    const int64_t init_chunks = std::max<int64_t>(
-        batch,
-        (options_.codebook_size * kInitVectorsPerCode + options_.tokens - 1) / options_.tokens);
-    ChunkTensors init = to_tensors(chunks.sample_batch(init_chunks), state->normalizer);
-    model->initialize(init.actions, init.fs, init.mask);
-  }
+  initialize_codebooks(model, chunks, state->normalizer, options_, batch);
 
   ProgressLine progress("fit vq", steps, 2.0);
   double rec_value = 0.0, commit_value = 0.0;
@@ -264,18 +276,16 @@ void VqCodec::fit(data::ChunkSampler& chunks, const FitOptions& fit_options) {
   for (int64_t q = 0; q < options_.quantizers; ++q) {
     perplexity.push_back(model->rvq()->perplexity(q));
   }
-  state->training = {
-      {"steps", steps},
-      {"batch", batch},
-      {"seed", fit_options.seed},
-      {"final_rec", rec_value},
-      {"final_commitment", commit_value},
-      {"perplexity", perplexity},
-      {"train_episodes", dataset.episodes.size()},
-      {"train_frames", dataset.num_frames()},
-      {"rates", dataset.rates()},
-      {"wall_s",
-       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count()}};
+  state->training = {{"steps", steps},
+                     {"batch", batch},
+                     {"seed", fit_options.seed},
+                     {"final_rec", rec_value},
+                     {"final_commitment", commit_value},
+                     {"perplexity", perplexity},
+                     {"train_episodes", dataset.episodes.size()},
+                     {"train_frames", dataset.num_frames()},
+                     {"rates", dataset.rates()},
+                     {"wall_s", seconds_since(wall_start)}};
   state_ = std::move(state);
 }
 

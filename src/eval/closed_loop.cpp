@@ -1,11 +1,15 @@
 #include "trajcat/eval/closed_loop.h"
 #include "trajcat/core/message_text.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <limits>
 #include <memory>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -30,6 +34,104 @@ std::string grasped_object(const std::string& task) {
   return "";
 }
 
+/// Height of the grasped object over an episode: where it started, its highest, its last.
+struct ObjectTrack {
+  std::string name;  ///< observation key ("" = the task grasps nothing)
+  double z0 = 0, z_max = -1e9, z_end = 0;
+  void start(const sim::Observation& obs) {
+    if (!name.empty()) z0 = z_max = z_end = obs.at(name)[2];
+  }
+  void update(const sim::Observation& obs) {
+    if (name.empty()) return;
+    z_end = obs.at(name)[2];
+    z_max = std::max(z_max, z_end);
+  }
+  /// Why an episode that neither succeeded nor raised an error failed.
+  std::string failure() const {
+    if (!name.empty() && z_max - z0 >= 0.02 && z_end - z0 < 0.01) return "dropped_object";
+    if (!name.empty() && z_max - z0 < 0.02) return "never_grasped";
+    return "timeout";
+  }
+};
+
+/// Renders the first render_episodes episodes to MP4 files (nothing without render_dir).
+class EpisodeVideo {
+ public:
+  EpisodeVideo(const ClosedLoopOptions& o, sim::Env& env) : o_(o), env_(env) {
+    if (o.render_dir.empty() || o.render_episodes <= 0) return;
+    std::filesystem::create_directories(o.render_dir);
+    renderer_ = std::make_unique<sim::OffscreenRenderer>(env.model(), 640, 480);
+    camera_ = o.camera.empty() ? env.task().info().camera : o.camera;
+  }
+  /// Starts episode i's video (when it is rendered) with the first frame.
+  void start(int i, uint64_t seed) {
+    if (!renderer_ || i >= o_.render_episodes) return;
+    path_ = (std::filesystem::path(o_.render_dir) /
+             fmt::format("{}-{:g}hz-seed{}.mp4", o_.task, o_.fs, seed))
+                .string();
+    writer_ = std::make_unique<sim::VideoWriter>(path_, 640, 480, o_.fs);
+    frame();
+  }
+  void frame() {
+    if (writer_) writer_->write(renderer_->render(env_.data(), camera_));
+  }
+  /// Closes the episode's video; its path, or "" when none was made.
+  std::string finish() {
+    if (!writer_) return "";
+    writer_->close();
+    writer_.reset();
+    return path_;
+  }
+
+ private:
+  const ClosedLoopOptions& o_;
+  sim::Env& env_;
+  std::unique_ptr<sim::OffscreenRenderer> renderer_;
+  std::unique_ptr<sim::VideoWriter> writer_;
+  std::string camera_, path_;
+};
+
+/// Steps one episode to its end; an Error of the simulator ends it as "sim_error".
+void run_episode(sim::Env& env, policy::RecedingHorizon& runner, ObjectTrack& track,
+                 EpisodeVideo& video, sim::Observation obs, EpisodeOutcome& out) {
+  try {
+    while (true) {
+      const std::vector<float> a = runner.next(obs);
+      sim::Action action{};
+      for (size_t k = 0; k < action.size() && k < a.size(); ++k) action[k] = a[k];
+      sim::StepResult r = env.step(action);
+      obs = std::move(r.obs);
+      out.steps = r.info.step;
+      out.time_s = r.info.time_s;
+      out.clipped = r.info.clipped_total;
+      track.update(obs);
+      video.frame();
+      if (r.done) {
+        out.success = r.info.success;
+        return;
+      }
+    }
+  } catch (const Error& e) {
+    out.success = false;
+    out.failure = "sim_error";
+    out.error = e.what();
+  }
+}
+
+/// Success rate, Wilson interval and mean time to success from the outcomes.
+void summarize(ClosedLoopReport& report, int episodes) {
+  double time_sum = 0;
+  for (const EpisodeOutcome& out : report.outcomes) {
+    if (out.success) time_sum += out.time_s;
+  }
+  report.episodes = episodes;
+  report.success_rate = static_cast<double>(report.successes) / episodes;
+  report.interval = wilson_interval(report.successes, report.episodes);
+  report.mean_time_to_success_s = report.successes > 0
+                                      ? time_sum / static_cast<double>(report.successes)
+                                      : std::numeric_limits<double>::quiet_NaN();
+}
+
 }  // namespace
 
 void ClosedLoopOptions::validate() const {
@@ -48,22 +150,14 @@ ClosedLoopReport evaluate_policy(policy::Policy& policy, const ClosedLoopOptions
   config.controller = o.controller;
   config.time_limit_s = o.time_limit_s;
   sim::Env env(o.task, config);
-  const std::string object = grasped_object(o.task);
   const std::string task_name = policy.config().tasks.size() == 1 ? "" : o.task;
   policy::RecedingHorizon runner(policy, o.fs, o.execute, task_name);
-
-  std::unique_ptr<sim::OffscreenRenderer> renderer;
-  if (!o.render_dir.empty() && o.render_episodes > 0) {
-    std::filesystem::create_directories(o.render_dir);
-    renderer = std::make_unique<sim::OffscreenRenderer>(env.model(), 640, 480);
-  }
-  const std::string camera = o.camera.empty() ? env.task().info().camera : o.camera;
+  EpisodeVideo video(o, env);
 
   ClosedLoopReport report;
   report.task = o.task;
   report.fs = o.fs;
   ProgressLine progress(fmt::format("eval {} @ {:g} Hz", o.task, o.fs), o.episodes, 5.0);
-  double time_sum = 0;
   for (int i = 0; i < o.episodes; ++i) {
     EpisodeOutcome out;
     out.seed = o.seed + static_cast<uint64_t>(i);
@@ -71,72 +165,26 @@ ClosedLoopReport evaluate_policy(policy::Policy& policy, const ClosedLoopOptions
     runner.reset();
     const int64_t predictions_before = runner.predictions();
     sim::Observation obs = env.reset(out.seed);
-    double z0 = 0, z_max = -1e9, z_end = 0;
-    if (!object.empty()) z0 = z_max = z_end = obs.at(object)[2];
-    std::unique_ptr<sim::VideoWriter> video;
-    std::string video_path;
-    if (renderer && i < o.render_episodes) {
-      video_path = (std::filesystem::path(o.render_dir) /
-                    fmt::format("{}-{:g}hz-seed{}.mp4", o.task, o.fs, out.seed))
-                       .string();
-      video = std::make_unique<sim::VideoWriter>(video_path, 640, 480, o.fs);
-      video->write(renderer->render(env.data(), camera));
-    }
-    try {
-      while (true) {
-        const std::vector<float> a = runner.next(obs);
-        sim::Action action{};
-        for (size_t k = 0; k < action.size() && k < a.size(); ++k) action[k] = a[k];
-        sim::StepResult r = env.step(action);
-        obs = std::move(r.obs);
-        out.steps = r.info.step;
-        out.time_s = r.info.time_s;
-        out.clipped = r.info.clipped_total;
-        if (!object.empty()) {
-          z_end = obs.at(object)[2];
-          z_max = std::max(z_max, z_end);
-        }
-        if (video) video->write(renderer->render(env.data(), camera));
-        if (r.done) {
-          out.success = r.info.success;
-          break;
-        }
-      }
-    } catch (const Error& e) {
-      out.success = false;
-      out.failure = "sim_error";
-      out.error = e.what();
-    }
-    if (video) {
-      video->close();
-      report.videos.push_back(video_path);
-    }
+    ObjectTrack track{grasped_object(o.task)};
+    track.start(obs);
+    video.start(i, out.seed);
+    run_episode(env, runner, track, video, std::move(obs), out);
+    const std::string video_path = video.finish();
+    if (!video_path.empty()) report.videos.push_back(video_path);
     out.predictions = runner.predictions() - predictions_before;
     if (out.success) {
       ++report.successes;
-      time_sum += out.time_s;
-    } else if (out.failure.empty()) {
-      if (!object.empty() && z_max - z0 >= 0.02 && z_end - z0 < 0.01) {
-        out.failure = "dropped_object";
-      } else if (!object.empty() && z_max - z0 < 0.02) {
-        out.failure = "never_grasped";
-      } else {
-        out.failure = "timeout";
-      }
+    } else {
+      if (out.failure.empty()) out.failure = track.failure();
+      ++report.failures[out.failure];
     }
-    if (!out.success) ++report.failures[out.failure];
     report.outcomes.push_back(out);
     if (!o.quiet) {
       progress.update(i + 1, {{"success", static_cast<double>(report.successes) / (i + 1)}});
     }
   }
   if (!o.quiet) progress.finish();
-  report.episodes = o.episodes;
-  report.success_rate = static_cast<double>(report.successes) / o.episodes;
-  report.interval = wilson_interval(report.successes, report.episodes);
-  report.mean_time_to_success_s = report.successes > 0
-                                      ? time_sum / static_cast<double>(report.successes)
-                                      : std::numeric_limits<double>::quiet_NaN();
+  summarize(report, o.episodes);
   report.wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   return report;

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <deque>
 #include <filesystem>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <thread>
@@ -63,6 +64,181 @@ json identity_of(const PolicyTrainOptions& o) {
 
 double learning_rate(const PolicyTrainOptions& o, int64_t step) {
   return nn::warmup_cosine_lr(step, o.steps, o.warmup, o.lr, o.lr_min);
+}
+
+/// The demonstrations as the policy sees them: normalized observation rows per episode, the
+/// task index of each episode, and the windows to train on.
+struct Demonstrations {
+  std::vector<ObsStream> streams;
+  std::vector<data::Array2f> obs_rows;  ///< per episode, normalized
+  std::vector<std::string> tasks;
+  std::vector<int64_t> episode_task;
+  data::Normalizer obs_normalizer;
+  std::vector<double> rates;
+  std::unique_ptr<data::ChunkSampler> sampler;
+};
+
+Demonstrations prepare_demonstrations(const PolicyTrainOptions& o) {
+  Demonstrations d;
+  data::Dataset train = load_demonstrations(o);
+  d.streams = o.obs.empty() ? default_obs_streams(train.episodes.front())
+                            : select_obs_streams(train.episodes.front(), o.obs);
+  for (const auto& e : train.episodes) {
+    d.obs_rows.push_back(observation_matrix(e, d.streams));
+    const std::string task = task_of(e);
+    auto it = std::find(d.tasks.begin(), d.tasks.end(), task);
+    if (it == d.tasks.end()) {
+      d.tasks.push_back(task);
+      it = d.tasks.end() - 1;
+    }
+    d.episode_task.push_back(it - d.tasks.begin());
+  }
+  std::vector<const data::Array2f*> obs_ptrs;
+  for (const auto& a : d.obs_rows) obs_ptrs.push_back(&a);
+  data::NormalizerOptions mean_std;
+  mean_std.mode = data::NormMode::kMeanStd;
+  d.obs_normalizer = data::Normalizer::fit(obs_ptrs, mean_std);
+  for (auto& a : d.obs_rows) d.obs_normalizer.normalize(a);
+  d.rates = train.rates();
+  if (!o.quiet) {
+    std::vector<std::string> names;
+    for (const auto& s : d.streams) names.push_back(fmt::format("{}[{}]", s.name, s.dim));
+    spdlog::info("demonstrations: {} episodes, {} frames, rates {} Hz, tasks [{}], obs {}",
+                 train.episodes.size(), train.num_frames(), fmt::join(d.rates, "/"),
+                 fmt::join(d.tasks, ", "), fmt::join(names, " "));
+  }
+  data::ChunkSpec spec;
+  spec.window_s = o.window_s;
+  d.sampler = std::make_unique<data::ChunkSampler>(std::move(train), spec, o.seed);
+  return d;
+}
+
+/// The target representation; for cat and codecs also every window's targets, precomputed.
+std::unique_ptr<TargetRepresentation> make_representation(const PolicyTrainOptions& o,
+                                                          const data::ChunkSampler& sampler,
+                                                          at::Tensor* window_targets) {
+  if (o.representation == "raw") return make_raw_representation(sampler.dataset());
+  if (o.representation == "cat") {
+    if (!o.quiet) spdlog::info("encoding {} windows with '{}'", sampler.size(), o.tokenizer);
+    return make_cat_representation(o.tokenizer, sampler, 256, window_targets);
+  }
+  if (!o.quiet) spdlog::info("encoding {} windows with '{}'", sampler.size(), o.codec);
+  return make_codec_representation(o.codec, sampler, window_targets);
+}
+
+PolicyConfig policy_config(const PolicyTrainOptions& o, const Demonstrations& d,
+                           const TargetRepresentation& representation) {
+  PolicyConfig config = PolicyConfig::preset(o.preset);
+  config.representation = o.representation;
+  config.obs = d.streams;
+  config.tasks = d.tasks;
+  config.action_dim = d.sampler->dataset().action_dim();
+  config.window_s = o.window_s;
+  config.rates = d.rates;
+  config.target_dim = representation.token_dim();
+  config.target_tokens = representation.tokens(d.rates.back(), o.window_s);
+  config.flow.sample_steps = o.sample_steps;
+  config.validate();
+  return config;
+}
+
+PolicyNet seeded_model(const PolicyConfig& config, uint64_t seed) {
+  // Parameter initialization draws from libtorch's global generator: seed and build under a
+  // lock so policies trained on several threads at once are initialized as if alone.
+  static std::mutex init_mutex;
+  std::lock_guard<std::mutex> lock(init_mutex);
+  torch::manual_seed(seed);
+  return PolicyNet(config);
+}
+
+/// --resume: weights, optimizer and sampler state from o.out; returns its step.
+int64_t resume_policy(const PolicyTrainOptions& o, const PolicyConfig& config, PolicyNet& model,
+                      torch::optim::AdamW& optimizer, data::ChunkSampler& sampler) {
+  LoadedPolicy loaded = load_policy_checkpoint(o.out);
+  TRAJCAT_CHECK(
+      loaded.training.contains("identity") && identity_of(o) == loaded.training["identity"],
+      "--resume: '{}' was trained with other data or settings; rerun without "
+      "--resume or with the same flags",
+      o.out);
+  TRAJCAT_CHECK(loaded.config.to_json() == config.to_json(),
+                "--resume: '{}' has another policy config", o.out);
+  {
+    torch::NoGradGuard no_grad;
+    auto src = loaded.model->named_parameters();
+    for (auto& p : model->named_parameters()) p.value().copy_(src[p.key()]);
+  }
+  load_policy_optimizer_state(loaded, optimizer, o.out);
+  sampler.set_state(loaded.training.at("sampler_state").get<std::string>());
+  const int64_t step = loaded.training.at("step").get<int64_t>();
+  if (!o.quiet) spdlog::info("resumed '{}' at step {}", o.out, step);
+  return step;
+}
+
+/// This rank's rows of one global batch: observations, task ids, rates and targets.
+struct PolicyBatch {
+  at::Tensor obs, task, fs;
+  Targets targets;
+  int64_t rows = 0;
+  int64_t first = 0;  ///< index of this rank's first row in the global batch
+};
+
+PolicyBatch next_batch(const PolicyTrainOptions& o, const Demonstrations& d,
+                       const TargetRepresentation& representation, const at::Tensor& window_targets,
+                       int64_t obs_dim, const nn::Distributed& dist) {
+  data::ChunkSampler& sampler = *d.sampler;
+  // Every rank draws the global batch and keeps its shard (all of it at world size 1).
+  const std::vector<int64_t> indices = dist.keep_shard(sampler.sample_indices(o.batch));
+  PolicyBatch b;
+  b.rows = static_cast<int64_t>(indices.size());
+  b.first = dist.shard(o.batch).first;
+  b.obs = at::empty({b.rows, obs_dim}, at::kFloat);
+  b.task = at::empty({b.rows}, at::kLong);
+  b.fs = at::empty({b.rows}, at::kFloat);
+  std::vector<data::Chunk> chunks;
+  for (int64_t r = 0; r < b.rows; ++r) {
+    const auto [e, s] = sampler.window(indices[static_cast<size_t>(r)]);
+    b.fs[r] = sampler.dataset().episodes[static_cast<size_t>(e)].fs;
+    const float* row = d.obs_rows[static_cast<size_t>(e)].row(s);
+    std::copy(row, row + obs_dim, b.obs.data_ptr<float>() + r * obs_dim);
+    b.task[r] = d.episode_task[static_cast<size_t>(e)];
+    if (window_targets.defined()) continue;
+    data::Chunk c = sampler.chunk_at(indices[static_cast<size_t>(r)]);
+    c.episode = e;
+    chunks.push_back(std::move(c));
+  }
+  if (window_targets.defined()) {
+    b.targets.values = window_targets.index_select(
+        0, at::tensor(std::vector<int64_t>(indices.begin(), indices.end()), at::kLong));
+    b.targets.mask = at::ones({b.rows, b.targets.values.size(1)}, at::kFloat);
+  } else {
+    b.targets = representation.encode(data::make_batch(chunks));
+  }
+  return b;
+}
+
+/// The flow-matching loss of a batch at `step` (noise and τ of the global batch, seeded by
+/// seed and step, so every rank and a resumed run draw the same).
+at::Tensor flow_loss(const PolicyTrainOptions& o, const PolicyConfig& config, PolicyNet& model,
+                     const PolicyBatch& b, int64_t step, nn::Distributed& dist) {
+  at::Generator gen = at::detail::createCPUGenerator(o.seed * 0x9E3779B97F4A7C15ULL +
+                                                     static_cast<uint64_t>(step) + 1);
+  std::vector<int64_t> global_shape(b.targets.values.sizes().begin(),
+                                    b.targets.values.sizes().end());
+  global_shape[0] = o.batch;  // noise and τ of the global batch, this rank's rows
+  const at::Tensor noise = at::randn(global_shape, gen, at::kFloat).narrow(0, b.first, b.rows);
+  const at::Tensor tau = sample_tau(o.batch, config.flow, gen).narrow(0, b.first, b.rows);
+  const at::Tensor x_tau = interpolate(b.targets.values, noise, tau);
+  const at::Tensor u = velocity_target(b.targets.values, noise);
+  const at::Tensor v = model->forward(b.obs, b.task, b.fs, x_tau, tau);
+  const at::Tensor weight = b.targets.mask.unsqueeze(2);
+  at::Tensor denominator = weight.sum() * b.targets.values.size(2);  // global when sharded
+  if (dist.active()) denominator = at::scalar_tensor(dist.sum(denominator.item<double>()));
+  return ((v - u).pow(2) * weight).sum() / denominator.to(at::kFloat).clamp_min(1);
+}
+
+std::string policy_metrics_path(const std::string& checkpoint) {
+  std::filesystem::path p(checkpoint);
+  return (p.parent_path() / (p.stem().string() + ".metrics.jsonl")).string();
 }
 
 }  // namespace
@@ -128,116 +304,23 @@ PolicyTrainResult train_policy(const PolicyTrainOptions& o) {
   const std::shared_ptr<nn::Distributed> dist =
       o.distributed ? o.distributed : nn::Distributed::single();
 
-  data::Dataset train = load_demonstrations(o);
-  const std::vector<ObsStream> streams = o.obs.empty()
-                                             ? default_obs_streams(train.episodes.front())
-                                             : select_obs_streams(train.episodes.front(), o.obs);
-  std::vector<data::Array2f> obs_rows;
-  std::vector<std::string> tasks;
-  std::vector<int64_t> episode_task;
-  for (const auto& e : train.episodes) {
-    obs_rows.push_back(observation_matrix(e, streams));
-    const std::string task = task_of(e);
-    auto it = std::find(tasks.begin(), tasks.end(), task);
-    if (it == tasks.end()) {
-      tasks.push_back(task);
-      it = tasks.end() - 1;
-    }
-    episode_task.push_back(it - tasks.begin());
-  }
-  std::vector<const data::Array2f*> obs_ptrs;
-  for (const auto& a : obs_rows) obs_ptrs.push_back(&a);
-  data::NormalizerOptions mean_std;
-  mean_std.mode = data::NormMode::kMeanStd;
-  const data::Normalizer obs_normalizer = data::Normalizer::fit(obs_ptrs, mean_std);
-  for (auto& a : obs_rows) obs_normalizer.normalize(a);
-
-  const std::vector<double> rates = train.rates();
-  if (!o.quiet) {
-    std::vector<std::string> names;
-    for (const auto& s : streams) names.push_back(fmt::format("{}[{}]", s.name, s.dim));
-    spdlog::info("demonstrations: {} episodes, {} frames, rates {} Hz, tasks [{}], obs {}",
-                 train.episodes.size(), train.num_frames(), fmt::join(rates, "/"),
-                 fmt::join(tasks, ", "), fmt::join(names, " "));
-  }
-
-  data::ChunkSpec spec;
-  spec.window_s = o.window_s;
-  data::ChunkSampler sampler(std::move(train), spec, o.seed);
-
-  std::unique_ptr<TargetRepresentation> representation;
-  at::Tensor window_targets;  // cat: [W, K, D_z]
-  if (o.representation == "raw") {
-    representation = make_raw_representation(sampler.dataset());
-  } else if (o.representation == "cat") {
-    if (!o.quiet) spdlog::info("encoding {} windows with '{}'", sampler.size(), o.tokenizer);
-    representation = make_cat_representation(o.tokenizer, sampler, 256, &window_targets);
-  } else {
-    if (!o.quiet) spdlog::info("encoding {} windows with '{}'", sampler.size(), o.codec);
-    representation = make_codec_representation(o.codec, sampler, &window_targets);
-  }
-
-  PolicyConfig config = PolicyConfig::preset(o.preset);
-  config.representation = o.representation;
-  config.obs = streams;
-  config.tasks = tasks;
-  config.action_dim = sampler.dataset().action_dim();
-  config.window_s = o.window_s;
-  config.rates = rates;
-  config.target_dim = representation->token_dim();
-  config.target_tokens = representation->tokens(rates.back(), o.window_s);
-  config.flow.sample_steps = o.sample_steps;
-  config.validate();
-
-  PolicyNet model{nullptr};
-  {
-    // Parameter initialization draws from libtorch's global generator: seed and build under a
-    // lock so policies trained on several threads at once are initialized as if alone.
-    static std::mutex init_mutex;
-    std::lock_guard<std::mutex> lock(init_mutex);
-    torch::manual_seed(o.seed);
-    model = PolicyNet(config);
-  }
+  Demonstrations demos = prepare_demonstrations(o);
+  data::ChunkSampler& sampler = *demos.sampler;
+  at::Tensor window_targets;  // cat and codecs: [W, K, D_z]
+  const std::unique_ptr<TargetRepresentation> representation =
+      make_representation(o, sampler, &window_targets);
+  const PolicyConfig config = policy_config(o, demos, *representation);
+  PolicyNet model = seeded_model(config, o.seed);
   torch::optim::AdamW optimizer(model->parameters(),
                                 torch::optim::AdamWOptions(o.lr).weight_decay(o.weight_decay));
-  int64_t step = 0;
-  if (o.resume) {
-    LoadedPolicy loaded = load_policy_checkpoint(o.out);
-    TRAJCAT_CHECK(
-        loaded.training.contains("identity") && identity_of(o) == loaded.training["identity"],
-        "--resume: '{}' was trained with other data or settings; rerun without "
-        "--resume or with the same flags",
-        o.out);
-    TRAJCAT_CHECK(loaded.config.to_json() == config.to_json(),
-                  "--resume: '{}' has another policy config", o.out);
-    torch::NoGradGuard no_grad;
-    auto src = loaded.model->named_parameters();
-    for (auto& p : model->named_parameters()) p.value().copy_(src[p.key()]);
-    load_policy_optimizer_state(loaded, optimizer, o.out);
-    sampler.set_state(loaded.training.at("sampler_state").get<std::string>());
-    step = loaded.training.at("step").get<int64_t>();
-    if (!o.quiet) spdlog::info("resumed '{}' at step {}", o.out, step);
-  }
-  const std::string metrics_path = [&] {
-    std::filesystem::path p(o.out);
-    return (p.parent_path() / (p.stem().string() + ".metrics.jsonl")).string();
-  }();
+  int64_t step = o.resume ? resume_policy(o, config, model, optimizer, sampler) : 0;
+  const std::string metrics_path = policy_metrics_path(o.out);
   dist->broadcast(model->parameters());  // every rank starts from rank 0's weights
   std::optional<JsonlWriter> metrics;    // rank 0 alone writes
   if (dist->is_main()) metrics.emplace(metrics_path, o.resume, step);  // drops replayed lines
   int64_t parameters = 0;
   for (const auto& p : model->parameters()) parameters += p.numel();
-  auto training_json = [&] {
-    return json{{"step", step},
-                {"options", o.to_json()},
-                {"identity", identity_of(o)},
-                {"sampler_state", sampler.state()},
-                {"train_episodes", sampler.dataset().episodes.size()},
-                {"train_frames", sampler.dataset().num_frames()},
-                {"parameters", parameters}};
-  };
 
-  const int64_t obs_dim = config.obs_dim();
   const int64_t last = o.stop_at > 0 ? std::min(o.stop_at, o.steps) : o.steps;
   ProgressLine progress(fmt::format("train-policy {}", o.representation), o.steps, 5.0);
   std::deque<double> recent;
@@ -247,47 +330,9 @@ PolicyTrainResult train_policy(const PolicyTrainOptions& o) {
     for (auto& group : optimizer.param_groups()) {
       static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
     }
-    // Every rank draws the global batch and keeps its shard (all of it at world size 1).
-    const std::vector<int64_t> indices = dist->keep_shard(sampler.sample_indices(o.batch));
-    const int64_t B = static_cast<int64_t>(indices.size());
-    const int64_t first = dist->shard(o.batch).first;
-    at::Tensor obs = at::empty({B, obs_dim}, at::kFloat);
-    at::Tensor task = at::empty({B}, at::kLong);
-    at::Tensor fs = at::empty({B}, at::kFloat);
-    std::vector<data::Chunk> chunks;
-    for (int64_t b = 0; b < B; ++b) {
-      const auto [e, s] = sampler.window(indices[static_cast<size_t>(b)]);
-      fs[b] = sampler.dataset().episodes[static_cast<size_t>(e)].fs;
-      const float* row = obs_rows[static_cast<size_t>(e)].row(s);
-      std::copy(row, row + obs_dim, obs.data_ptr<float>() + b * obs_dim);
-      task[b] = episode_task[static_cast<size_t>(e)];
-      if (window_targets.defined()) continue;
-      data::Chunk c = sampler.chunk_at(indices[static_cast<size_t>(b)]);
-      c.episode = e;
-      chunks.push_back(std::move(c));
-    }
-    Targets targets;
-    if (window_targets.defined()) {
-      targets.values = window_targets.index_select(
-          0, at::tensor(std::vector<int64_t>(indices.begin(), indices.end()), at::kLong));
-      targets.mask = at::ones({B, targets.values.size(1)}, at::kFloat);
-    } else {
-      targets = representation->encode(data::make_batch(chunks));
-    }
-    at::Generator gen = at::detail::createCPUGenerator(o.seed * 0x9E3779B97F4A7C15ULL +
-                                                       static_cast<uint64_t>(step) + 1);
-    std::vector<int64_t> global_shape(targets.values.sizes().begin(), targets.values.sizes().end());
-    global_shape[0] = o.batch;  // noise and τ of the global batch, this rank's rows
-    const at::Tensor noise = at::randn(global_shape, gen, at::kFloat).narrow(0, first, B);
-    const at::Tensor tau = sample_tau(o.batch, config.flow, gen).narrow(0, first, B);
-    const at::Tensor x_tau = interpolate(targets.values, noise, tau);
-    const at::Tensor u = velocity_target(targets.values, noise);
-    const at::Tensor v = model->forward(obs, task, fs, x_tau, tau);
-    const at::Tensor weight = targets.mask.unsqueeze(2);
-    at::Tensor denominator = weight.sum() * targets.values.size(2);  // global when sharded
-    if (dist->active()) denominator = at::scalar_tensor(dist->sum(denominator.item<double>()));
-    const at::Tensor loss =
-        ((v - u).pow(2) * weight).sum() / denominator.to(at::kFloat).clamp_min(1);
+    const PolicyBatch batch =
+        next_batch(o, demos, *representation, window_targets, config.obs_dim(), *dist);
+    const at::Tensor loss = flow_loss(o, config, model, batch, step, *dist);
     optimizer.zero_grad();
     loss.backward();
     std::vector<double> loss_sum{loss.item<double>()};
@@ -306,8 +351,15 @@ PolicyTrainResult train_policy(const PolicyTrainOptions& o) {
     if (!o.quiet) progress.update(step, {{"loss", value}, {"lr", lr}});
     if (step % o.checkpoint_every == 0 || step == last) {
       if (dist->is_main()) {
-        save_policy_checkpoint(o.out, config, obs_normalizer, *representation, model, &optimizer,
-                               training_json());
+        const json training{{"step", step},
+                            {"options", o.to_json()},
+                            {"identity", identity_of(o)},
+                            {"sampler_state", sampler.state()},
+                            {"train_episodes", sampler.dataset().episodes.size()},
+                            {"train_frames", sampler.dataset().num_frames()},
+                            {"parameters", parameters}};
+        save_policy_checkpoint(o.out, config, demos.obs_normalizer, *representation, model,
+                               &optimizer, training);
       }
       dist->wait_for_main();  // wait while rank 0 writes
     }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "sim/pose_math.h"
 #include "trajcat/core/error.h"
@@ -76,6 +77,46 @@ void DeltaEeController::step(mjData* data, const std::array<double, kActionDim>&
   mj_forward(model_, data);
 }
 
+namespace {
+
+/// J⁺ = Jᵀ (J Jᵀ + λ² I)⁻¹ for the 6 × 7 Jacobian J of the end-effector site over the arm's
+/// dofs, with A = J Jᵀ + λ² I Cholesky-factored once per substep.
+struct DampedPinv {
+  double J[6][kArmDof];
+  double A[36];
+
+  DampedPinv(const mjModel* model, mjData* data, const RobotIndex& robot, int site, double damping,
+             std::vector<double>& jac) {
+    const int nv = model->nv;
+    jac.resize(6 * nv);
+    mj_jacSite(model, data, jac.data(), jac.data() + 3 * nv, site);
+    for (int r = 0; r < 6; ++r) {
+      for (int c = 0; c < kArmDof; ++c) J[r][c] = jac[r * nv + robot.dof[c]];
+    }
+    const double lambda2 = damping * damping;
+    for (int r = 0; r < 6; ++r) {
+      for (int c = 0; c < 6; ++c) {
+        double sum = r == c ? lambda2 : 0.0;
+        for (int i = 0; i < kArmDof; ++i) sum += J[r][i] * J[c][i];
+        A[6 * r + c] = sum;
+      }
+    }
+    mju_cholFactor(A, 6, 1e-12);
+  }
+
+  /// joint = J⁺ · task (task: 6 values, joint: kArmDof values).
+  void apply(const double* task, double* joint) const {
+    double y[6];
+    mju_cholSolve(y, A, task, 6);
+    for (int c = 0; c < kArmDof; ++c) {
+      joint[c] = 0;
+      for (int r = 0; r < 6; ++r) joint[c] += J[r][c] * y[r];
+    }
+  }
+};
+
+}  // namespace
+
 void DeltaEeController::physics_substep(mjData* data, int k) {
   mj_step1(model_, data);
   const int site = robot_.eef_site;
@@ -101,38 +142,11 @@ void DeltaEeController::physics_substep(mjData* data, int k) {
     velocity[3 + i] = delta_rot_[i] / duration;
   }
 
-  // J (6 x 7) over the arm's dofs.
-  const int nv = model_->nv;
-  std::vector<double>& jac = jac_buffer_;
-  jac.resize(6 * nv);
-  mj_jacSite(model_, data, jac.data(), jac.data() + 3 * nv, site);
-  double J[6][kArmDof];
-  for (int r = 0; r < 6; ++r) {
-    for (int c = 0; c < kArmDof; ++c) J[r][c] = jac[r * nv + robot_.dof[c]];
-  }
-  // A = J Jᵀ + λ² I, Cholesky-factored; J⁺ = Jᵀ A⁻¹.
-  double A[36];
-  const double lambda2 = config_.ik_damping * config_.ik_damping;
-  for (int r = 0; r < 6; ++r) {
-    for (int c = 0; c < 6; ++c) {
-      double sum = r == c ? lambda2 : 0.0;
-      for (int i = 0; i < kArmDof; ++i) sum += J[r][i] * J[c][i];
-      A[6 * r + c] = sum;
-    }
-  }
-  mju_cholFactor(A, 6, 1e-12);
-  auto pinv_apply = [&](const double* task, double* joint) {
-    double y[6];
-    mju_cholSolve(y, A, task, 6);
-    for (int c = 0; c < kArmDof; ++c) {
-      joint[c] = 0;
-      for (int r = 0; r < 6; ++r) joint[c] += J[r][c] * y[r];
-    }
-  };
+  const DampedPinv pinv(model_, data, robot_, site, config_.ik_damping, jac_buffer_);
   double dq[kArmDof];
   double qd[kArmDof];
-  pinv_apply(error, dq);
-  pinv_apply(velocity, qd);
+  pinv.apply(error, dq);
+  pinv.apply(velocity, qd);
   // Null space: (I - J⁺J) · gain · (q_home - q).
   double pull[kArmDof];
   for (int i = 0; i < kArmDof; ++i) {
@@ -141,10 +155,10 @@ void DeltaEeController::physics_substep(mjData* data, int k) {
   double task_pull[6];
   for (int r = 0; r < 6; ++r) {
     task_pull[r] = 0;
-    for (int c = 0; c < kArmDof; ++c) task_pull[r] += J[r][c] * pull[c];
+    for (int c = 0; c < kArmDof; ++c) task_pull[r] += pinv.J[r][c] * pull[c];
   }
   double back[kArmDof];
-  pinv_apply(task_pull, back);
+  pinv.apply(task_pull, back);
 
   for (int i = 0; i < kArmDof; ++i) {
     const int act = robot_.actuator[i];

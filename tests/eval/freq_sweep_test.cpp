@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 
 #include <nlohmann/json.hpp>
@@ -89,6 +90,49 @@ TEST(FreqSweep, TableShape) {
   EXPECT_NE(md.find("| Avg.(Frequency) | **80.0** | 60.0 | **90.0** | 70.0 | **85.0** | 65.0 |"),
             std::string::npos)
       << md;
+}
+
+TEST(FreqSweep, StagesComposeWithoutTheDriver) {
+  testing::ScratchDir dir;
+  FreqSweepOptions o;
+  o.tasks = {"lift", "stack"};
+  o.rates = {10, 25};
+  o.methods = {"cat", "raw"};
+  o.episodes = 4;
+  o.out = dir.file("report");
+  std::filesystem::create_directories(o.out);
+  std::vector<SweepCell> cells = sweep_cells(o);
+  ASSERT_EQ(cells.size(), 8u);
+  EXPECT_EQ(cells[1].task, "lift");
+  EXPECT_EQ(cells[1].fs, 10);
+  EXPECT_EQ(cells[1].method, "raw");
+  EXPECT_EQ(cells[7].task, "stack");
+  // The report from cells measured elsewhere (one cell missing): every file, a dash for it.
+  for (size_t i = 0; i + 1 < cells.size(); ++i) {
+    cells[i].evaluated = true;
+    cells[i].episodes = 4;
+    cells[i].successes = static_cast<int64_t>(i % 5);
+    cells[i].success_rate = static_cast<double>(i % 5) / 4.0;
+  }
+  FreqSweepResult r = write_sweep_report(o, cells);
+  const std::string csv = read_file(r.csv_path);
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 9) << csv;
+  EXPECT_NE(csv.find("lift,10,raw,1,4,0.2500"), std::string::npos) << csv;
+  EXPECT_NE(read_file(r.table_path).find("| stack |"), std::string::npos);
+  EXPECT_NE(read_file(r.table_path).find(" – |"), std::string::npos);
+  const auto j = nlohmann::json::parse(read_file((fs::path(o.out) / "sweep.json").string()));
+  EXPECT_EQ(j["cells"].size(), 8u);
+  EXPECT_TRUE(fs::exists(r.plot_path));
+
+  // The log marks skipped stages.
+  {
+    SweepLog log(dir.file("commands.log"), /*quiet=*/true);
+    log.run("trajcat sim collect --task lift");
+    log.skip("trajcat eval --policy p.ckpt");
+  }
+  const std::string log = read_file(dir.file("commands.log"));
+  EXPECT_NE(log.find("] trajcat sim collect --task lift\n"), std::string::npos) << log;
+  EXPECT_NE(log.find("] skip (done): trajcat eval --policy p.ckpt\n"), std::string::npos) << log;
 }
 
 }  // namespace

@@ -17,8 +17,12 @@
 /// It resumes: a stage whose output exists and is complete is skipped (a partly trained
 /// checkpoint is resumed); the report is rebuilt from whatever evaluations exist.
 #include <cstdint>
+#include <fstream>
 #include <functional>
+#include <map>
+#include <mutex>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -73,7 +77,69 @@ struct FreqSweepResult {
   std::string table_path, csv_path, plot_path, log_path;
 };
 
+/// The whole experiment: the five stages below in order (validate, demos, tokenizer, cells,
+/// report). Throws trajcat::Error on bad options or a failed stage (cells: every failure named).
 FreqSweepResult run_freq_sweep(const FreqSweepOptions& options);
+
+// ---- The stages, for experiments that compose them differently -----------------------------
+
+/// commands.log: every stage as the equivalent trajcat command, one timestamped line each
+/// (appended), echoed on the console unless quiet. Thread-safe.
+class SweepLog {
+ public:
+  /// Opens `path` for appending; throws trajcat::Error naming it when it cannot.
+  SweepLog(const std::string& path, bool quiet);
+  /// Logs `command` and prints it: the stage runs now.
+  void run(const std::string& command);
+  /// Logs "skip (done): <command>": the stage's output is already complete.
+  void skip(const std::string& command);
+  /// Logs a line without printing it.
+  void record(const std::string& line);
+  /// Prints a line without logging it.
+  void note(const std::string& line);
+  bool quiet() const { return quiet_; }
+
+ private:
+  void write(const std::string& line);
+  std::mutex mutex_;
+  std::ofstream out_;
+  bool quiet_;
+};
+
+/// Demonstration file of every (task, rate).
+using SweepDemos = std::map<std::pair<std::string, double>, std::string>;
+
+/// Stage 1: expert demonstrations of every task at every rate under out/demos, collected
+/// unless a readable file with `demos` episodes is there.
+SweepDemos collect_sweep_demos(const FreqSweepOptions& options, SweepLog& log);
+
+/// Stage 2: the tokenizer shared by every "cat" cell, out/cat.ckpt, trained on every
+/// demonstration file (resumed when partly trained, skipped when finished). Returns its path,
+/// or "" when no method needs it.
+std::string train_sweep_tokenizer(const FreqSweepOptions& options, const SweepDemos& demos,
+                                  SweepLog& log);
+
+/// One (task, rate, method) cell for every combination, in table order, not yet run.
+std::vector<SweepCell> sweep_cells(const FreqSweepOptions& options);
+
+/// Stages 3 and 4 for one cell: its policy trained on the demonstrations of its task and rate
+/// (resumed, or skipped when finished), then evaluated in closed loop at its rate (a report
+/// with `episodes` episodes on disk is reused). Fills the cell's results. With `one_thread`
+/// the training runs on one libtorch thread and prints nothing (cells run side by side).
+void run_sweep_cell(const FreqSweepOptions& options, const SweepDemos& demos,
+                    const std::string& tokenizer, SweepCell& cell, SweepLog& log,
+                    bool one_thread = false);
+
+/// run_sweep_cell on every cell, on `jobs` threads (one libtorch thread each) when jobs > 1;
+/// results do not depend on jobs. Throws trajcat::Error naming every cell that failed.
+void run_sweep_cells(const FreqSweepOptions& options, const SweepDemos& demos,
+                     const std::string& tokenizer, std::vector<SweepCell>& cells, SweepLog& log);
+
+/// Stage 5: table.md (sweep_table_markdown under a line stating the budget), results.csv,
+/// sweep.json (options and cells) and success.png (success against rate, averaged over tasks,
+/// then one panel per task) under out, each written atomically.
+FreqSweepResult write_sweep_report(const FreqSweepOptions& options,
+                                   const std::vector<SweepCell>& cells);
 
 /// The Table-3-shaped markdown: one row per task, two columns (methods) per rate, then
 /// the per-task average; a last row of per-rate averages. Success in %, best of a pair bold.
