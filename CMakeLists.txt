@@ -25,6 +25,7 @@ endif()
 if(TRAJCAT_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  add_compile_definitions(TRAJCAT_ARM_ASSERTS)  # core/internal_assert.h, also in Release
 endif()
 
 if(TRAJCAT_FUZZ)
@@ -33,6 +34,7 @@ if(TRAJCAT_FUZZ)
   endif()
   add_compile_options(-fsanitize=fuzzer-no-link,address -fno-omit-frame-pointer -g)
   add_link_options(-fsanitize=address)
+  add_compile_definitions(TRAJCAT_ARM_ASSERTS)
 endif()
 
 include(cmake/Dependencies.cmake)

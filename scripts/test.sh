@@ -1,8 +1,25 @@
 #!/usr/bin/env bash
 # Build (through setup.sh: fast when already set up) and run the default test suite: every
 # test labelled "unit". Long runs carry the label "long": run them with `ctest --test-dir build -L long`.
+# Ends with one line saying how many tests were skipped and why (e.g. no ../shared/data).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 BUILD_DIR=${TRAJCAT_BUILD_DIR:-build}
-ctest --test-dir "$BUILD_DIR" -L unit -j "$(nproc)" --output-on-failure -V ${TRAJCAT_CTEST_ARGS:-}
+log=$(mktemp)
+trap 'rm -f "$log"' EXIT
+set +e
+ctest --test-dir "$BUILD_DIR" -L unit -j "$(nproc)" --output-on-failure -V ${TRAJCAT_CTEST_ARGS:-} \
+  2>&1 | tee "$log"
+status=${PIPESTATUS[0]}
+set -e
+# googletest prints "<file>:<line>: Skipped" and then the reason; ctest -V prefixes "N: ".
+reasons=$(awk '/: Skipped$/ { if ((getline line) > 0) { sub(/^[0-9]+: /, "", line); print line } }' \
+  "$log" | sort | uniq -c | sed -E 's/^ *([0-9]+) (.*)$/\1 × "\2"/' | paste -sd ';' - || true)
+skipped=$(grep -cE '^[0-9]+: \[  SKIPPED \] [^ ]+ \(' "$log" || true)
+if [ "${skipped:-0}" -gt 0 ]; then
+  echo "test.sh: ${skipped} test(s) skipped: ${reasons:-reasons not printed}"
+else
+  echo "test.sh: no test skipped"
+fi
+exit "$status"

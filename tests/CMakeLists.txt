@@ -26,6 +26,8 @@ function(trajcat_add_tests area)
     set(target trajcat_${area}_${name})
     add_executable(${target} ${source})
     target_link_libraries(${target} PRIVATE trajcat_test_support ${ARG_DEPS} GTest::gtest_main)
+    # The areas' private headers (src/<area>/*.h), for tests of internals: "data/hdf5_handles.h".
+    target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/src)
     if(name MATCHES "_longtest$")
       set(label long)
     else()

@@ -16,6 +16,7 @@
 #include "trajcat/codec/cat_trainer.h"
 #include "trajcat/core/checkpoint_file.h"
 #include "trajcat/core/error.h"
+#include "trajcat/core/message_text.h"
 
 namespace trajcat::codec {
 namespace {
@@ -73,30 +74,41 @@ std::string model_bytes(CatModel& model) {
   return out.str();
 }
 
-/// Options of a plain tokenizer checkpoint: its exact config, and the recipe its training
-/// options record (defaults where absent).
-CatCodecOptions options_of_plain(const LoadedCat& loaded) {
+/// Options of a plain tokenizer checkpoint at `path`: its exact config, and the recipe its
+/// training options record (defaults for fields it does not record). A recorded field of the
+/// wrong type or an unknown preset is an error naming the checkpoint and the field: refitting
+/// with a recipe the file does not hold would silently train something else.
+CatCodecOptions options_of_plain(const LoadedCat& loaded, const std::string& path) {
   CatCodecOptions o;
   const json training_options = loaded.training.is_object()
                                     ? loaded.training.value("options", json::object())
                                     : json::object();
-  if (training_options.is_object()) try {
-      o.preset = training_options.value("preset", o.preset);
-      o.lr = training_options.value("lr", o.lr);
-      o.lr_min = training_options.value("lr_min", o.lr_min);
-      o.warmup = training_options.value("warmup", o.warmup);
-      o.weight_decay = training_options.value("weight_decay", o.weight_decay);
-      o.augment_shift = training_options.value("augment_shift", o.augment_shift);
-    } catch (const json::exception&) {
-      o = CatCodecOptions();  // a recipe of unexpected types: keep the defaults
-    }
+  TRAJCAT_CHECK(training_options.is_object(),
+                "checkpoint '{}': section 'training' records options that are not an object", path);
+  const char* field = "";
+  try {
+    field = "preset";
+    o.preset = training_options.value(field, o.preset);
+    field = "lr";
+    o.lr = training_options.value(field, o.lr);
+    field = "lr_min";
+    o.lr_min = training_options.value(field, o.lr_min);
+    field = "warmup";
+    o.warmup = training_options.value(field, o.warmup);
+    field = "weight_decay";
+    o.weight_decay = training_options.value(field, o.weight_decay);
+    field = "augment_shift";
+    o.augment_shift = training_options.value(field, o.augment_shift);
+  } catch (const json::exception& e) {
+    fail("checkpoint '{}': recorded training option '{}': {}", path, field, describe_json_error(e));
+  }
   o.num_latents = loaded.config.num_latents;
   o.config = loaded.config.to_json();
   o.config.erase("action_dim");
   try {
     o.validate();
-  } catch (const Error&) {
-    o.preset = "small";  // an unknown recorded preset: the exact config still describes it
+  } catch (const Error& e) {
+    fail("checkpoint '{}': its recorded training recipe is not valid: {}", path, e.what());
   }
   return o;
 }
@@ -310,7 +322,7 @@ std::unique_ptr<CatCodec> CatCodec::from_checkpoint(const CheckpointReader& read
   LoadedCat loaded = read_cat_checkpoint(reader, plain ? "" : "cat.");
   CatCodecOptions options;
   if (plain || !reader.has("cat.options")) {
-    options = options_of_plain(loaded);
+    options = options_of_plain(loaded, path);
   } else {
     try {
       options = CatCodecOptions::from_json(reader.json("cat.options"));

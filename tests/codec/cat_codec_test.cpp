@@ -8,6 +8,9 @@
 #include <cmath>
 #include <filesystem>
 #include <random>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include <ATen/ATen.h>
 #include <torch/utils.h>
@@ -209,6 +212,33 @@ TEST(CatCodecLoadTest, LoadsPlainTokenizerCheckpoint) {
   cat.save_state(writer);
   auto again = load_cat_codec(CheckpointReader::from_bytes(writer.serialize(), "again"));
   EXPECT_EQ(again->encode(c.actions, 16.7).values, code.values);
+}
+
+TEST(CatCodecLoadTest, MalformedRecordedRecipeIsAnErrorNotTheDefaults) {
+  testing::ScratchDir dir;
+  CatConfig config = CatConfig::preset("tiny");
+  config.action_dim = kDim;
+  data::Normalizer normalizer = data::Normalizer::fit(synthetic_dataset(2, 1));
+  CatModel model(config);
+  const std::vector<std::pair<nlohmann::json, std::string>> cases = {
+      {{{"preset", "tiny"}, {"lr", "fast"}}, "'lr'"},
+      {{{"preset", "no-such-preset"}}, "no-such-preset"},
+      {{{"preset", 7}}, "'preset'"},
+  };
+  for (const auto& [options, expected] : cases) {
+    const std::string path = dir.file("bad-recipe.ckpt");
+    std::filesystem::remove(path);
+    save_cat_checkpoint(path, config, normalizer, model, nullptr,
+                        {{"step", 0}, {"window_s", 1.0}, {"options", options}});
+    try {
+      (void)load_cat_codec(CheckpointReader::open(path));
+      ADD_FAILURE() << options.dump() << " loaded";
+    } catch (const Error& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("bad-recipe.ckpt"), std::string::npos) << what;
+      EXPECT_NE(what.find(expected), std::string::npos) << what;
+    }
+  }
 }
 
 TEST(CatCodecLoadTest, RejectsOtherCheckpoints) {

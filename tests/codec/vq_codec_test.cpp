@@ -111,9 +111,17 @@ class VqCodecTest : public ::testing::Test {
     data::ChunkSampler untrained_chunks(*train_, {}, 3);
     untrained_ = new VqCodec(tiny_options());
     untrained_->fit(untrained_chunks, fit_options(1));
-    data::ChunkSampler chunks(*train_, {}, 3);
-    trained_ = new VqCodec(tiny_options());
-    trained_->fit(chunks, fit_options(kTrainSteps));
+  }
+  /// The codec after kTrainSteps steps, trained on first use: ctest runs every test in its own
+  /// process, so only the test that measures learning pays for it (about 20 s); the others use
+  /// the 1-step codec, whose shapes, formats and errors are the same.
+  static const VqCodec& trained() {
+    if (trained_ == nullptr) {
+      data::ChunkSampler chunks(*train_, {}, 3);
+      trained_ = new VqCodec(tiny_options());
+      trained_->fit(chunks, fit_options(kTrainSteps));
+    }
+    return *trained_;
   }
   static void TearDownTestSuite() {
     delete trained_;
@@ -134,7 +142,7 @@ VqCodec* VqCodecTest::untrained_ = nullptr;
 VqCodec* VqCodecTest::trained_ = nullptr;
 
 TEST_F(VqCodecTest, TokensHaveShapeAndRangeAtEveryRate) {
-  const VqCodec& vq = *trained_;
+  const VqCodec& vq = *untrained_;
   EXPECT_EQ(vq.name(), "vq");
   EXPECT_TRUE(vq.discrete());
   EXPECT_TRUE(vq.fitted());
@@ -169,11 +177,11 @@ TEST_F(VqCodecTest, TokensHaveShapeAndRangeAtEveryRate) {
 
 TEST_F(VqCodecTest, TrainingLowersReconstructionError) {
   const double before = nmse(*untrained_, *held_out_);
-  const double after = nmse(*trained_, *held_out_);
-  const double train_after = nmse(*trained_, *train_);
+  const double after = nmse(trained(), *held_out_);
+  const double train_after = nmse(trained(), *train_);
   std::printf("VQ held-out NMSE: untrained %.4f, trained (%ld steps) %.4f; training set %.4f\n",
               before, static_cast<long>(kTrainSteps), after, train_after);
-  const auto& t = trained_->training();
+  const auto& t = trained().training();
   std::printf("VQ codebook perplexity per level: %s, fit %.1f s\n", t["perplexity"].dump().c_str(),
               t["wall_s"].get<double>());
   EXPECT_LT(after, 0.2 * before);
@@ -181,7 +189,7 @@ TEST_F(VqCodecTest, TrainingLowersReconstructionError) {
 }
 
 TEST_F(VqCodecTest, MalformedTokenStreamsDecodeWithoutThrowing) {
-  const VqCodec& vq = *trained_;
+  const VqCodec& vq = *untrained_;
   Code garbage;
   garbage.tokens = {-7, 1 << 30, 31, 32, -1, 5, 2'000'000'000, 0, 3, -2'000'000'000, 9, 12};
   garbage.shape = {99};  // ignored
@@ -216,28 +224,28 @@ TEST_F(VqCodecTest, MalformedTokenStreamsDecodeWithoutThrowing) {
 
 TEST_F(VqCodecTest, SaveLoadGivesIdenticalCodesAndDecodes) {
   CheckpointWriter writer;
-  trained_->save_state(writer);
+  untrained_->save_state(writer);
   CheckpointReader reader = CheckpointReader::from_bytes(writer.serialize(), "vq-in-memory");
   std::unique_ptr<ActionCodec> loaded = load_vq_codec(reader);
   ASSERT_TRUE(loaded->fitted());
   EXPECT_EQ(loaded->name(), "vq");
-  EXPECT_EQ(loaded->options(), trained_->options());
+  EXPECT_EQ(loaded->options(), untrained_->options());
   EXPECT_EQ(loaded->action_dim(), kDim);
   for (const auto& ep : held_out_->episodes) {
     const int64_t n = std::lround(ep.fs);
     data::Chunk c = data::extract_chunk(ep, 1, n);
-    Code a = trained_->encode(c.actions, ep.fs);
+    Code a = untrained_->encode(c.actions, ep.fs);
     Code b = loaded->encode(c.actions, ep.fs);
     EXPECT_EQ(a.tokens, b.tokens);
-    EXPECT_EQ(trained_->decode(a, ep.fs, n).values, loaded->decode(b, ep.fs, n).values);
+    EXPECT_EQ(untrained_->decode(a, ep.fs, n).values, loaded->decode(b, ep.fs, n).values);
   }
   // Through a file written by ActionCodec::save().
   testing::ScratchDir dir;
-  trained_->save(dir.file("vq.codec"));
+  untrained_->save(dir.file("vq.codec"));
   std::unique_ptr<ActionCodec> from_file =
       load_vq_codec(CheckpointReader::open(dir.file("vq.codec")));
   data::Chunk c = data::extract_chunk(held_out_->episodes[3], 0, 17);
-  EXPECT_EQ(from_file->encode(c.actions, 16.7).tokens, trained_->encode(c.actions, 16.7).tokens);
+  EXPECT_EQ(from_file->encode(c.actions, 16.7).tokens, untrained_->encode(c.actions, 16.7).tokens);
   // The loaded codec saves the same bytes again.
   CheckpointWriter again;
   static_cast<VqCodec&>(*loaded).save_state(again);
@@ -253,12 +261,12 @@ TEST_F(VqCodecTest, BadArgumentsThrow) {
   CheckpointWriter writer;
   EXPECT_THROW(unfitted.save_state(writer), Error);
 
-  EXPECT_THROW(trained_->encode(chunk, 0.0), Error);
-  EXPECT_THROW(trained_->encode(chunk, std::nan("")), Error);
-  EXPECT_THROW(trained_->encode(data::Array2f(10, 2), 10.0), Error);
-  EXPECT_THROW(trained_->encode(data::Array2f(0, kDim), 10.0), Error);
+  EXPECT_THROW(untrained_->encode(chunk, 0.0), Error);
+  EXPECT_THROW(untrained_->encode(chunk, std::nan("")), Error);
+  EXPECT_THROW(untrained_->encode(data::Array2f(10, 2), 10.0), Error);
+  EXPECT_THROW(untrained_->encode(data::Array2f(0, kDim), 10.0), Error);
   chunk.at(3, 1) = std::nanf("");
-  EXPECT_THROW(trained_->encode(chunk, 10.0), Error);
+  EXPECT_THROW(untrained_->encode(chunk, 10.0), Error);
 }
 
 TEST(VqCodecOptionsTest, JsonRoundTripAndValidation) {

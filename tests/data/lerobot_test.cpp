@@ -18,19 +18,11 @@ namespace fs = std::filesystem;
 namespace trajcat::data {
 namespace {
 
+using testing::error_of;
+
 using testing::TestColumn;
 
 const char* kG1 = "lerobot-g1-pick-bottle";
-
-template <typename F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
 
 void write_text(const std::string& path, const std::string& text) {
   fs::create_directories(fs::path(path).parent_path());

@@ -17,6 +17,8 @@
 namespace trajcat::data {
 namespace {
 
+using testing::error_of;
+
 std::vector<uint8_t> g1_episode0() {
   std::ifstream in(
       testing::shared_data("lerobot-g1-pick-bottle/data/chunk-000/episode_000000.parquet"),
@@ -114,16 +116,6 @@ TEST(ParquetCorruptionTest, AbsurdFooterLengthThrows) {
     EXPECT_EQ(attempt(b, "footer length"), Outcome::kThrew);
     EXPECT_THROW(ParquetFile::from_buffer(b, "f.parquet"), Error) << bad;
   }
-}
-
-template <typename F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
 }
 
 TEST(ParquetCorruptionTest, HugePageSizeThrowsWithoutAllocating) {

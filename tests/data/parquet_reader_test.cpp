@@ -16,6 +16,8 @@
 namespace trajcat::data {
 namespace {
 
+using testing::error_of;
+
 using testing::TestColumn;
 using testing::TestShape;
 using testing::TestWriteOptions;
@@ -33,16 +35,6 @@ void expect_row_exact(const Array2f& a, int64_t row, const nlohmann::json& expec
     EXPECT_EQ(a.at(row, c), expected[static_cast<size_t>(c)].get<float>())
         << "row " << row << " col " << c;
   }
-}
-
-template <typename F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
 }
 
 TEST(ParquetReaderTest, G1EpisodeMatchesExpectedValues) {

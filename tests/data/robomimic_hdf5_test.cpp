@@ -11,7 +11,7 @@
 #include <limits>
 #include <random>
 
-#include "../../src/data/hdf5_handles.h"
+#include "data/hdf5_handles.h"
 #include "support/test_support.h"
 #include "trajcat/core/atomic_file.h"
 #include "trajcat/core/error.h"
@@ -22,6 +22,8 @@ extern "C" const char* __lsan_default_suppressions() { return "leak:libhdf5"; }
 
 namespace trajcat::data {
 namespace {
+
+using testing::error_of;
 
 namespace fs = std::filesystem;
 using trajcat::testing::ScratchDir;
@@ -161,15 +163,6 @@ void expect_bit_equal(const Array2f& got, const Array2f& want, const std::string
   EXPECT_EQ(std::memcmp(got.values.data(), want.values.data(), want.values.size() * sizeof(float)),
             0)
       << what << " differs";
-}
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "<no error>";
 }
 
 LoadOptions with_fs(double fs) {

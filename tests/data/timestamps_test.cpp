@@ -10,7 +10,7 @@
 #include <functional>
 #include <limits>
 
-#include "../../src/data/hdf5_handles.h"
+#include "data/hdf5_handles.h"
 #include "support/jittered_log.h"
 #include "support/test_support.h"
 #include "trajcat/core/atomic_file.h"
@@ -22,17 +22,10 @@
 namespace trajcat::data {
 namespace {
 
+using testing::error_of;
+
 using testing::jittered_times;
 using testing::ScratchDir;
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "<no error>";
-}
 
 #define EXPECT_CONTAINS(haystack, needle) \
   EXPECT_NE(std::string(haystack).find(needle), std::string::npos) << (haystack)

@@ -19,6 +19,8 @@
 namespace trajcat::data {
 namespace {
 
+using testing::error_of;
+
 namespace fs = std::filesystem;
 
 // ---- writing synthetic zarr v2 arrays -------------------------------------------------------
@@ -144,16 +146,6 @@ std::vector<double> ramp(int64_t n, double scale, double offset) {
   for (int64_t i = 0; i < n; ++i)
     v[static_cast<size_t>(i)] = offset + scale * static_cast<double>(i);
   return v;
-}
-
-template <typename F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
 }
 
 // A replay buffer: 3 episodes (4, 3, 5 steps), action [12, 3], obs [12, 2, 2], other [4].

@@ -9,7 +9,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "../../src/sim/pose_math.h"
+#include "sim/pose_math.h"
 #include "trajcat/core/error.h"
 #include "trajcat/sim/mujoco_model.h"
 #include "trajcat/sim/random.h"

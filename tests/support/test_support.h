@@ -6,6 +6,8 @@
 
 #include <string>
 
+#include "trajcat/core/error.h"
+
 namespace trajcat::testing {
 
 /// ../shared/data beside the project root, or "" when it is absent.
@@ -18,6 +20,18 @@ std::string fixture(const std::string& relative);
 std::string trajcat_binary();
 /// The build's trajcat-full (every command; `trajcat` hands it all but the data commands).
 std::string trajcat_full_binary();
+
+/// The message of the trajcat::Error that f() throws, or "" when it throws none (any other
+/// exception propagates and fails the test).
+template <typename F>
+std::string error_of(F&& f) {
+  try {
+    f();
+  } catch (const ::trajcat::Error& e) {
+    return e.what();
+  }
+  return "";
+}
 
 /// A fresh empty directory under the build tree, removed when the object dies.
 class ScratchDir {

@@ -6,6 +6,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "trajcat/core/internal_assert.h"
+
 namespace trajcat::data {
 
 struct Array2f {
@@ -17,10 +19,24 @@ struct Array2f {
   Array2f(int64_t rows_, int64_t cols_, float fill = 0.0f)
       : rows(rows_), cols(cols_), values(static_cast<size_t>(rows_ * cols_), fill) {}
 
-  float& at(int64_t r, int64_t c) { return values[static_cast<size_t>(r * cols + c)]; }
-  float at(int64_t r, int64_t c) const { return values[static_cast<size_t>(r * cols + c)]; }
-  float* row(int64_t r) { return values.data() + r * cols; }
-  const float* row(int64_t r) const { return values.data() + r * cols; }
+  /// Element (r, c); r in [0, rows), c in [0, cols) (TRAJCAT_ASSERT, not checked in Release).
+  float& at(int64_t r, int64_t c) {
+    TRAJCAT_ASSERT(r >= 0 && r < rows && c >= 0 && c < cols);
+    return values[static_cast<size_t>(r * cols + c)];
+  }
+  float at(int64_t r, int64_t c) const {
+    TRAJCAT_ASSERT(r >= 0 && r < rows && c >= 0 && c < cols);
+    return values[static_cast<size_t>(r * cols + c)];
+  }
+  /// Start of row r; r in [0, rows] (rows: the end of the buffer).
+  float* row(int64_t r) {
+    TRAJCAT_ASSERT(r >= 0 && r <= rows);
+    return values.data() + r * cols;
+  }
+  const float* row(int64_t r) const {
+    TRAJCAT_ASSERT(r >= 0 && r <= rows);
+    return values.data() + r * cols;
+  }
   bool empty() const { return rows == 0; }
 };
 
