@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <limits>
+#include <optional>
 #include <queue>
+#include <unordered_map>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 
@@ -29,6 +32,136 @@ struct PairStats {
 
 constexpr int64_t kLengthCap = std::numeric_limits<int64_t>::max() / 4;
 
+/// The pair (left, right) as one 64-bit key.
+uint64_t pair_key(int32_t left, int32_t right) {
+  return (static_cast<uint64_t>(static_cast<uint32_t>(left)) << 32) | static_cast<uint32_t>(right);
+}
+
+/// Every training symbol in one array, the sequences as doubly linked lists through it (a
+/// merge unlinks its right symbol; -1 ends a list).
+struct LinkedSymbols {
+  std::vector<int32_t> sym, prev, next;
+  std::vector<int32_t> starts;  ///< first position of each sequence (-1: empty)
+};
+
+LinkedSymbols link_sequences(const std::vector<std::vector<int32_t>>& sequences,
+                             int32_t alphabet_size) {
+  int64_t total = 0;
+  for (const auto& s : sequences) total += static_cast<int64_t>(s.size());
+  TRAJCAT_CHECK(total < std::numeric_limits<int32_t>::max(),
+                "bpe: {} training symbols is more than 2^31 - 1; train on fewer sequences", total);
+  const size_t n = static_cast<size_t>(total);
+  LinkedSymbols l{std::vector<int32_t>(n), std::vector<int32_t>(n), std::vector<int32_t>(n), {}};
+  l.starts.reserve(sequences.size());
+  int32_t pos = 0;
+  for (size_t q = 0; q < sequences.size(); ++q) {
+    const auto& s = sequences[q];
+    l.starts.push_back(s.empty() ? -1 : pos);
+    for (size_t i = 0; i < s.size(); ++i, ++pos) {
+      TRAJCAT_CHECK(s[i] >= 0 && s[i] < alphabet_size,
+                    "bpe: sequence {} symbol {} is {}, outside the alphabet [0, {})", q, i, s[i],
+                    alphabet_size);
+      const auto u = static_cast<size_t>(pos);
+      l.sym[u] = s[i];
+      l.prev[u] = i == 0 ? -1 : pos - 1;
+      l.next[u] = i + 1 == s.size() ? -1 : pos + 1;
+    }
+  }
+  return l;
+}
+
+/// The trainer's pair counts (with where each pair stands) and its max-heap of candidates.
+class PairCounts {
+ public:
+  explicit PairCounts(const LinkedSymbols& l) {
+    for (size_t i = 0; i < l.sym.size(); ++i) {
+      if (l.next[i] < 0) continue;
+      PairStats& p = pairs_[pair_key(l.sym[i], l.sym[static_cast<size_t>(l.next[i])])];
+      ++p.count;
+      p.where.push_back(static_cast<int32_t>(i));
+    }
+    for (const auto& [k, p] : pairs_) heap_.push({p.count, k});
+  }
+
+  /// The most frequent pair (smallest key on ties) if it occurs at least `min_frequency`
+  /// times, removed from the table with the positions where it may stand; nullopt when none.
+  std::optional<std::pair<uint64_t, std::vector<int32_t>>> pop_best(int64_t min_frequency) {
+    while (!heap_.empty()) {
+      const Candidate top = heap_.top();
+      heap_.pop();
+      auto it = pairs_.find(top.key);
+      if (it == pairs_.end()) continue;
+      const int64_t current = it->second.count;
+      if (current != top.count) {
+        // Counts only fall between pushes of a fresher entry, so re-queue the lower true count.
+        if (current > 0 && current < top.count) heap_.push({current, top.key});
+        continue;
+      }
+      if (current < min_frequency) return std::nullopt;  // the true maximum is too rare
+      std::vector<int32_t> where = std::move(it->second.where);
+      pairs_.erase(it);
+      std::sort(where.begin(), where.end());
+      return std::make_pair(top.key, std::move(where));
+    }
+    return std::nullopt;
+  }
+
+  /// Replaces every occurrence of (a, b) at `where` by `z` (merge number `step`), updating the
+  /// neighbours' pair counts; then queues the pairs that changed.
+  void merge(LinkedSymbols& l, int32_t a, int32_t b, int32_t z, int64_t step,
+             const std::vector<int32_t>& where) {
+    touched_.clear();
+    for (const int32_t i : where) {
+      const size_t ui = static_cast<size_t>(i);
+      if (l.sym[ui] != a) continue;
+      const int32_t j = l.next[ui];
+      if (j < 0 || l.sym[static_cast<size_t>(j)] != b) continue;
+      const int32_t p = l.prev[ui];
+      const int32_t k = l.next[static_cast<size_t>(j)];
+      if (p >= 0) decrement(pair_key(l.sym[static_cast<size_t>(p)], a));
+      if (k >= 0) decrement(pair_key(b, l.sym[static_cast<size_t>(k)]));
+      l.sym[ui] = z;
+      l.sym[static_cast<size_t>(j)] = -1;
+      l.next[ui] = k;
+      if (k >= 0) l.prev[static_cast<size_t>(k)] = i;
+      if (p >= 0) increment(pair_key(l.sym[static_cast<size_t>(p)], z), p, step);
+      if (k >= 0) increment(pair_key(z, l.sym[static_cast<size_t>(k)]), i, step);
+    }
+    for (const uint64_t k : touched_) {
+      const int64_t count = pairs_[k].count;
+      if (count > 0) heap_.push({count, k});
+    }
+  }
+
+ private:
+  void decrement(uint64_t k) {
+    auto it = pairs_.find(k);
+    if (it != pairs_.end()) --it->second.count;
+  }
+  void increment(uint64_t k, int32_t at, int64_t step) {
+    PairStats& p = pairs_[k];
+    ++p.count;
+    p.where.push_back(at);
+    if (p.stamp != step) {
+      p.stamp = step;
+      touched_.push_back(k);
+    }
+  }
+
+  std::unordered_map<uint64_t, PairStats> pairs_;
+  std::priority_queue<Candidate> heap_;
+  std::vector<uint64_t> touched_;
+};
+
+/// Tokens per sequence after the merges.
+std::vector<int64_t> sequence_lengths(const LinkedSymbols& l) {
+  std::vector<int64_t> lengths(l.starts.size(), 0);
+  for (size_t q = 0; q < l.starts.size(); ++q) {
+    for (int32_t i = l.starts[q]; i >= 0; i = l.next[static_cast<size_t>(i)]) ++lengths[q];
+  }
+  return lengths;
+}
+
 }  // namespace
 
 Bpe Bpe::train(const std::vector<std::vector<int32_t>>& sequences, int32_t alphabet_size,
@@ -38,107 +171,22 @@ Bpe Bpe::train(const std::vector<std::vector<int32_t>>& sequences, int32_t alpha
                 "bpe: vocab size {} is smaller than the alphabet ({} symbols)", vocab_size,
                 alphabet_size);
   min_frequency = std::max<int64_t>(min_frequency, 1);
-  int64_t total = 0;
-  for (const auto& s : sequences) total += static_cast<int64_t>(s.size());
-  TRAJCAT_CHECK(total < std::numeric_limits<int32_t>::max(),
-                "bpe: {} training symbols is more than 2^31 - 1; train on fewer sequences", total);
-
-  const size_t n = static_cast<size_t>(total);
-  std::vector<int32_t> sym(n), prev(n), next(n);
-  std::vector<int32_t> starts;
-  starts.reserve(sequences.size());
-  int32_t pos = 0;
-  for (size_t q = 0; q < sequences.size(); ++q) {
-    const auto& s = sequences[q];
-    starts.push_back(s.empty() ? -1 : pos);
-    for (size_t i = 0; i < s.size(); ++i, ++pos) {
-      TRAJCAT_CHECK(s[i] >= 0 && s[i] < alphabet_size,
-                    "bpe: sequence {} symbol {} is {}, outside the alphabet [0, {})", q, i, s[i],
-                    alphabet_size);
-      sym[static_cast<size_t>(pos)] = s[i];
-      prev[static_cast<size_t>(pos)] = i == 0 ? -1 : pos - 1;
-      next[static_cast<size_t>(pos)] = i + 1 == s.size() ? -1 : pos + 1;
-    }
-  }
-
-  std::unordered_map<uint64_t, PairStats> pairs;
-  for (size_t i = 0; i < n; ++i) {
-    if (next[i] < 0) continue;
-    PairStats& p = pairs[key(sym[i], sym[static_cast<size_t>(next[i])])];
-    ++p.count;
-    p.where.push_back(static_cast<int32_t>(i));
-  }
-  std::priority_queue<Candidate> heap;
-  for (const auto& [k, p] : pairs) heap.push({p.count, k});
-
+  LinkedSymbols symbols = link_sequences(sequences, alphabet_size);
+  PairCounts counts(symbols);
   Bpe bpe;
   bpe.alphabet_ = alphabet_size;
-  std::vector<uint64_t> touched;
-  auto dec = [&](uint64_t k) {
-    auto it = pairs.find(k);
-    if (it != pairs.end()) --it->second.count;
-  };
-  while (bpe.vocab_size() < vocab_size && !heap.empty()) {
-    const Candidate top = heap.top();
-    heap.pop();
-    auto it = pairs.find(top.key);
-    if (it == pairs.end()) continue;
-    const int64_t current = it->second.count;
-    if (current != top.count) {
-      // Counts only fall between pushes of a fresher entry, so re-queue the lower true count.
-      if (current > 0 && current < top.count) heap.push({current, top.key});
-      continue;
-    }
-    if (current < min_frequency) break;  // the true maximum is too rare
-    const int32_t a = static_cast<int32_t>(top.key >> 32);
-    const int32_t b = static_cast<int32_t>(top.key & 0xffffffffu);
-    const int32_t z = bpe.vocab_size();
+  while (bpe.vocab_size() < vocab_size) {
+    auto best = counts.pop_best(min_frequency);
+    if (!best) break;
+    const int32_t a = static_cast<int32_t>(best->first >> 32);
+    const int32_t b = static_cast<int32_t>(best->first & 0xffffffffu);
     const int64_t step = static_cast<int64_t>(bpe.merges_.size());
+    const int32_t z = bpe.vocab_size();
     bpe.merges_.push_back({a, b});
-    std::vector<int32_t> where = std::move(it->second.where);
-    pairs.erase(it);
-    std::sort(where.begin(), where.end());
-    touched.clear();
-    auto inc = [&](uint64_t k, int32_t at) {
-      PairStats& p = pairs[k];
-      ++p.count;
-      p.where.push_back(at);
-      if (p.stamp != step) {
-        p.stamp = step;
-        touched.push_back(k);
-      }
-    };
-    for (const int32_t i : where) {
-      const size_t ui = static_cast<size_t>(i);
-      if (sym[ui] != a) continue;
-      const int32_t j = next[ui];
-      if (j < 0 || sym[static_cast<size_t>(j)] != b) continue;
-      const int32_t p = prev[ui];
-      const int32_t k = next[static_cast<size_t>(j)];
-      if (p >= 0) dec(key(sym[static_cast<size_t>(p)], a));
-      if (k >= 0) dec(key(b, sym[static_cast<size_t>(k)]));
-      sym[ui] = z;
-      sym[static_cast<size_t>(j)] = -1;
-      next[ui] = k;
-      if (k >= 0) prev[static_cast<size_t>(k)] = i;
-      if (p >= 0) inc(key(sym[static_cast<size_t>(p)], z), p);
-      if (k >= 0) inc(key(z, sym[static_cast<size_t>(k)]), i);
-    }
-    for (const uint64_t k : touched) {
-      const int64_t count = pairs[k].count;
-      if (count > 0) heap.push({count, k});
-    }
+    counts.merge(symbols, a, b, z, step, best->second);
   }
   bpe.index();
-
-  if (lengths) {
-    lengths->assign(sequences.size(), 0);
-    for (size_t q = 0; q < sequences.size(); ++q) {
-      int64_t count = 0;
-      for (int32_t i = starts[q]; i >= 0; i = next[static_cast<size_t>(i)]) ++count;
-      (*lengths)[q] = count;
-    }
-  }
+  if (lengths) *lengths = sequence_lengths(symbols);
   return bpe;
 }
 
@@ -168,7 +216,7 @@ void Bpe::index() {
   length_.assign(static_cast<size_t>(vocab_size()), 1);
   for (size_t r = 0; r < merges_.size(); ++r) {
     const BpeMerge& m = merges_[r];
-    rank_.emplace(key(m.left, m.right), static_cast<int32_t>(r));
+    rank_.emplace(pair_key(m.left, m.right), static_cast<int32_t>(r));
     length_[static_cast<size_t>(alphabet_) + r] = std::min(
         kLengthCap, length_[static_cast<size_t>(m.left)] + length_[static_cast<size_t>(m.right)]);
   }
@@ -191,7 +239,7 @@ std::vector<int32_t> Bpe::encode(const std::vector<int32_t>& symbols) const {
     next[static_cast<size_t>(i)] = i + 1 < n ? static_cast<int32_t>(i + 1) : -1;
   }
   auto rank_of = [&](int32_t left, int32_t right) {
-    auto it = rank_.find(key(left, right));
+    auto it = rank_.find(pair_key(left, right));
     return it == rank_.end() ? -1 : it->second;
   };
   using Entry = std::pair<int32_t, int32_t>;  // (rank, left position): lowest rank, leftmost

@@ -71,17 +71,4 @@ LoadedCat load_cat_checkpoint(const std::string& path) {
   return read_cat_checkpoint(reader);
 }
 
-void load_optimizer_state(const LoadedCat& loaded, torch::optim::Optimizer& optimizer,
-                          const std::string& path) {
-  TRAJCAT_CHECK(loaded.optimizer_state.has_value(),
-                "checkpoint '{}' holds no optimizer state: it cannot be resumed", path);
-  auto archive = nn::read_archive(*loaded.optimizer_state, path, "optimizer");
-  try {
-    optimizer.load(archive);
-  } catch (const c10::Error& e) {
-    fail("checkpoint '{}': optimizer state does not match the model: {}", path,
-         e.what_without_backtrace());
-  }
-}
-
 }  // namespace trajcat::codec

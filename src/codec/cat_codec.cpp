@@ -16,6 +16,7 @@
 #include "trajcat/codec/cat_trainer.h"
 #include "trajcat/core/checkpoint_file.h"
 #include "trajcat/core/error.h"
+#include "trajcat/core/field_list.h"
 #include "trajcat/core/message_text.h"
 
 namespace trajcat::codec {
@@ -25,18 +26,6 @@ using nlohmann::json;
 
 constexpr int64_t kDefaultSteps = 2000;
 constexpr int64_t kDefaultBatch = 32;
-
-double read_double(const json& v, const std::string& key) {
-  TRAJCAT_CHECK(v.is_number(), "cat option '{}': expected a number, got {}", key, v.dump());
-  return v.get<double>();
-}
-
-int64_t read_int(const json& v, const std::string& key) {
-  TRAJCAT_CHECK(v.is_number_integer() ||
-                    (v.is_number_float() && std::floor(v.get<double>()) == v.get<double>()),
-                "cat option '{}': expected an integer, got {}", key, v.dump());
-  return v.is_number_integer() ? v.get<int64_t>() : static_cast<int64_t>(v.get<double>());
-}
 
 /// The CatConfig overrides of the options, in the order they apply after the preset.
 json config_overrides(const CatCodecOptions& o) {
@@ -85,23 +74,12 @@ CatCodecOptions options_of_plain(const LoadedCat& loaded, const std::string& pat
                                     : json::object();
   TRAJCAT_CHECK(training_options.is_object(),
                 "checkpoint '{}': section 'training' records options that are not an object", path);
-  const char* field = "";
-  try {
-    field = "preset";
-    o.preset = training_options.value(field, o.preset);
-    field = "lr";
-    o.lr = training_options.value(field, o.lr);
-    field = "lr_min";
-    o.lr_min = training_options.value(field, o.lr_min);
-    field = "warmup";
-    o.warmup = training_options.value(field, o.warmup);
-    field = "weight_decay";
-    o.weight_decay = training_options.value(field, o.weight_decay);
-    field = "augment_shift";
-    o.augment_shift = training_options.value(field, o.augment_shift);
-  } catch (const json::exception& e) {
-    fail("checkpoint '{}': recorded training option '{}': {}", path, field, describe_json_error(e));
-  }
+  // The recorded training options share their names with the codec options they set (preset,
+  // lr, lr_min, warmup, weight_decay, augment_shift); the other training options are not the
+  // codec's.
+  fields::read_json(o, training_options,
+                    fmt::format("checkpoint '{}': recorded training options", printable(path)),
+                    fields::UnknownKeys::kIgnore);
   o.num_latents = loaded.config.num_latents;
   o.config = loaded.config.to_json();
   o.config.erase("action_dim");
@@ -133,6 +111,19 @@ at::Tensor code_tensor(const Code& code, int64_t K, int64_t Dz) {
 // ---------------------------------------------------------------------------------------------
 // Options.
 
+/// The one list of CatCodecOptions' fields (core/field_list.h).
+template <class Self, class Fields>
+static fields::For<Self, CatCodecOptions> visit_fields(Self& o, Fields& f) {
+  f("preset", o.preset);
+  f("num_latents", o.num_latents);
+  f("config", o.config);
+  f("lr", o.lr);
+  f("lr_min", o.lr_min);
+  f("warmup", o.warmup);
+  f("weight_decay", o.weight_decay);
+  f("augment_shift", o.augment_shift);
+}
+
 CatConfig CatCodecOptions::resolved_config(int64_t action_dim) const {
   TRAJCAT_CHECK(config.is_object(), "cat option 'config': expected a JSON object, got {}",
                 config.dump());
@@ -162,48 +153,12 @@ void CatCodecOptions::validate() const {
   }
 }
 
-json CatCodecOptions::to_json() const {
-  return {{"preset", preset},
-          {"num_latents", num_latents},
-          {"config", config},
-          {"lr", lr},
-          {"lr_min", lr_min},
-          {"warmup", warmup},
-          {"weight_decay", weight_decay},
-          {"augment_shift", augment_shift}};
-}
+json CatCodecOptions::to_json() const { return fields::to_json(*this); }
 
 CatCodecOptions CatCodecOptions::from_json(const json& j) {
-  TRAJCAT_CHECK(j.is_object() || j.is_null(), "cat options: expected a JSON object, got {}",
-                j.dump());
   CatCodecOptions o;
   if (j.is_null()) return o;
-  for (const auto& [key, v] : j.items()) {
-    if (key == "preset") {
-      TRAJCAT_CHECK(v.is_string(), "cat option 'preset': expected a string, got {}", v.dump());
-      o.preset = v.get<std::string>();
-    } else if (key == "num_latents") {
-      o.num_latents = read_int(v, key);
-    } else if (key == "config") {
-      TRAJCAT_CHECK(v.is_object(), "cat option 'config': expected a JSON object, got {}", v.dump());
-      o.config = v;
-    } else if (key == "lr") {
-      o.lr = read_double(v, key);
-    } else if (key == "lr_min") {
-      o.lr_min = read_double(v, key);
-    } else if (key == "warmup") {
-      o.warmup = read_int(v, key);
-    } else if (key == "weight_decay") {
-      o.weight_decay = read_double(v, key);
-    } else if (key == "augment_shift") {
-      o.augment_shift = read_double(v, key);
-    } else {
-      fail(
-          "cat: unknown option '{}' (valid: preset, num_latents, config, lr, lr_min, warmup, "
-          "weight_decay, augment_shift)",
-          key);
-    }
-  }
+  fields::read_json(o, j, "cat options");
   o.validate();
   return o;
 }

@@ -5,72 +5,72 @@
 #include <nlohmann/json.hpp>
 
 #include "trajcat/core/error.h"
+#include "trajcat/core/field_list.h"
 
 namespace trajcat::codec {
 
 using Json = nlohmann::json;
 
-const char* to_string(PosEncoding value) {
-  return value == PosEncoding::kFrope ? "frope" : "learned";
-}
-const char* to_string(DecoderMask value) {
-  return value == DecoderMask::kCausal ? "causal" : "full";
-}
-const char* to_string(LatentNorm value) { return value == LatentNorm::kRms ? "rms" : "none"; }
-const char* to_string(DispersiveDistance value) {
-  return value == DispersiveDistance::kCosine ? "cosine" : "l2";
+namespace {
+
+constexpr fields::Choice<PosEncoding> kPosEncodings[] = {{PosEncoding::kFrope, "frope"},
+                                                         {PosEncoding::kLearned, "learned"}};
+constexpr fields::Choice<DecoderMask> kDecoderMasks[] = {{DecoderMask::kCausal, "causal"},
+                                                         {DecoderMask::kFull, "full"}};
+constexpr fields::Choice<LatentNorm> kLatentNorms[] = {{LatentNorm::kRms, "rms"},
+                                                       {LatentNorm::kNone, "none"}};
+constexpr fields::Choice<DispersiveDistance> kDistances[] = {
+    {DispersiveDistance::kCosine, "cosine"}, {DispersiveDistance::kL2, "l2"}};
+
+}  // namespace
+
+/// The one list of CatConfig's fields (core/field_list.h): JSON form, reading, names.
+template <class Self, class Fields>
+static fields::For<Self, CatConfig> visit_fields(Self& c, Fields& f) {
+  f("action_dim", c.action_dim);
+  f("num_latents", c.num_latents);
+  f("latent_dim", c.latent_dim);
+  f("d_model", c.d_model);
+  f("heads", c.heads);
+  f("encoder_layers", c.encoder_layers);
+  f("decoder_layers", c.decoder_layers);
+  f("ffn_mult", c.ffn_mult);
+  f("pos_encoding", c.pos_encoding, kPosEncodings);
+  f("time_scale", c.time_scale);
+  f("rope_base", c.rope_base);
+  f("max_length", c.max_length);
+  f("latent_span_s", c.latent_span_s);
+  f("decoder_mask", c.decoder_mask, kDecoderMasks);
+  f("freq_conditioning", c.freq_conditioning);
+  f("query_time_embedding", c.query_time_embedding);
+  f("latent_norm", c.latent_norm, kLatentNorms);
+  f("dispersive_distance", c.dispersive_distance, kDistances);
+  f("lambda", c.lambda);
+  f("eta", c.eta);
 }
 
+const char* to_string(PosEncoding value) { return fields::name_of(value, kPosEncodings); }
+const char* to_string(DecoderMask value) { return fields::name_of(value, kDecoderMasks); }
+const char* to_string(LatentNorm value) { return fields::name_of(value, kLatentNorms); }
+const char* to_string(DispersiveDistance value) { return fields::name_of(value, kDistances); }
+
 PosEncoding parse_pos_encoding(const std::string& text) {
-  if (text == "frope") return PosEncoding::kFrope;
-  if (text == "learned") return PosEncoding::kLearned;
-  fail("CAT config: pos_encoding must be \"frope\" or \"learned\", got \"{}\"", text);
+  return fields::parse_choice(text, kPosEncodings, "CAT config", "pos_encoding");
 }
 DecoderMask parse_decoder_mask(const std::string& text) {
-  if (text == "causal") return DecoderMask::kCausal;
-  if (text == "full") return DecoderMask::kFull;
-  fail("CAT config: decoder_mask must be \"causal\" or \"full\", got \"{}\"", text);
+  return fields::parse_choice(text, kDecoderMasks, "CAT config", "decoder_mask");
 }
 LatentNorm parse_latent_norm(const std::string& text) {
-  if (text == "rms") return LatentNorm::kRms;
-  if (text == "none") return LatentNorm::kNone;
-  fail("CAT config: latent_norm must be \"rms\" or \"none\", got \"{}\"", text);
+  return fields::parse_choice(text, kLatentNorms, "CAT config", "latent_norm");
 }
 DispersiveDistance parse_dispersive_distance(const std::string& text) {
-  if (text == "cosine") return DispersiveDistance::kCosine;
-  if (text == "l2") return DispersiveDistance::kL2;
-  fail("CAT config: dispersive_distance must be \"cosine\" or \"l2\", got \"{}\"", text);
+  return fields::parse_choice(text, kDistances, "CAT config", "dispersive_distance");
 }
 
 namespace {
 
 void check_at_least(const char* field, int64_t value, int64_t minimum) {
   TRAJCAT_CHECK(value >= minimum, "CAT config: {} must be >= {}, got {}", field, minimum, value);
-}
-
-int64_t read_integer(const Json& value, const char* field) {
-  TRAJCAT_CHECK(value.is_number_integer(), "CAT config: field '{}' must be an integer, got {}",
-                field, value.dump());
-  return value.get<int64_t>();
-}
-
-double read_number(const Json& value, const char* field) {
-  TRAJCAT_CHECK(value.is_number(), "CAT config: field '{}' must be a number, got {}", field,
-                value.dump());
-  return value.get<double>();
-}
-
-std::string read_string(const Json& value, const char* field) {
-  TRAJCAT_CHECK(value.is_string(), "CAT config: field '{}' must be a string, got {}", field,
-                value.dump());
-  return value.get<std::string>();
-}
-
-bool read_switch(const Json& value, const char* field) {
-  if (value.is_boolean()) return value.get<bool>();
-  if (value.is_string() && value.get<std::string>() == "on") return true;
-  if (value.is_string() && value.get<std::string>() == "off") return false;
-  fail("CAT config: field '{}' must be true/false or \"on\"/\"off\", got {}", field, value.dump());
 }
 
 }  // namespace
@@ -110,63 +110,11 @@ void CatConfig::validate(bool require_action_dim) const {
                 lambda);
 }
 
-Json CatConfig::to_json() const {
-  return Json{
-      {"action_dim", action_dim},
-      {"num_latents", num_latents},
-      {"latent_dim", latent_dim},
-      {"d_model", d_model},
-      {"heads", heads},
-      {"encoder_layers", encoder_layers},
-      {"decoder_layers", decoder_layers},
-      {"ffn_mult", ffn_mult},
-      {"pos_encoding", to_string(pos_encoding)},
-      {"time_scale", time_scale},
-      {"rope_base", rope_base},
-      {"max_length", max_length},
-      {"latent_span_s", latent_span_s},
-      {"decoder_mask", to_string(decoder_mask)},
-      {"freq_conditioning", freq_conditioning},
-      {"query_time_embedding", query_time_embedding},
-      {"latent_norm", to_string(latent_norm)},
-      {"dispersive_distance", to_string(dispersive_distance)},
-      {"lambda", lambda},
-      {"eta", eta},
-  };
-}
+Json CatConfig::to_json() const { return fields::to_json(*this); }
 
 CatConfig CatConfig::from_json(const Json& json) {
-  TRAJCAT_CHECK(json.is_object(), "CAT config: expected a JSON object, got {}", json.type_name());
   CatConfig c;
-  const Json defaults = c.to_json();
-  for (const auto& item : json.items()) {
-    const std::string& key = item.key();
-    const Json& v = item.value();
-    const char* k = key.c_str();
-    TRAJCAT_CHECK(defaults.contains(key), "CAT config: unknown field '{}'", key);
-    if (key == "action_dim") c.action_dim = read_integer(v, k);
-    if (key == "num_latents") c.num_latents = read_integer(v, k);
-    if (key == "latent_dim") c.latent_dim = read_integer(v, k);
-    if (key == "d_model") c.d_model = read_integer(v, k);
-    if (key == "heads") c.heads = read_integer(v, k);
-    if (key == "encoder_layers") c.encoder_layers = read_integer(v, k);
-    if (key == "decoder_layers") c.decoder_layers = read_integer(v, k);
-    if (key == "ffn_mult") c.ffn_mult = read_integer(v, k);
-    if (key == "pos_encoding") c.pos_encoding = parse_pos_encoding(read_string(v, k));
-    if (key == "time_scale") c.time_scale = read_number(v, k);
-    if (key == "rope_base") c.rope_base = read_number(v, k);
-    if (key == "max_length") c.max_length = read_integer(v, k);
-    if (key == "latent_span_s") c.latent_span_s = read_number(v, k);
-    if (key == "decoder_mask") c.decoder_mask = parse_decoder_mask(read_string(v, k));
-    if (key == "freq_conditioning") c.freq_conditioning = read_switch(v, k);
-    if (key == "query_time_embedding") c.query_time_embedding = read_switch(v, k);
-    if (key == "latent_norm") c.latent_norm = parse_latent_norm(read_string(v, k));
-    if (key == "dispersive_distance") {
-      c.dispersive_distance = parse_dispersive_distance(read_string(v, k));
-    }
-    if (key == "lambda") c.lambda = read_number(v, k);
-    if (key == "eta") c.eta = read_number(v, k);
-  }
+  fields::read_json(c, json, "CAT config");
   c.validate(/*require_action_dim=*/false);
   return c;
 }

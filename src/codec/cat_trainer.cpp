@@ -2,11 +2,8 @@
 
 #include <chrono>
 #include <cmath>
-#include <filesystem>
 #include <memory>
-#include <mutex>
 #include <optional>
-#include <thread>
 #include <vector>
 
 #include <ATen/ATen.h>
@@ -25,12 +22,13 @@
 #include "trajcat/codec/chunk_tensors.h"
 #include "trajcat/codec/recon_eval.h"
 #include "trajcat/core/error.h"
-#include "trajcat/core/progress.h"
+#include "trajcat/core/field_list.h"
 #include "trajcat/data/dataset_io.h"
 #include "trajcat/data/rate_range_sampler.h"
 #include "trajcat/data/resample.h"
 #include "trajcat/nn/distributed.h"
 #include "trajcat/nn/lr_schedule.h"
+#include "trajcat/nn/trainer_scaffold.h"
 
 namespace trajcat::codec {
 namespace {
@@ -247,41 +245,28 @@ json CatTrainOptions::to_json() const {
   return j;
 }
 
-json CatTrainOptions::to_json_common() const {
-  return {{"data", data},
-          {"val_data", val_data},
-          {"out", out},
-          {"preset", preset},
-          {"config_overrides", config_overrides},
-          {"window_s", window_s},
-          {"chunk", chunk},
-          {"fs_mix", fs_mix},
-
-          {"input_fs", input_fs},
-          {"episodes", episodes},
-          {"val_episodes", val_episodes},
-          {"steps", steps},
-          {"batch", batch},
-          {"lr", lr},
-          {"lr_min", lr_min},
-          {"warmup", warmup},
-          {"weight_decay", weight_decay},
-          {"grad_clip", grad_clip},
-          {"augment_shift", augment_shift},
-          {"seed", seed},
-          {"threads", threads},
-          {"resume", resume},
-          {"checkpoint_every", checkpoint_every},
-          {"val_every", val_every},
-          {"val_stride", val_stride},
-          {"stop_at", stop_at},
-          {"quiet", quiet}};
+/// The one list of CatTrainOptions' fields every run records (core/field_list.h); to_json adds
+/// the newer ones only when set.
+template <class Self, class Fields>
+static fields::For<Self, CatTrainOptions> visit_fields(Self& o, Fields& f) {
+  f("data", o.data);
+  f("val_data", o.val_data);
+  f("out", o.out);
+  f("preset", o.preset);
+  f("config_overrides", o.config_overrides);
+  f("window_s", o.window_s);
+  f("chunk", o.chunk);
+  f("fs_mix", o.fs_mix);
+  f("input_fs", o.input_fs);
+  f("episodes", o.episodes);
+  f("val_episodes", o.val_episodes);
+  f("augment_shift", o.augment_shift);
+  f("val_every", o.val_every);
+  f("val_stride", o.val_stride);
+  nn::visit_common_training_fields(o, f);
 }
 
-std::string metrics_path_for(const std::string& checkpoint_path) {
-  std::filesystem::path p(checkpoint_path);
-  return (p.parent_path() / (p.stem().string() + ".metrics.jsonl")).string();
-}
+json CatTrainOptions::to_json_common() const { return fields::to_json(*this); }
 
 double cat_learning_rate(const CatTrainOptions& o, int64_t step) {
   // Warmup takes at most a fifth of the run, so the default 300 also suits short runs.
@@ -289,12 +274,6 @@ double cat_learning_rate(const CatTrainOptions& o, int64_t step) {
 }
 
 namespace {
-
-void copy_parameters(const CatModel& from, CatModel& to) {
-  torch::NoGradGuard no_grad;
-  auto src = from->named_parameters();
-  for (auto& p : to->named_parameters()) p.value().copy_(src[p.key()]);
-}
 
 /// The checkpoint a fine-tuning run starts from, checked against the new data.
 LoadedCat load_init(const CatTrainOptions& o, int64_t action_dim) {
@@ -307,11 +286,6 @@ LoadedCat load_init(const CatTrainOptions& o, int64_t action_dim) {
                 "({})",
                 o.init, o.config_overrides.dump());
   return loaded;
-}
-
-int resolve_threads(int threads) {
-  return threads > 0 ? threads
-                     : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 }
 
 /// Everything a run trains and records: built by build_run, advanced by train_step.
@@ -336,15 +310,8 @@ TrainingRun build_run(const CatTrainOptions& o, data::Dataset train) {
   run.from_init = init.has_value();
   run.config = init ? init->config : build_config(o, action_dim);
   run.normalizer = init ? init->normalizer : fit_normalizer(o, train);
-  {
-    // Initialization draws from libtorch's global generator: seed and build under a lock so
-    // tokenizers trained on several threads at once (ranks as threads) start as if alone.
-    static std::mutex init_mutex;
-    std::lock_guard<std::mutex> lock(init_mutex);
-    torch::manual_seed(o.seed);
-    run.model = CatModel(run.config);
-  }
-  if (init) copy_parameters(init->model, run.model);
+  run.model = nn::build_seeded(o.seed, [&] { return CatModel(run.config); });
+  if (init) nn::copy_parameters(*init->model, *run.model);
   run.optimizer = std::make_unique<torch::optim::AdamW>(
       run.model->parameters(), torch::optim::AdamWOptions(o.lr).weight_decay(o.weight_decay));
   run.rates = uses_range(o) ? std::vector<double>() : train.rates();  // a range: fs_range
@@ -357,16 +324,12 @@ TrainingRun build_run(const CatTrainOptions& o, data::Dataset train) {
 /// have been trained with the same identity and config.
 void resume_run(const CatTrainOptions& o, const json& identity, TrainingRun& run) {
   LoadedCat loaded = load_cat_checkpoint(o.out);
-  TRAJCAT_CHECK(loaded.training.contains("options") && identity == loaded.training["identity"],
-                "--resume: '{}' was trained with other data or settings ({}); rerun without "
-                "--resume or with the same flags",
-                o.out, loaded.training.value("identity", json()).dump());
-  TRAJCAT_CHECK(loaded.config.to_json() == run.config.to_json(),
-                "--resume: '{}' has another model config", o.out);
-  copy_parameters(loaded.model, run.model);
-  load_optimizer_state(loaded, *run.optimizer, o.out);
-  run.sampler->set_state(loaded.training.at("sampler_state").get<std::string>());
-  run.step = loaded.training.at("step").get<int64_t>();
+  const nn::ResumePoint point = nn::check_resume(o.out, loaded.training, identity,
+                                                 loaded.config.to_json(), run.config.to_json());
+  nn::copy_parameters(*loaded.model, *run.model);
+  nn::load_optimizer_state(loaded.optimizer_state, *run.optimizer, o.out);
+  run.sampler->set_state(point.sampler_state);
+  run.step = point.step;
   run.normalizer = loaded.normalizer;
   if (!o.quiet) spdlog::info("resumed '{}' at step {}", o.out, run.step);
 }
@@ -416,9 +379,7 @@ void log_validation(int64_t step, const json& validation) {
 /// One optimizer step on this rank's shard of a global batch; returns the step's metrics.
 json train_step(const CatTrainOptions& o, nn::Distributed& dist, TrainingRun& run) {
   const double lr = cat_learning_rate(o, run.step);
-  for (auto& group : run.optimizer->param_groups()) {
-    static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
-  }
+  nn::set_learning_rate(*run.optimizer, lr);
   // Every rank draws the global batch and keeps its shard (all of it at world size 1).
   ChunkTensors batch = to_tensors(run.sampler->next_shard(o.batch, dist), run.normalizer);
   if (o.augment_shift > 0) {
@@ -463,19 +424,15 @@ CatTrainResult run_training(const CatTrainOptions& o, data::Dataset train, const
   TrainingRun run = build_run(o, std::move(train));
   if (o.resume) resume_run(o, identity, run);
   dist->broadcast(run.model->parameters());  // every rank starts from rank 0's weights
-  const std::string metrics_path = metrics_path_for(o.out);
-  std::optional<JsonlWriter> metrics;                                      // rank 0 alone writes
-  if (dist->is_main()) metrics.emplace(metrics_path, o.resume, run.step);  // drops replayed lines
-
-  const int64_t last = o.stop_at > 0 ? std::min(o.stop_at, o.steps) : o.steps;
-  ProgressLine progress("train-tokenizer", o.steps, 5.0);
+  nn::TrainingLoop loop({"train-tokenizer", o.out, o.steps, o.stop_at, o.checkpoint_every, o.resume,
+                         run.step, o.quiet, dist->is_main()});
   json last_val = nullptr;
   run.model->train();
-  while (run.step < last) {
+  while (run.step < loop.last()) {
     json record = train_step(o, *dist, run);
     const int64_t step = run.step;
     const bool validate = step % o.val_every == 0 || step == o.steps;
-    const bool save = step % o.checkpoint_every == 0 || step == last;
+    const bool save = loop.checkpoint_due(step);
     if (validate && dist->is_main()) {
       last_val = validate_run(o, run, val);
       if (!last_val.is_null()) {
@@ -483,27 +440,25 @@ CatTrainResult run_training(const CatTrainOptions& o, data::Dataset train, const
         if (!o.quiet) log_validation(step, last_val);
       }
     }
-    if (metrics) metrics->write(record);
-    if (!o.quiet) {
-      progress.update(step, {{"loss", record["loss"].get<double>()},
-                             {"rec", record["rec"].get<double>()},
-                             {"reg", record["reg"].get<double>()},
-                             {"lr", record["lr"].get<double>()}});
-    }
+    loop.log(step, record,
+             {{"loss", record["loss"].get<double>()},
+              {"rec", record["rec"].get<double>()},
+              {"reg", record["reg"].get<double>()},
+              {"lr", record["lr"].get<double>()}});
     if (save && dist->is_main()) {
       save_cat_checkpoint(o.out, run.config, run.normalizer, run.model, run.optimizer.get(),
                           training_json(o, identity, run, last_val));
     }
     if (validate || save) dist->wait_for_main();  // rank 0 validated/saved
   }
-  if (!o.quiet) progress.finish();
+  loop.finish();
 
   CatTrainResult result;
   result.step = run.step;
   result.wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   result.last_validation = last_val;
-  result.metrics_path = metrics_path;
+  result.metrics_path = loop.metrics_path();
   return result;
 }
 
@@ -511,7 +466,7 @@ CatTrainResult run_training(const CatTrainOptions& o, data::Dataset train, const
 
 CatTrainResult train_cat(const CatTrainOptions& o) {
   o.validate();
-  at::set_num_threads(resolve_threads(o.threads));
+  nn::set_training_threads(o.threads);
   auto wall_start = std::chrono::steady_clock::now();
   data::Dataset train = load_training_set(o, o.data, o.episodes, o.fs_mix);
   data::Dataset val;
@@ -525,7 +480,7 @@ CatTrainResult train_cat(const CatTrainOptions& o) {
 
 CatTrainResult train_cat(const CatTrainOptions& o, data::Dataset train, data::Dataset val) {
   o.validate(/*require_data=*/false);
-  at::set_num_threads(resolve_threads(o.threads));
+  nn::set_training_threads(o.threads);
   auto wall_start = std::chrono::steady_clock::now();
   TRAJCAT_CHECK(!train.episodes.empty(), "no training episodes given");
   if (train.source.empty()) train.source = "in-memory training data";

@@ -5,7 +5,6 @@
 #include <chrono>
 #include <cmath>
 #include <sstream>
-#include <thread>
 
 #include <ATen/ATen.h>
 #include <ATen/Parallel.h>
@@ -23,8 +22,10 @@
 #include "trajcat/codec/vq_model.h"
 #include "trajcat/core/checkpoint_file.h"
 #include "trajcat/core/error.h"
+#include "trajcat/core/field_list.h"
 #include "trajcat/core/progress.h"
 #include "trajcat/data/normalizer.h"
+#include "trajcat/nn/trainer_scaffold.h"
 
 namespace trajcat::codec {
 namespace {
@@ -36,18 +37,6 @@ constexpr int64_t kDefaultBatch = 64;
 constexpr double kGradClip = 1.0;
 /// Vectors the codebook initialization sees per codeword (k-means on C · this many vectors).
 constexpr int64_t kInitVectorsPerCode = 4;
-
-int64_t read_int(const json& v, const std::string& key) {
-  TRAJCAT_CHECK(v.is_number_integer() ||
-                    (v.is_number_float() && std::floor(v.get<double>()) == v.get<double>()),
-                "vq option '{}': expected an integer, got {}", key, v.dump());
-  return v.is_number_integer() ? v.get<int64_t>() : static_cast<int64_t>(v.get<double>());
-}
-
-double read_double(const json& v, const std::string& key) {
-  TRAJCAT_CHECK(v.is_number(), "vq option '{}': expected a number, got {}", key, v.dump());
-  return v.get<double>();
-}
 
 at::Tensor check_rate(double fs, const char* where) {
   TRAJCAT_CHECK(std::isfinite(fs) && fs > 0, "vq {}: rate must be a positive number of Hz, got {}",
@@ -87,61 +76,30 @@ void VqCodecOptions::validate() const {
   TRAJCAT_CHECK(decay > 0 && decay < 1, "vq option 'decay' must be in (0, 1), got {}", decay);
 }
 
-json VqCodecOptions::to_json() const {
-  return {{"tokens", tokens},
-          {"quantizers", quantizers},
-          {"codebook_size", codebook_size},
-          {"dim", dim},
-          {"d_model", d_model},
-          {"heads", heads},
-          {"layers", layers},
-          {"lr", lr},
-          {"lr_min", lr_min},
-          {"warmup", warmup},
-          {"weight_decay", weight_decay},
-          {"beta", beta},
-          {"decay", decay}};
+/// The one list of VqCodecOptions' fields (core/field_list.h).
+template <class Self, class Fields>
+static fields::For<Self, VqCodecOptions> visit_fields(Self& o, Fields& f) {
+  f("tokens", o.tokens);
+  f("quantizers", o.quantizers);
+  f("codebook_size", o.codebook_size);
+  f("dim", o.dim);
+  f("d_model", o.d_model);
+  f("heads", o.heads);
+  f("layers", o.layers);
+  f("lr", o.lr);
+  f("lr_min", o.lr_min);
+  f("warmup", o.warmup);
+  f("weight_decay", o.weight_decay);
+  f("beta", o.beta);
+  f("decay", o.decay);
 }
 
+json VqCodecOptions::to_json() const { return fields::to_json(*this); }
+
 VqCodecOptions VqCodecOptions::from_json(const json& j) {
-  TRAJCAT_CHECK(j.is_object() || j.is_null(), "vq options: expected a JSON object, got {}",
-                j.dump());
   VqCodecOptions o;
   if (j.is_null()) return o;
-  for (const auto& [key, v] : j.items()) {
-    if (key == "tokens") {
-      o.tokens = read_int(v, key);
-    } else if (key == "quantizers") {
-      o.quantizers = read_int(v, key);
-    } else if (key == "codebook_size") {
-      o.codebook_size = read_int(v, key);
-    } else if (key == "dim") {
-      o.dim = read_int(v, key);
-    } else if (key == "d_model") {
-      o.d_model = read_int(v, key);
-    } else if (key == "heads") {
-      o.heads = read_int(v, key);
-    } else if (key == "layers") {
-      o.layers = read_int(v, key);
-    } else if (key == "lr") {
-      o.lr = read_double(v, key);
-    } else if (key == "lr_min") {
-      o.lr_min = read_double(v, key);
-    } else if (key == "warmup") {
-      o.warmup = read_int(v, key);
-    } else if (key == "weight_decay") {
-      o.weight_decay = read_double(v, key);
-    } else if (key == "beta") {
-      o.beta = read_double(v, key);
-    } else if (key == "decay") {
-      o.decay = read_double(v, key);
-    } else {
-      fail(
-          "vq: unknown option '{}' (valid: tokens, quantizers, codebook_size, dim, d_model, "
-          "heads, layers, lr, lr_min, warmup, weight_decay, beta, decay)",
-          key);
-    }
-  }
+  fields::read_json(o, j, "vq options");
   o.validate();
   return o;
 }
@@ -216,9 +174,7 @@ void VqCodec::fit(data::ChunkSampler& chunks, const FitOptions& fit_options) {
   const int64_t batch = fit_options.batch > 0 ? fit_options.batch : kDefaultBatch;
   TRAJCAT_CHECK(fit_options.threads >= 0, "vq fit: threads must be >= 0, got {}",
                 fit_options.threads);
-  at::set_num_threads(fit_options.threads > 0
-                          ? fit_options.threads
-                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+  nn::set_training_threads(fit_options.threads);
 
   const data::Dataset& dataset = chunks.dataset();
   auto state = std::make_unique<State>();
@@ -245,9 +201,7 @@ void VqCodec::fit(data::ChunkSampler& chunks, const FitOptions& fit_options) {
   double rec_value = 0.0, commit_value = 0.0;
   for (int64_t step = 0; step < steps; ++step) {
     const double lr = cat_learning_rate(schedule, step);
-    for (auto& group : optimizer.param_groups()) {
-      static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
-    }
+    nn::set_learning_rate(optimizer, lr);
     ChunkTensors b = to_tensors(chunks.sample_batch(batch), state->normalizer);
     VqOutput out = model->forward(b.actions, b.fs, b.mask);
     at::Tensor rec = reconstruction_loss(out.reconstruction, b.actions, b.mask);

@@ -98,6 +98,22 @@ policy::PolicyTrainOptions policy_options(const FreqSweepOptions& o, const Sweep
   return po;
 }
 
+/// Whether the run that `cmd` describes still has to train: false (and `cmd` logged as
+/// skipped) when the checkpoint at `path` has reached `steps`; else `cmd` is logged as run,
+/// with --resume and `resume` set when a partial checkpoint is there.
+bool still_to_train(const std::string& path, int64_t steps, const std::string& cmd, SweepLog& log,
+                    bool& resume) {
+  const int64_t step = checkpoint_step(path);
+  if (step >= steps) {
+    log.skip(cmd);
+    return false;
+  }
+  resume = step >= 0;
+  log.record(cmd + (resume ? " --resume" : ""));
+  log.note(cmd);
+  return true;
+}
+
 /// Trains the cell's policy unless a finished checkpoint is there; returns its path.
 std::string train_cell_policy(const FreqSweepOptions& o, const SweepDemos& demos,
                               const std::string& tokenizer, const std::string& stem,
@@ -110,15 +126,9 @@ std::string train_cell_policy(const FreqSweepOptions& o, const SweepDemos& demos
       "{:g} --lr-min {:g} --seed {} --out {}",
       po.data[0], cell.method, cell.method == "cat" ? " --tokenizer " + tokenizer : std::string(),
       o.policy_preset, o.policy_steps, o.policy_batch, po.lr, po.lr_min, o.seed, path);
-  const int64_t step = checkpoint_step(path);
-  if (step >= o.policy_steps) {
-    log.skip(cmd);
-    return path;
+  if (still_to_train(path, o.policy_steps, cmd, log, po.resume)) {
+    cell.train_wall_s = policy::train_policy(po).wall_s;
   }
-  po.resume = step >= 0;
-  log.record(cmd + (po.resume ? " --resume" : ""));
-  log.note(cmd);
-  cell.train_wall_s = policy::train_policy(po).wall_s;
   return path;
 }
 
@@ -271,15 +281,7 @@ std::string train_sweep_tokenizer(const FreqSweepOptions& o, const SweepDemos& d
       "--batch {} --lr {:g} --lr-min {:g} --augment-shift {:g} --seed {}",
       fmt::join(files, " "), path, o.cat_preset, o.cat_latent_norm, o.cat_steps, o.cat_batch, co.lr,
       co.lr_min, o.cat_augment_shift, o.seed);
-  const int64_t step = checkpoint_step(path);
-  if (step >= o.cat_steps) {
-    log.skip(cmd);
-    return path;
-  }
-  co.resume = step >= 0;
-  log.record(cmd + (co.resume ? " --resume" : ""));
-  log.note(cmd);
-  codec::train_cat(co);
+  if (still_to_train(path, o.cat_steps, cmd, log, co.resume)) codec::train_cat(co);
   return path;
 }
 

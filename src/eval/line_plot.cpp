@@ -104,10 +104,10 @@ struct TempFile {
 
 std::string gnuplot_quote(const std::string& text) { return quoted(text); }
 
-std::string line_plot_script(const std::string& output_path, const std::vector<Panel>& panels,
-                             const std::string& title, int width, int height) {
-  check_arguments(panels, width, height);
-  // One colour and marker per distinct series name across all panels.
+namespace {
+
+/// One colour and marker per distinct series name across all panels (1, 2, …).
+std::map<std::string, int> series_styles(const std::vector<Panel>& panels) {
   std::map<std::string, int> style;
   int next_style = 1;
   for (const Panel& p : panels) {
@@ -115,6 +115,74 @@ std::string line_plot_script(const std::string& output_path, const std::vector<P
       if (style.emplace(s.name, next_style).second) ++next_style;
     }
   }
+  return style;
+}
+
+bool has_point(const Series& s, const Panel& panel) {
+  for (size_t i = 0; i < s.x.size(); ++i) {
+    if (usable(s.x[i], panel.log_x) && usable(s.y[i], panel.log_y)) return true;
+  }
+  return false;
+}
+
+/// Data blocks: one per series, finite points only (positive on log axes).
+std::string data_blocks(const std::vector<Panel>& panels) {
+  std::string out;
+  for (size_t p = 0; p < panels.size(); ++p) {
+    for (size_t s = 0; s < panels[p].series.size(); ++s) {
+      const Series& series = panels[p].series[s];
+      out += fmt::format("$p{}s{} << EOD\n", p, s);
+      for (size_t i = 0; i < series.x.size(); ++i) {
+        if (usable(series.x[i], panels[p].log_x) && usable(series.y[i], panels[p].log_y)) {
+          out += fmt::format("{:.17g} {:.17g}\n", series.x[i], series.y[i]);
+        }
+      }
+      out += "EOD\n";
+    }
+  }
+  return out;
+}
+
+/// Panel `p`'s axes and its plot command; `column_width` in pixels sizes the legend's margin.
+std::string panel_commands(const Panel& panel, size_t p, int column_width,
+                           std::map<std::string, int>& style) {
+  std::string out = "unset logscale\nset autoscale\n";
+  out += "set title " + quoted(panel.title) + "\n";
+  out += "set xlabel " + quoted(panel.xlabel) + "\n";
+  out += "set ylabel " + quoted(panel.ylabel) + "\n";
+  out += "set format x '% h'\nset format y '% h'\n";
+  if (panel.log_x) out += "set logscale x 10\nset format x '%g'\n";  // 1e-07, not 0.0000001
+  if (panel.log_y) out += "set logscale y 10\nset format y '%g'\n";
+  bool any_point = false;
+  for (const Series& s : panel.series) any_point = any_point || has_point(s, panel);
+  if (!any_point) out += "set xrange [1:10]\nset yrange [1:10]\n";  // empty axes, not an error
+  // Room below the x label for the legend ("key below" would overlap it in a multiplot):
+  // entries about (name + 8) characters of ~7 px wide, as many per row as fit.
+  size_t longest = 1;
+  for (const Series& s : panel.series) longest = std::max(longest, s.name.size());
+  const int per_row = std::max(1, column_width / (7 * static_cast<int>(longest + 8)));
+  const int key_rows =
+      (static_cast<int>(std::max<size_t>(1, panel.series.size())) + per_row - 1) / per_row;
+  out += fmt::format("set bmargin {}\n", 4 + key_rows + 1);
+  if (panel.series.empty()) return out + "plot NaN notitle\n";
+  out += "plot ";
+  for (size_t s = 0; s < panel.series.size(); ++s) {
+    const Series& series = panel.series[s];
+    if (s > 0) out += ", \\\n     ";
+    // An empty data block is an error for gnuplot; NaN keeps the legend entry.
+    out += has_point(series, panel) ? fmt::format("$p{}s{} using 1:2", p, s) : std::string("NaN");
+    out += fmt::format(" with linespoints lt {0} pt {0} lw 1.5 ps 1.2 title {1}",
+                       style[series.name], quoted(series.name));
+  }
+  return out + "\n";
+}
+
+}  // namespace
+
+std::string line_plot_script(const std::string& output_path, const std::vector<Panel>& panels,
+                             const std::string& title, int width, int height) {
+  check_arguments(panels, width, height);
+  std::map<std::string, int> style = series_styles(panels);
   const int columns = static_cast<int>(std::ceil(std::sqrt(static_cast<double>(panels.size()))));
   const int rows = (static_cast<int>(panels.size()) + columns - 1) / columns;
 
@@ -128,66 +196,13 @@ std::string line_plot_script(const std::string& output_path, const std::vector<P
       "}}\n",
       width, height);
   out += "set output " + quoted(output_path) + "\n";
-  // Data blocks: one per series, finite points only (positive on log axes).
-  for (size_t p = 0; p < panels.size(); ++p) {
-    for (size_t s = 0; s < panels[p].series.size(); ++s) {
-      const Series& series = panels[p].series[s];
-      out += fmt::format("$p{}s{} << EOD\n", p, s);
-      for (size_t i = 0; i < series.x.size(); ++i) {
-        if (usable(series.x[i], panels[p].log_x) && usable(series.y[i], panels[p].log_y)) {
-          out += fmt::format("{:.17g} {:.17g}\n", series.x[i], series.y[i]);
-        }
-      }
-      out += "EOD\n";
-    }
-  }
+  out += data_blocks(panels);
   out += fmt::format("set multiplot layout {},{} rowsfirst", rows, columns);
   if (!title.empty()) out += " title " + quoted(title);
   out += "\n";
   out += "set grid\nset key below box\nset style data linespoints\n";
   for (size_t p = 0; p < panels.size(); ++p) {
-    const Panel& panel = panels[p];
-    out += "unset logscale\nset autoscale\n";
-    out += "set title " + quoted(panel.title) + "\n";
-    out += "set xlabel " + quoted(panel.xlabel) + "\n";
-    out += "set ylabel " + quoted(panel.ylabel) + "\n";
-    out += "set format x '% h'\nset format y '% h'\n";
-    if (panel.log_x) out += "set logscale x 10\nset format x '%g'\n";  // 1e-07, not 0.0000001
-    if (panel.log_y) out += "set logscale y 10\nset format y '%g'\n";
-    bool any_point = false;
-    for (const Series& s : panel.series) {
-      for (size_t i = 0; i < s.x.size(); ++i) {
-        any_point = any_point || (usable(s.x[i], panel.log_x) && usable(s.y[i], panel.log_y));
-      }
-    }
-    if (!any_point) out += "set xrange [1:10]\nset yrange [1:10]\n";  // empty axes, not an error
-    // Room below the x label for the legend ("key below" would overlap it in a multiplot):
-    // entries about (name + 8) characters of ~7 px wide, as many per row as fit.
-    size_t longest = 1;
-    for (const Series& s : panel.series) longest = std::max(longest, s.name.size());
-    const int per_row = std::max(1, width / columns / (7 * static_cast<int>(longest + 8)));
-    const int key_rows =
-        (static_cast<int>(std::max<size_t>(1, panel.series.size())) + per_row - 1) / per_row;
-    out += fmt::format("set bmargin {}\n", 4 + key_rows + 1);
-    if (panel.series.empty()) {
-      out += "plot NaN notitle\n";
-      continue;
-    }
-    out += "plot ";
-    for (size_t s = 0; s < panel.series.size(); ++s) {
-      const Series& series = panel.series[s];
-      bool has_point = false;
-      for (size_t i = 0; i < series.x.size() && !has_point; ++i) {
-        has_point = usable(series.x[i], panel.log_x) && usable(series.y[i], panel.log_y);
-      }
-      int st = style[series.name];
-      if (s > 0) out += ", \\\n     ";
-      // An empty data block is an error for gnuplot; NaN keeps the legend entry.
-      out += has_point ? fmt::format("$p{}s{} using 1:2", p, s) : std::string("NaN");
-      out += fmt::format(" with linespoints lt {0} pt {0} lw 1.5 ps 1.2 title {1}", st,
-                         quoted(series.name));
-    }
-    out += "\n";
+    out += panel_commands(panels[p], p, width / columns, style);
   }
   out += "unset multiplot\nset output\n";
   return out;

@@ -61,17 +61,4 @@ LoadedPolicy load_policy_checkpoint(const std::string& path) {
   return loaded;
 }
 
-void load_policy_optimizer_state(const LoadedPolicy& loaded, torch::optim::Optimizer& optimizer,
-                                 const std::string& path) {
-  TRAJCAT_CHECK(loaded.optimizer_state.has_value(),
-                "policy checkpoint '{}' holds no optimizer state: it cannot be resumed", path);
-  auto archive = nn::read_archive(*loaded.optimizer_state, path, "optimizer");
-  try {
-    optimizer.load(archive);
-  } catch (const c10::Error& e) {
-    fail("policy checkpoint '{}': optimizer state does not match the model: {}", path,
-         e.what_without_backtrace());
-  }
-}
-
 }  // namespace trajcat::policy

@@ -1,5 +1,4 @@
 #include "trajcat/policy/policy_config.h"
-#include "trajcat/core/message_text.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,10 +7,43 @@
 #include <nlohmann/json.hpp>
 
 #include "trajcat/core/error.h"
+#include "trajcat/core/field_list.h"
 
 namespace trajcat::policy {
 
 using nlohmann::json;
+
+// The one list of each config's fields (core/field_list.h).
+template <class Self, class Fields>
+static fields::For<Self, ObsStream> visit_fields(Self& s, Fields& f) {
+  f("name", s.name);
+  f("dim", s.dim);
+}
+
+template <class Self, class Fields>
+static fields::For<Self, FlowMatchingOptions> visit_fields(Self& o, Fields& f) {
+  f("beta_alpha", o.beta_alpha);
+  f("beta_beta", o.beta_beta);
+  f("tau_min", o.tau_min);
+  f("sample_steps", o.sample_steps);
+}
+
+template <class Self, class Fields>
+static fields::For<Self, PolicyConfig> visit_fields(Self& c, Fields& f) {
+  f("representation", c.representation);
+  f("obs", c.obs);
+  f("tasks", c.tasks);
+  f("action_dim", c.action_dim);
+  f("target_tokens", c.target_tokens);
+  f("target_dim", c.target_dim);
+  f("window_s", c.window_s);
+  f("rates", c.rates);
+  f("d_model", c.d_model);
+  f("heads", c.heads);
+  f("layers", c.layers);
+  f("ffn_mult", c.ffn_mult);
+  f("flow", c.flow);
+}
 
 PolicyConfig PolicyConfig::preset(const std::string& name) {
   PolicyConfig c;
@@ -69,53 +101,13 @@ int64_t PolicyConfig::task_index(const std::string& task) const {
   return it - tasks.begin();
 }
 
-json PolicyConfig::to_json() const {
-  json streams = json::array();
-  for (const auto& s : obs) streams.push_back({{"name", s.name}, {"dim", s.dim}});
-  return {{"representation", representation},
-          {"obs", streams},
-          {"tasks", tasks},
-          {"action_dim", action_dim},
-          {"target_tokens", target_tokens},
-          {"target_dim", target_dim},
-          {"window_s", window_s},
-          {"rates", rates},
-          {"d_model", d_model},
-          {"heads", heads},
-          {"layers", layers},
-          {"ffn_mult", ffn_mult},
-          {"flow",
-           {{"beta_alpha", flow.beta_alpha},
-            {"beta_beta", flow.beta_beta},
-            {"tau_min", flow.tau_min},
-            {"sample_steps", flow.sample_steps}}}};
-}
+json PolicyConfig::to_json() const { return fields::to_json(*this); }
 
 PolicyConfig PolicyConfig::from_json(const json& j) {
   PolicyConfig c;
-  try {
-    c.representation = j.at("representation").get<std::string>();
-    for (const auto& s : j.at("obs")) {
-      c.obs.push_back({s.at("name").get<std::string>(), s.at("dim").get<int64_t>()});
-    }
-    c.tasks = j.at("tasks").get<std::vector<std::string>>();
-    c.action_dim = j.at("action_dim").get<int64_t>();
-    c.target_tokens = j.at("target_tokens").get<int64_t>();
-    c.target_dim = j.at("target_dim").get<int64_t>();
-    c.window_s = j.at("window_s").get<double>();
-    c.rates = j.at("rates").get<std::vector<double>>();
-    c.d_model = j.at("d_model").get<int64_t>();
-    c.heads = j.at("heads").get<int64_t>();
-    c.layers = j.at("layers").get<int64_t>();
-    c.ffn_mult = j.at("ffn_mult").get<int64_t>();
-    const json& f = j.at("flow");
-    c.flow.beta_alpha = f.at("beta_alpha").get<double>();
-    c.flow.beta_beta = f.at("beta_beta").get<double>();
-    c.flow.tau_min = f.at("tau_min").get<double>();
-    c.flow.sample_steps = f.at("sample_steps").get<int64_t>();
-  } catch (const json::exception& e) {
-    fail("policy config: {}", describe_json_error(e));
-  }
+  // A policy checkpoint records every field: a missing one is a damaged file, not a default.
+  fields::read_json(c, j, "policy config", fields::UnknownKeys::kError,
+                    fields::MissingKeys::kError);
   c.validate();
   return c;
 }

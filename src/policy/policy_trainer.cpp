@@ -4,11 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <deque>
-#include <filesystem>
 #include <memory>
-#include <mutex>
-#include <optional>
-#include <thread>
 
 #include <ATen/ATen.h>
 #include <ATen/CPUGeneratorImpl.h>
@@ -20,10 +16,11 @@
 #include <torch/utils.h>
 
 #include "trajcat/core/error.h"
-#include "trajcat/core/progress.h"
+#include "trajcat/core/field_list.h"
 #include "trajcat/data/dataset_io.h"
 #include "trajcat/nn/distributed.h"
 #include "trajcat/nn/lr_schedule.h"
+#include "trajcat/nn/trainer_scaffold.h"
 #include "trajcat/policy/flow_matching.h"
 #include "trajcat/policy/observation.h"
 #include "trajcat/policy/policy_checkpoint.h"
@@ -142,36 +139,17 @@ PolicyConfig policy_config(const PolicyTrainOptions& o, const Demonstrations& d,
   return config;
 }
 
-PolicyNet seeded_model(const PolicyConfig& config, uint64_t seed) {
-  // Parameter initialization draws from libtorch's global generator: seed and build under a
-  // lock so policies trained on several threads at once are initialized as if alone.
-  static std::mutex init_mutex;
-  std::lock_guard<std::mutex> lock(init_mutex);
-  torch::manual_seed(seed);
-  return PolicyNet(config);
-}
-
 /// --resume: weights, optimizer and sampler state from o.out; returns its step.
 int64_t resume_policy(const PolicyTrainOptions& o, const PolicyConfig& config, PolicyNet& model,
                       torch::optim::AdamW& optimizer, data::ChunkSampler& sampler) {
   LoadedPolicy loaded = load_policy_checkpoint(o.out);
-  TRAJCAT_CHECK(
-      loaded.training.contains("identity") && identity_of(o) == loaded.training["identity"],
-      "--resume: '{}' was trained with other data or settings; rerun without "
-      "--resume or with the same flags",
-      o.out);
-  TRAJCAT_CHECK(loaded.config.to_json() == config.to_json(),
-                "--resume: '{}' has another policy config", o.out);
-  {
-    torch::NoGradGuard no_grad;
-    auto src = loaded.model->named_parameters();
-    for (auto& p : model->named_parameters()) p.value().copy_(src[p.key()]);
-  }
-  load_policy_optimizer_state(loaded, optimizer, o.out);
-  sampler.set_state(loaded.training.at("sampler_state").get<std::string>());
-  const int64_t step = loaded.training.at("step").get<int64_t>();
-  if (!o.quiet) spdlog::info("resumed '{}' at step {}", o.out, step);
-  return step;
+  const nn::ResumePoint point = nn::check_resume(o.out, loaded.training, identity_of(o),
+                                                 loaded.config.to_json(), config.to_json());
+  nn::copy_parameters(*loaded.model, *model);
+  nn::load_optimizer_state(loaded.optimizer_state, optimizer, o.out);
+  sampler.set_state(point.sampler_state);
+  if (!o.quiet) spdlog::info("resumed '{}' at step {}", o.out, point.step);
+  return point.step;
 }
 
 /// This rank's rows of one global batch: observations, task ids, rates and targets.
@@ -236,11 +214,6 @@ at::Tensor flow_loss(const PolicyTrainOptions& o, const PolicyConfig& config, Po
   return ((v - u).pow(2) * weight).sum() / denominator.to(at::kFloat).clamp_min(1);
 }
 
-std::string policy_metrics_path(const std::string& checkpoint) {
-  std::filesystem::path p(checkpoint);
-  return (p.parent_path() / (p.stem().string() + ".metrics.jsonl")).string();
-}
-
 }  // namespace
 
 void PolicyTrainOptions::validate() const {
@@ -268,38 +241,74 @@ void PolicyTrainOptions::validate() const {
   TRAJCAT_CHECK(threads >= 0, "--threads {}: must be ≥ 0", threads);
 }
 
-json PolicyTrainOptions::to_json() const {
-  return {{"data", data},
-          {"out", out},
-          {"representation", representation},
-          {"tokenizer", tokenizer},
-          {"codec", codec},
-          {"preset", preset},
-          {"obs", obs},
-          {"episodes", episodes},
-          {"window_s", window_s},
-          {"steps", steps},
-          {"batch", batch},
-          {"lr", lr},
-          {"lr_min", lr_min},
-          {"warmup", warmup},
-          {"weight_decay", weight_decay},
-          {"grad_clip", grad_clip},
-          {"sample_steps", sample_steps},
-          {"seed", seed},
-          {"threads", threads},
-          {"resume", resume},
-          {"checkpoint_every", checkpoint_every},
-          {"stop_at", stop_at},
-          {"quiet", quiet}};
+/// The one list of PolicyTrainOptions' recorded fields (core/field_list.h; `distributed` is
+/// the process group, not part of the run).
+template <class Self, class Fields>
+static fields::For<Self, PolicyTrainOptions> visit_fields(Self& o, Fields& f) {
+  f("data", o.data);
+  f("out", o.out);
+  f("representation", o.representation);
+  f("tokenizer", o.tokenizer);
+  f("codec", o.codec);
+  f("preset", o.preset);
+  f("obs", o.obs);
+  f("episodes", o.episodes);
+  f("window_s", o.window_s);
+  f("sample_steps", o.sample_steps);
+  nn::visit_common_training_fields(o, f);
 }
+
+json PolicyTrainOptions::to_json() const { return fields::to_json(*this); }
+
+namespace {
+
+/// What a policy step trains and reads.
+struct Trainee {
+  const PolicyConfig& config;
+  const Demonstrations& demos;
+  const TargetRepresentation& representation;
+  const at::Tensor& window_targets;
+  PolicyNet& model;
+  torch::optim::AdamW& optimizer;
+};
+
+/// One optimizer step at `step` (0-based, all ranks together); its metrics record.
+json policy_step(const PolicyTrainOptions& o, const Trainee& t, nn::Distributed& dist,
+                 int64_t step) {
+  const double lr = learning_rate(o, step);
+  nn::set_learning_rate(t.optimizer, lr);
+  const PolicyBatch batch =
+      next_batch(o, t.demos, t.representation, t.window_targets, t.config.obs_dim(), dist);
+  const at::Tensor loss = flow_loss(o, t.config, t.model, batch, step, dist);
+  t.optimizer.zero_grad();
+  loss.backward();
+  std::vector<double> loss_sum{loss.item<double>()};
+  dist.sum_gradients(t.model->parameters(), &loss_sum);  // world size 1: nothing
+  const double grad_norm = torch::nn::utils::clip_grad_norm_(t.model->parameters(), o.grad_clip);
+  t.optimizer.step();
+  const double value = loss_sum[0];
+  TRAJCAT_CHECK(std::isfinite(value), "policy training diverged at step {}: loss is {}", step + 1,
+                value);
+  return {{"step", step + 1}, {"loss", value}, {"lr", lr}, {"grad_norm", grad_norm}};
+}
+
+/// The checkpoint's training section: what resume reads.
+json training_json(const PolicyTrainOptions& o, const data::ChunkSampler& sampler,
+                   int64_t parameters, int64_t step) {
+  return {{"step", step},
+          {"options", o.to_json()},
+          {"identity", identity_of(o)},
+          {"sampler_state", sampler.state()},
+          {"train_episodes", sampler.dataset().episodes.size()},
+          {"train_frames", sampler.dataset().num_frames()},
+          {"parameters", parameters}};
+}
+
+}  // namespace
 
 PolicyTrainResult train_policy(const PolicyTrainOptions& o) {
   o.validate();
-  const int threads = o.threads > 0
-                          ? o.threads
-                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  at::set_num_threads(threads);
+  nn::set_training_threads(o.threads);
   const auto wall_start = std::chrono::steady_clock::now();
   const std::shared_ptr<nn::Distributed> dist =
       o.distributed ? o.distributed : nn::Distributed::single();
@@ -310,61 +319,35 @@ PolicyTrainResult train_policy(const PolicyTrainOptions& o) {
   const std::unique_ptr<TargetRepresentation> representation =
       make_representation(o, sampler, &window_targets);
   const PolicyConfig config = policy_config(o, demos, *representation);
-  PolicyNet model = seeded_model(config, o.seed);
+  PolicyNet model = nn::build_seeded(o.seed, [&] { return PolicyNet(config); });
   torch::optim::AdamW optimizer(model->parameters(),
                                 torch::optim::AdamWOptions(o.lr).weight_decay(o.weight_decay));
   int64_t step = o.resume ? resume_policy(o, config, model, optimizer, sampler) : 0;
-  const std::string metrics_path = policy_metrics_path(o.out);
   dist->broadcast(model->parameters());  // every rank starts from rank 0's weights
-  std::optional<JsonlWriter> metrics;    // rank 0 alone writes
-  if (dist->is_main()) metrics.emplace(metrics_path, o.resume, step);  // drops replayed lines
   int64_t parameters = 0;
   for (const auto& p : model->parameters()) parameters += p.numel();
 
-  const int64_t last = o.stop_at > 0 ? std::min(o.stop_at, o.steps) : o.steps;
-  ProgressLine progress(fmt::format("train-policy {}", o.representation), o.steps, 5.0);
+  nn::TrainingLoop loop({fmt::format("train-policy {}", o.representation), o.out, o.steps,
+                         o.stop_at, o.checkpoint_every, o.resume, step, o.quiet, dist->is_main()});
   std::deque<double> recent;
   model->train();
-  while (step < last) {
-    const double lr = learning_rate(o, step);
-    for (auto& group : optimizer.param_groups()) {
-      static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
-    }
-    const PolicyBatch batch =
-        next_batch(o, demos, *representation, window_targets, config.obs_dim(), *dist);
-    const at::Tensor loss = flow_loss(o, config, model, batch, step, *dist);
-    optimizer.zero_grad();
-    loss.backward();
-    std::vector<double> loss_sum{loss.item<double>()};
-    dist->sum_gradients(model->parameters(), &loss_sum);  // world size 1: nothing
-    const double grad_norm = torch::nn::utils::clip_grad_norm_(model->parameters(), o.grad_clip);
-    optimizer.step();
+  const Trainee trainee{config, demos, *representation, window_targets, model, optimizer};
+  while (step < loop.last()) {
+    const json record = policy_step(o, trainee, *dist, step);
     ++step;
-    const double value = loss_sum[0];
-    TRAJCAT_CHECK(std::isfinite(value), "policy training diverged at step {}: loss is {}", step,
-                  value);
+    const double value = record["loss"].get<double>();
     recent.push_back(value);
     if (recent.size() > 100) recent.pop_front();
-    if (metrics) {
-      metrics->write({{"step", step}, {"loss", value}, {"lr", lr}, {"grad_norm", grad_norm}});
-    }
-    if (!o.quiet) progress.update(step, {{"loss", value}, {"lr", lr}});
-    if (step % o.checkpoint_every == 0 || step == last) {
+    loop.log(step, record, {{"loss", value}, {"lr", record["lr"].get<double>()}});
+    if (loop.checkpoint_due(step)) {
       if (dist->is_main()) {
-        const json training{{"step", step},
-                            {"options", o.to_json()},
-                            {"identity", identity_of(o)},
-                            {"sampler_state", sampler.state()},
-                            {"train_episodes", sampler.dataset().episodes.size()},
-                            {"train_frames", sampler.dataset().num_frames()},
-                            {"parameters", parameters}};
         save_policy_checkpoint(o.out, config, demos.obs_normalizer, *representation, model,
-                               &optimizer, training);
+                               &optimizer, training_json(o, sampler, parameters, step));
       }
       dist->wait_for_main();  // wait while rank 0 writes
     }
   }
-  if (!o.quiet) progress.finish();
+  loop.finish();
 
   PolicyTrainResult result;
   result.step = step;
@@ -373,7 +356,7 @@ PolicyTrainResult train_policy(const PolicyTrainOptions& o) {
   double sum = 0;
   for (double v : recent) sum += v;
   result.final_loss = recent.empty() ? 0.0 : sum / static_cast<double>(recent.size());
-  result.metrics_path = metrics_path;
+  result.metrics_path = loop.metrics_path();
   return result;
 }
 

@@ -25,6 +25,8 @@
 
 #include "trajcat/codec/cat_loss.h"
 #include "trajcat/codec/cat_model.h"
+#include "trajcat/nn/lr_schedule.h"
+#include "trajcat/nn/trainer_scaffold.h"
 
 namespace trajcat::codec {
 namespace {
@@ -85,13 +87,9 @@ Result train_and_validate(const CatConfig& config, uint64_t seed) {
                                 torch::optim::AdamWOptions(kLearningRate).weight_decay(1e-4));
   const auto start = std::chrono::steady_clock::now();
   for (int64_t step = 0; step < kTrainSteps; ++step) {
-    const double warm = 50;
-    const double factor =
-        step < warm ? (step + 1) / warm
-                    : 0.1 + 0.45 * (1 + std::cos(M_PI * (step - warm) / (kTrainSteps - warm)));
-    for (auto& group : optimizer.param_groups()) {
-      static_cast<torch::optim::AdamWOptions&>(group.options()).lr(kLearningRate * factor);
-    }
+    // 50 warmup steps, then cosine to a tenth of the peak.
+    nn::set_learning_rate(
+        optimizer, nn::warmup_cosine_lr(step, kTrainSteps, 50, kLearningRate, 0.1 * kLearningRate));
     Chunks batch = make_chunks(kBatch);
     CatOutput out = model->forward(batch.actions, batch.fs, batch.mask);
     CatLoss loss = cat_loss(config, out.reconstruction, out.latents, batch.actions, batch.mask);

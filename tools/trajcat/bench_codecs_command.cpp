@@ -8,7 +8,6 @@
 #include <memory>
 #include <optional>
 #include <set>
-#include <thread>
 
 #include <ATen/Parallel.h>
 #include <fmt/format.h>
@@ -282,9 +281,7 @@ void run_bench_codecs(const BenchCodecsArgs& a) {
                     a.timing_repeats >= 1,
                 "bench-codecs: --steps, --batch, --max-fit-chunks and --max-test-windows must "
                 "be ≥ 0 and --timing-repeats ≥ 1");
-  at::set_num_threads(a.threads > 0
-                          ? a.threads
-                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+  at::set_num_threads(resolve_threads(a.threads));
   o.run_info = {{"command", "bench-codecs"},        {"data", a.data},
                 {"test_data", a.test_data},         {"train_episodes", a.train_episodes},
                 {"test_episodes", a.test_episodes}, {"threads", at::get_num_threads()}};

@@ -58,10 +58,6 @@ class Bpe {
   static Bpe from_json(const nlohmann::json& json);
 
  private:
-  static uint64_t key(int32_t left, int32_t right) {
-    return (static_cast<uint64_t>(static_cast<uint32_t>(left)) << 32) |
-           static_cast<uint32_t>(right);
-  }
   void index();
 
   int32_t alphabet_ = 0;

@@ -48,8 +48,4 @@ LoadedCat load_cat_checkpoint(const std::string& path);
 /// policy checkpoints embed them under their own prefix). Does not check the "format" section.
 LoadedCat read_cat_checkpoint(const CheckpointReader& reader, const std::string& prefix = "");
 
-/// Restores an optimizer from LoadedCat::optimizer_state. Throws trajcat::Error when absent.
-void load_optimizer_state(const LoadedCat& loaded, torch::optim::Optimizer& optimizer,
-                          const std::string& path);
-
 }  // namespace trajcat::codec

@@ -120,7 +120,4 @@ CatTrainResult train_cat(const CatTrainOptions& options);
 CatTrainResult train_cat(const CatTrainOptions& options, data::Dataset train,
                          data::Dataset val = {});
 
-/// "<dir>/<stem>.metrics.jsonl" for a checkpoint path.
-std::string metrics_path_for(const std::string& checkpoint_path);
-
 }  // namespace trajcat::codec

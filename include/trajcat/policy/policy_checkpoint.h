@@ -38,7 +38,4 @@ void save_policy_checkpoint(const std::string& path, const PolicyConfig& config,
 /// Verifies and loads; throws trajcat::Error naming the file and the bad part.
 LoadedPolicy load_policy_checkpoint(const std::string& path);
 
-void load_policy_optimizer_state(const LoadedPolicy& loaded, torch::optim::Optimizer& optimizer,
-                                 const std::string& path);
-
 }  // namespace trajcat::policy

@@ -1,0 +1,109 @@
+#include "trajcat/nn/trainer_scaffold.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <thread>
+
+#include <ATen/Parallel.h>
+#include <c10/util/Exception.h>
+#include <torch/csrc/autograd/grad_mode.h>
+
+#include "trajcat/core/error.h"
+#include "trajcat/core/message_text.h"
+#include "trajcat/nn/archive.h"
+
+namespace trajcat::nn {
+
+int set_training_threads(int threads) {
+  const int n =
+      threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  at::set_num_threads(n);
+  return n;
+}
+
+std::string metrics_path_for(const std::string& checkpoint) {
+  std::filesystem::path p(checkpoint);
+  return (p.parent_path() / (p.stem().string() + ".metrics.jsonl")).string();
+}
+
+std::mutex& seeding_mutex() {
+  static std::mutex mutex;
+  return mutex;
+}
+
+void set_learning_rate(torch::optim::AdamW& optimizer, double lr) {
+  for (auto& group : optimizer.param_groups()) {
+    static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
+  }
+}
+
+void copy_parameters(const torch::nn::Module& from, torch::nn::Module& to) {
+  torch::NoGradGuard no_grad;
+  const auto source = from.named_parameters();
+  for (auto& p : to.named_parameters()) {
+    const at::Tensor* s = source.find(p.key());
+    TRAJCAT_CHECK(s != nullptr && s->sizes() == p.value().sizes(),
+                  "copying parameters: '{}' is missing or has another shape", p.key());
+    p.value().copy_(*s);
+  }
+}
+
+ResumePoint check_resume(const std::string& path, const nlohmann::json& training,
+                         const nlohmann::json& identity, const nlohmann::json& recorded_config,
+                         const nlohmann::json& config) {
+  TRAJCAT_CHECK(
+      training.is_object() && training.contains("identity") && training["identity"] == identity,
+      "--resume: '{}' was trained with other data or settings ({}); rerun without "
+      "--resume or with the same flags",
+      path,
+      printable(training.is_object() ? training.value("identity", nlohmann::json()).dump()
+                                     : std::string("no training section"),
+                160));
+  TRAJCAT_CHECK(recorded_config == config, "--resume: '{}' has another model config", path);
+  ResumePoint point;
+  try {
+    point.step = training.at("step").get<int64_t>();
+    point.sampler_state = training.at("sampler_state").get<std::string>();
+  } catch (const nlohmann::json::exception& e) {
+    fail("--resume: '{}': training section: {}", path, describe_json_error(e));
+  }
+  TRAJCAT_CHECK(point.step >= 0, "--resume: '{}' records step {}", path, point.step);
+  return point;
+}
+
+void load_optimizer_state(const std::optional<std::string>& state,
+                          torch::optim::Optimizer& optimizer, const std::string& path) {
+  TRAJCAT_CHECK(state.has_value(), "checkpoint '{}' holds no optimizer state: it cannot be resumed",
+                path);
+  auto archive = read_archive(*state, path, "optimizer");
+  try {
+    optimizer.load(archive);
+  } catch (const c10::Error& e) {
+    fail("checkpoint '{}': optimizer state does not match the model: {}", path,
+         e.what_without_backtrace());
+  }
+}
+
+TrainingLoop::TrainingLoop(Options options)
+    : options_(std::move(options)),
+      last_(options_.stop_at > 0 ? std::min(options_.stop_at, options_.steps) : options_.steps),
+      metrics_path_(metrics_path_for(options_.checkpoint)),
+      progress_(options_.label, options_.steps, 5.0) {
+  if (options_.writes) metrics_.emplace(metrics_path_, options_.resume, options_.start_step);
+}
+
+bool TrainingLoop::checkpoint_due(int64_t step) const {
+  return step % options_.checkpoint_every == 0 || step == last_;
+}
+
+void TrainingLoop::log(int64_t step, const nlohmann::json& record,
+                       const std::vector<std::pair<std::string, double>>& shown) {
+  if (metrics_) metrics_->write(record);
+  if (!options_.quiet) progress_.update(step, shown);
+}
+
+void TrainingLoop::finish() {
+  if (!options_.quiet) progress_.finish();
+}
+
+}  // namespace trajcat::nn
