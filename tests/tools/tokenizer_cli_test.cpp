@@ -47,6 +47,7 @@ TEST(TokenizerCliTest, TrainInfoEncodeDecodeEval) {
   ASSERT_EQ(info.exit_code, 0) << info.output;
   EXPECT_NE(info.output.find("K = 4"), std::string::npos) << info.output;
   EXPECT_NE(info.output.find("12 steps"), std::string::npos) << info.output;
+  EXPECT_NE(info.output.find("rates:        10, 20 Hz"), std::string::npos) << info.output;
 
   auto enc = run_command(trajcat("encode --ckpt " + ckpt + " --data " + csv +
                                  " --episodes 2 --out " + dir.file("z.json")));
@@ -81,6 +82,10 @@ TEST(TokenizerCliTest, TrainInfoEncodeDecodeEval) {
   ASSERT_EQ(tune.exit_code, 0) << tune.output;
   auto tuned = run_command(trajcat("info " + dir.file("tuned.ckpt")));
   EXPECT_NE(tuned.output.find("K = 4"), std::string::npos) << tuned.output;
+  // The default recipe's continuous range, not an empty list.
+  EXPECT_NE(tuned.output.find("rates:        8-64 Hz, drawn log-uniformly per batch"),
+            std::string::npos)
+      << tuned.output;
   auto refused = run_command(trajcat("train-tokenizer --data " + csv + " --out " +
                                      dir.file("x.ckpt") + " --init " + ckpt + " --K 2 --steps 2"));
   EXPECT_NE(refused.exit_code, 0);

@@ -61,8 +61,15 @@ void print_info(const std::string& path, const codec::CatTokenizer& cat) {
                o.value("lr", 0.0), o.value("lr_min", 0.0), o.value("warmup", 0),
                o.value("seed", 0));
   }
-  if (t.contains("rates"))
-    fmt::print("rates:        {} Hz\n", fmt::join(t["rates"].get<std::vector<double>>(), ", "));
+  const auto range = t.value("fs_range", std::vector<double>{});
+  const auto rates = t.value("rates", std::vector<double>{});
+  if (range.size() == 2) {
+    const bool per_batch = t.value("options", json::object()).value("fs_range_per_batch", false);
+    fmt::print("rates:        {:g}-{:g} Hz, drawn log-uniformly per {}\n", range[0], range[1],
+               per_batch ? "batch" : "window");
+  } else if (!rates.empty()) {
+    fmt::print("rates:        {} Hz\n", fmt::join(rates, ", "));
+  }
   if (t.value("chunk", 0) > 0) {
     fmt::print("chunk:        {} steps\n", t["chunk"].get<int64_t>());
   } else {
