@@ -1,10 +1,14 @@
 #!/usr/bin/env bash
-# trajcat's main job on the example data beside the project (../shared/data): inspect every
-# set, convert each to robomimic HDF5, check the converted file reports the same statistics,
-# resample the G1 set to 10 and 60 Hz, then train a small CAT tokenizer on G1 at mixed rates
-# (a short budget: a few minutes on 2 cores), evaluate its reconstruction on held-out episodes
-# at rates it saw and did not see, and round-trip a held-out episode: encode at 30 Hz, decode
-# at 60 Hz. Outputs go to out/demo/. DEMO_STEPS sets the tokenizer's training steps.
+# trajcat's main job. Part 1 needs nothing beside the project: the MuJoCo suite records its own
+# scripted-expert demonstrations (lift, stack, push, peg-insert at 20 Hz; drawer held out), a
+# CAT tokenizer is trained on them with the default recipe (rates drawn from 8-64 Hz) and
+# measured on the task it never saw at 10, 20 and 40 Hz, a held-out drawer episode is encoded
+# at 20 Hz and decoded at 50 Hz, the closed-form codecs are benchmarked on the same split, and a
+# small frequency experiment trains cat and raw policies and evaluates them in closed loop.
+# Part 2 runs on the recorded data beside the project (../shared/data, or TRAJCAT_SHARED_DATA)
+# when it is there: inspect and convert every set, resample G1, train and evaluate a tokenizer
+# on G1 and benchmark the codecs on it. Outputs go to out/demo/. DEMO_STEPS sets the
+# tokenizers' training steps, DEMO_CAT_STEPS / DEMO_POLICY_STEPS the experiment's budget.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh >/dev/null
@@ -12,62 +16,50 @@ T=./build/trajcat
 DATA=${TRAJCAT_SHARED_DATA:-../shared/data}
 OUT=out/demo
 mkdir -p "$OUT"
+export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-passive}
+STEPS=${DEMO_STEPS:-300}
 step() { printf '\n== %s\n' "$*"; }
 
-G1="$DATA/lerobot-g1-pick-bottle"
-step "inspect the LeRobot G1 set"
-$T inspect "$G1"
-step "convert it to robomimic HDF5 and inspect the result"
-$T convert "$G1" "$OUT/g1.hdf5"
-$T inspect --json "$G1" > "$OUT/g1.inspect.json"
-$T inspect --json "$OUT/g1.hdf5" > "$OUT/g1-converted.inspect.json"
-# Same statistics apart from the path and format lines.
-if diff <(grep -vE '"(path|format)"' "$OUT/g1.inspect.json") \
-        <(grep -vE '"(path|format)"' "$OUT/g1-converted.inspect.json") >/dev/null; then
-  echo "converted file reports the same statistics as the source"
-else
-  echo "converted statistics differ from the source:" >&2
-  diff <(grep -vE '"(path|format)"' "$OUT/g1.inspect.json") \
-       <(grep -vE '"(path|format)"' "$OUT/g1-converted.inspect.json") >&2 || true
-  exit 1
-fi
-step "resample G1 to 10 Hz and 60 Hz"
-$T resample "$G1" "$OUT/g1-10hz.hdf5" --fs 10
-$T resample "$G1" "$OUT/g1-60hz.hdf5" --fs 60
-$T inspect "$OUT/g1-10hz.hdf5" | head -8
-
-step "PushT zarr (10 Hz, the store records no rate)"
-$T inspect "$DATA/pusht-zarr/pusht_cchi_v7_replay.zarr" --fs 10 | head -12
-$T convert "$DATA/pusht-zarr/pusht_cchi_v7_replay.zarr" "$OUT/pusht.hdf5" --fs 10
-
-step "robosuite demos (20 Hz, OSC_POSE delta actions + gripper)"
-for task in lift stack nut-assembly pick-place door wipe; do
-  f="$DATA/robosuite-demos/$task/demo.hdf5"
-  $T convert "$f" "$OUT/robosuite-$task.hdf5" --fs 20
+step "the simulated tasks"
+$T sim tasks
+step "record scripted-expert demonstrations at 20 Hz (lift, stack, push, peg-insert; drawer held out)"
+SIM=()
+for task in lift stack push peg-insert drawer; do
+  $T sim collect --task "$task" --fs 20 --episodes 8 --out "$OUT/sim-$task.hdf5"
+  [ "$task" = drawer ] || SIM+=("$OUT/sim-$task.hdf5")
 done
-$T inspect "$OUT/robosuite-lift.hdf5" | head -10
+$T inspect "$OUT/sim-lift.hdf5" | head -10
+step "resample the drawer demonstrations to 10 Hz and 40 Hz"
+$T resample "$OUT/sim-drawer.hdf5" "$OUT/sim-drawer-10hz.hdf5" --fs 10
+$T resample "$OUT/sim-drawer.hdf5" "$OUT/sim-drawer-40hz.hdf5" --fs 40
 
-step "train a CAT tokenizer on G1 (episodes 0-89, rates 10/30/60 Hz; held out 90-99)"
-export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-passive}
-$T train-tokenizer --data "$G1" --episodes 0-89 --val-episodes 90-99 --preset small \
-  --fs-mix 10,30,60 --set latent_norm=none --steps "${DEMO_STEPS:-300}" --batch 32 --lr 1e-3 \
-  --warmup 50 --augment-shift 0.5 --val-every 100 --out "$OUT/cat.ckpt"
-$T info "$OUT/cat.ckpt"
-step "held-out reconstruction at trained (10, 30, 60 Hz) and unseen (20, 45 Hz) rates"
-$T eval-recon --ckpt "$OUT/cat.ckpt" --data "$G1" --episodes 90-99 --fs 10,20,30,45,60 \
-  --stride 10 --json "$OUT/eval-recon.json"
-step "encode held-out episode 95 at 30 Hz, decode the latents at 60 Hz"
-$T encode --ckpt "$OUT/cat.ckpt" --data "$G1" --episodes 95 --out "$OUT/ep95.latents.json"
-$T decode --ckpt "$OUT/cat.ckpt" --latents "$OUT/ep95.latents.json" --fs 60 \
-  --out "$OUT/ep95-60hz.csv"
-step "closed-form codecs on G1: size against reconstruction error (rate-distortion table and plot)"
-$T bench-codecs --data "$G1" --name g1 --train-episodes 0-89 --test-episodes 90-99 --fs 10,30,60 \
-  --codecs raw,dct,bspline,fast --sweep fast:scale=2,5,10,20 --quiet --out "$OUT/bench-codecs"
-head -12 "$OUT/bench-codecs/results.md"
+step "train a CAT tokenizer on the four tasks (default recipe: rates 8-64 Hz), validated on drawer"
+$T train-tokenizer --data "${SIM[@]}" --val-data "$OUT/sim-drawer.hdf5" --val-fs 10,20,40 \
+  --steps "$STEPS" --warmup 50 --val-every 100 --out "$OUT/sim-cat.ckpt"
+$T info "$OUT/sim-cat.ckpt"
+step "reconstruction of the unseen drawer task at 10, 20, 40 and 50 Hz"
+$T eval-recon --ckpt "$OUT/sim-cat.ckpt" --data "$OUT/sim-drawer.hdf5" --fs 10,20,40,50 \
+  --json "$OUT/sim-eval-recon.json"
+step "encode drawer episode 0 at 20 Hz, decode the latents at 50 Hz"
+$T encode --ckpt "$OUT/sim-cat.ckpt" --data "$OUT/sim-drawer.hdf5" --episodes 0 \
+  --out "$OUT/sim-drawer-ep0.latents.json"
+$T decode --ckpt "$OUT/sim-cat.ckpt" --latents "$OUT/sim-drawer-ep0.latents.json" --fs 50 \
+  --out "$OUT/sim-drawer-ep0-50hz.csv"
+step "codecs on the simulated demonstrations: size against reconstruction error on drawer"
+$T bench-codecs --data "${SIM[@]}" --test-data "$OUT/sim-drawer.hdf5" --name sim --fs 10,20,40 \
+  --codecs raw,dct,bspline,fast --codec-file "$OUT/sim-cat.ckpt" --quiet --out "$OUT/sim-bench-codecs"
+head -14 "$OUT/sim-bench-codecs/results.md"
 
 step "frequency experiment, small budget: lift at 10 and 25 Hz, cat vs raw policies in closed loop"
 $T experiment freq-sweep --tasks lift --fs 10,25 --demos 20 --episodes 10 \
   --cat-steps "${DEMO_CAT_STEPS:-300}" --policy-steps "${DEMO_POLICY_STEPS:-600}" --jobs 2 \
   --out "$OUT/freq-sweep"
 cat "$OUT/freq-sweep/table.md"
+
+if [ ! -d "$DATA" ]; then
+  printf '\nno recorded data at %s (set TRAJCAT_SHARED_DATA): skipped the steps on real data\n' "$DATA"
+  printf 'demo finished: outputs in %s\n' "$OUT"
+  exit 0
+fi
+bash scripts/demo_recorded.sh "$DATA" "$OUT" "$STEPS"
 printf '\ndemo finished: outputs in %s\n' "$OUT"
