@@ -4,7 +4,7 @@
 // Data: 1 s windows at nominal rates in [10, 50] Hz whose steps are 1/fs scaled by a factor in
 // [0.2, 1.8] (the relative jitter of a 1 kHz log with 0.2–1.8 ms steps), D = 3 smooth signals
 // a_d(t) = c_d + Σ_{k<2} A_dk sin(2π f_dk t + φ_dk) sampled at the jittered times (the
-// distribution of cat_training_test.cpp). Judged against the best straight line per window and
+// distribution of cat_training_longtest.cpp). Judged against the best straight line per window and
 // dimension, fitted at the same times, and against the same model fed the same samples as if
 // they were uniform (encode without times), which places every step at the wrong time.
 #include <gtest/gtest.h>
