@@ -62,11 +62,46 @@ uint64_t read_uint(const nlohmann::json& v, const std::string& what, const std::
   wrong_type(what, field, "a non-negative integer", v);
 }
 
+namespace {
+
+/// Edit distance between two short names (insertions, deletions, substitutions).
+size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<size_t> row(b.size() + 1);
+  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (size_t i = 1; i <= a.size(); ++i) {
+    size_t diagonal = row[0];
+    row[0] = i;
+    for (size_t j = 1; j <= b.size(); ++j) {
+      const size_t above = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] != b[j - 1] ? 1 : 0)});
+      diagonal = above;
+    }
+  }
+  return row[b.size()];
+}
+
+/// "did you mean 'x'? " for the closest name within a third of the key's length, else "".
+std::string suggestion(const std::string& key, const std::vector<std::string>& names) {
+  if (key.size() > 64) return "";
+  const std::string* best = nullptr;
+  size_t best_distance = std::max<size_t>(2, key.size() / 3) + 1;
+  for (const auto& n : names) {
+    const size_t d = edit_distance(key, n);
+    if (d < best_distance) {
+      best = &n;
+      best_distance = d;
+    }
+  }
+  return best ? "did you mean '" + *best + "'? " : "";
+}
+
+}  // namespace
+
 void Reader::check_unknown() const {
   for (const auto& item : in_.items()) {
     if (std::find(seen_.begin(), seen_.end(), item.key()) != seen_.end()) continue;
-    fail("{}: unknown field '{}{}' (valid: {})", what_, prefix_, printable(item.key()),
-         join(seen_));
+    fail("{}: unknown field '{}{}' ({}valid: {})", what_, prefix_, printable(item.key()),
+         suggestion(item.key(), seen_), join(seen_));
   }
 }
 

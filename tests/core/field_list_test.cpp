@@ -109,7 +109,11 @@ TEST(FieldList, ErrorsNameTheFieldAndWhatItAccepts) {
             std::string::npos)
       << e;
   e = error_reading({{"inner", {{"tau", 1}, {"stesp", 2}}}});
-  EXPECT_NE(e.find("unknown field 'inner.stesp' (valid: tau, steps)"), std::string::npos) << e;
+  EXPECT_NE(e.find("unknown field 'inner.stesp' (did you mean 'steps'? valid: tau, steps)"),
+            std::string::npos)
+      << e;
+  e = error_reading({{"zzzzzz", 1}});
+  EXPECT_NE(e.find("unknown field 'zzzzzz' (valid: on,"), std::string::npos) << e;
   e = error_reading({{"mode", "slow"}});
   EXPECT_NE(e.find("mode must be one of fast, exact, got \"slow\""), std::string::npos) << e;
   e = error_reading({{"count", 2.5}});
