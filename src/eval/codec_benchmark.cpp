@@ -543,10 +543,10 @@ std::string CodecVariant::knob_text() const {
 std::vector<CodecVariant> default_sweep(const std::string& codec) {
   auto sweep = [&](const std::string& knob, std::vector<int> values) {
     std::vector<CodecVariant> out;
-    for (int v : values) out.push_back({codec, {{knob, v}}, knob});
+    for (int v : values) out.push_back({codec, {{knob, v}}, knob, ""});
     return out;
   };
-  if (codec == "raw") return {CodecVariant{"raw", nlohmann::json::object(), ""}};
+  if (codec == "raw") return {CodecVariant{"raw", nlohmann::json::object(), "", ""}};
   if (codec == "dct") return sweep("coefficients", {2, 4, 8, 12, 16});
   if (codec == "bspline") return sweep("control_points", {4, 6, 8, 12, 16});
   if (codec == "fast") return sweep("scale", {2, 5, 10, 20, 50});
@@ -606,13 +606,13 @@ std::vector<CodecVariant> parse_sweep(const std::string& text) {
   if (knob.empty()) {
     // A single value of one key still names the knob for the tables.
     std::string k = fixed.size() == 1 ? fixed.begin().key() : std::string();
-    out.push_back({name, fixed, k});
+    out.push_back({name, fixed, k, ""});
     return out;
   }
   for (const nlohmann::json& v : values) {
     nlohmann::json options = fixed;
     options[knob] = v;
-    out.push_back({name, options, knob});
+    out.push_back({name, options, knob, ""});
   }
   return out;
 }
@@ -639,7 +639,14 @@ nlohmann::json BenchmarkRow::to_json() const {
                       {"decode_ms", decode_ms},
                       {"fit_s", fit_s},
                       {"reused", reused}};
-  if (!error.empty()) j["error"] = error;
+  if (!error.empty()) {
+    // A failed row has no measurements: null, never a zero that reads as a perfect codec.
+    j["error"] = error;
+    for (const char* key : {"nmse", "nmse_clipped", "mae", "max_abs", "encode_ms", "decode_ms",
+                            "size_per_chunk", "size_per_s"}) {
+      j[key] = nullptr;
+    }
+  }
   return j;
 }
 

@@ -103,7 +103,7 @@ data::Dataset synthetic(int episodes, int first_index) {
 BenchmarkOptions test_options(const std::string& out) {
   BenchmarkOptions o;
   o.rates = {10, 20};
-  o.codecs = {{"ident", nlohmann::json::object(), ""}, {"mean", {{"k", 1}}, "k"}};
+  o.codecs = {{"ident", nlohmann::json::object(), "", ""}, {"mean", {{"k", 1}}, "k", ""}};
   o.out_dir = out;
   o.timing_repeats = 3;
   o.quiet = true;
@@ -309,7 +309,8 @@ TEST(CodecBenchmarkTest, FailedRowsAndCaps) {
   ScratchDir dir;
   BenchmarkDataset ds{"synth", synthetic(2, 0), synthetic(2, 2)};
   BenchmarkOptions o = test_options(dir.file("bench"));
-  o.codecs = {{"fussy", nlohmann::json::object(), ""}, {"ident", nlohmann::json::object(), ""}};
+  o.codecs = {{"fussy", nlohmann::json::object(), "", ""},
+              {"ident", nlohmann::json::object(), "", ""}};
   o.max_test_windows = 3;
   o.plot = false;
   BenchmarkResult r = run_codec_benchmark({ds}, o);
@@ -320,6 +321,12 @@ TEST(CodecBenchmarkTest, FailedRowsAndCaps) {
   EXPECT_TRUE(r.rows[2].error.empty());  // fussy @ 20 Hz works
   EXPECT_FALSE(fs::exists(dir.file("bench/rd.png")));
   EXPECT_NE(read_file(dir.file("bench/results.md")).find("failed: fussy codec"), std::string::npos);
+  // In JSON a failed row's measurements are null, not zeros that read as a perfect codec.
+  const nlohmann::json failed = r.rows[0].to_json();
+  EXPECT_TRUE(failed["nmse"].is_null()) << failed.dump();
+  EXPECT_TRUE(failed["mae"].is_null()) << failed.dump();
+  EXPECT_FALSE(failed["error"].get<std::string>().empty());
+  EXPECT_TRUE(r.rows[1].to_json()["nmse"].is_number());
 }
 
 TEST(CodecBenchmarkTest, RejectsBadArguments) {
@@ -344,7 +351,7 @@ TEST(CodecBenchmarkTest, RejectsBadArguments) {
   // The registry rejects unknown names before any work.
   bad = o;
   bad.make_codec = nullptr;
-  bad.codecs = {{"no-such-codec", nlohmann::json::object(), ""}};
+  bad.codecs = {{"no-such-codec", nlohmann::json::object(), "", ""}};
   EXPECT_THROW(run_codec_benchmark({ds}, bad), Error);
   EXPECT_FALSE(fs::exists(dir.file("bench")));
 }
