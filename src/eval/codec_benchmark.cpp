@@ -284,9 +284,34 @@ void check_inputs(const std::vector<BenchmarkDataset>& datasets, const Benchmark
   for (double fs : options.rates) spec.steps_at(fs);  // checks window × rate ≥ 1 step
 }
 
+/// The last `depth` components of `path` ("g1-10k/cat.ckpt" for depth 2; all when fewer).
+std::string path_tail(const std::string& path, size_t depth) {
+  std::vector<std::string> parts;
+  for (const auto& part : fs::path(path).lexically_normal()) parts.push_back(part.string());
+  fs::path tail;
+  for (size_t k = parts.size() > depth ? parts.size() - depth : 0; k < parts.size(); ++k) {
+    tail /= parts[k];
+  }
+  return tail.string();
+}
+
+/// The shortest tail of `files[i]` that none of the other `files` ends with: the file name,
+/// or with as many of its directories as it takes ("g1-10k/cat.ckpt").
+std::string distinguishing_tail(const std::vector<std::string>& files, size_t i) {
+  for (size_t depth = 1;; ++depth) {
+    const std::string mine = path_tail(files[i], depth);
+    bool shared = false;
+    for (size_t j = 0; j < files.size(); ++j) {
+      shared = shared || (j != i && path_tail(files[j], depth) == mine);
+    }
+    if (!shared || mine == path_tail(files[i], depth + 1)) return mine;  // unique, or whole
+  }
+}
+
 /// Every variant built once before any work: its label, distinct. A codec file is
 /// "<label> (file)", or "<label> (file <name>)" when several files share a codec label (a
-/// pretrained and a fine-tuned tokenizer, say).
+/// pretrained and a fine-tuned tokenizer, say), with as much of their paths as tells them
+/// apart ("(file g1-10k/cat.ckpt)").
 std::vector<std::string> variant_labels(const BenchmarkOptions& options) {
   auto [make, load] = factories(options);
   std::vector<std::string> codec_labels;
@@ -298,11 +323,14 @@ std::vector<std::string> variant_labels(const BenchmarkOptions& options) {
     const CodecVariant& v = options.codecs[i];
     std::string label = codec_labels[i];
     if (!v.file.empty()) {
-      size_t same = 0;
+      std::vector<std::string> same;  // files with this codec label; `mine` is v's index
+      size_t mine = 0;
       for (size_t j = 0; j < options.codecs.size(); ++j) {
-        same += !options.codecs[j].file.empty() && codec_labels[j] == codec_labels[i] ? 1 : 0;
+        if (options.codecs[j].file.empty() || codec_labels[j] != codec_labels[i]) continue;
+        if (j == i) mine = same.size();
+        same.push_back(options.codecs[j].file);
       }
-      label += same > 1 ? " (file " + fs::path(v.file).filename().string() + ")" : " (file)";
+      label += same.size() > 1 ? " (file " + distinguishing_tail(same, mine) + ")" : " (file)";
     }
     TRAJCAT_CHECK(std::find(labels.begin(), labels.end(), label) == labels.end(),
                   "codec benchmark: two variants are both '{}'", label);

@@ -91,6 +91,20 @@ TEST(BenchCodecsCliTest, RawAndDctOutputsAndResume) {
       << two_files.output;
   EXPECT_NE(two_files.output.find("dct M=4 (file tuned.codec)"), std::string::npos)
       << two_files.output;
+  // Files of one name in two directories (two runs' cat.ckpt) by as much path as it takes.
+  std::filesystem::create_directories(dir.file("run-a"));
+  std::filesystem::create_directories(dir.file("run-b"));
+  std::filesystem::copy_file(dir.file("tuned.codec"), dir.file("run-a/m.codec"));
+  std::filesystem::copy_file(dir.file("tuned.codec"), dir.file("run-b/m.codec"));
+  auto same_name = run_command(trajcat(
+      "bench-codecs --data " + csv + " --fs 10,20 --out " + dir.file("bench-dirs") +
+      " --test-episodes 3 --codecs raw --codec-file " + dir.file("run-a/m.codec") +
+      " --codec-file " + dir.file("run-b/m.codec") + " --quiet --threads 1 --timing-repeats 3"));
+  ASSERT_EQ(same_name.exit_code, 0) << same_name.output;
+  EXPECT_NE(same_name.output.find("dct M=4 (file run-a/m.codec)"), std::string::npos)
+      << same_name.output;
+  EXPECT_NE(same_name.output.find("dct M=4 (file run-b/m.codec)"), std::string::npos)
+      << same_name.output;
 
   // Other rates with the same --out: the stored codecs do not match.
   auto other = run_command(trajcat("bench-codecs --data " + csv + " --fs 10,40 --out " + out +
