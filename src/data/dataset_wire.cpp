@@ -87,7 +87,8 @@ class Reader {
                   "{}: corrupt dataset message: {} is {}×{} but holds {} values", what_, field,
                   m.rows, m.cols, n);
     m.values.resize(n);
-    std::memcpy(m.values.data(), bytes_.data() + pos_, n * sizeof(float));
+    // An empty matrix has no buffer: memcpy must not see its null pointer, even for 0 bytes.
+    if (n > 0) std::memcpy(m.values.data(), bytes_.data() + pos_, n * sizeof(float));
     pos_ += n * sizeof(float);
     return m;
   }
