@@ -16,6 +16,7 @@
 #include "trajcat/core/atomic_file.h"
 #include "trajcat/core/checkpoint_file.h"
 #include "trajcat/core/error.h"
+#include "trajcat/core/message_text.h"
 #include "trajcat/data/dataset_io.h"
 #include "trajcat/eval/closed_loop.h"
 #include "trajcat/policy/policy.h"
@@ -238,6 +239,35 @@ void SweepLog::note(const std::string& line) {
   spdlog::info("{}", line);
 }
 
+void check_sweep_settings(const FreqSweepOptions& o) {
+  const json all = o.to_json();
+  json settings = json::object();
+  for (const char* key :
+       {"demos", "seed", "cat_preset", "cat_steps", "cat_batch", "cat_lr", "cat_augment_shift",
+        "cat_latent_norm", "policy_preset", "policy_steps", "policy_batch", "policy_lr"}) {
+    settings[key] = all.at(key);
+  }
+  const std::string path = (fs::path(o.out) / "settings.json").string();
+  if (!fs::exists(path)) {
+    write_file_atomic(path, settings.dump(2) + "\n");
+    return;
+  }
+  json recorded;
+  try {
+    recorded = json::parse(read_file(path));
+  } catch (const std::exception& e) {
+    fail("freq-sweep: '{}' cannot be read ({}); remove it to start over", path,
+         describe_json_error(e));
+  }
+  for (const auto& [key, value] : settings.items()) {
+    TRAJCAT_CHECK(recorded.is_object() && recorded.contains(key) && recorded[key] == value,
+                  "freq-sweep: '{}' holds a sweep made with {} {}, not {}; use another --out, "
+                  "or remove it to start over",
+                  o.out, key, recorded.is_object() ? recorded.value(key, json()).dump() : "?",
+                  value.dump());
+  }
+}
+
 SweepDemos collect_sweep_demos(const FreqSweepOptions& o, SweepLog& log) {
   SweepDemos demos;
   for (const auto& task : o.tasks) {
@@ -354,6 +384,7 @@ FreqSweepResult run_freq_sweep(const FreqSweepOptions& o) {
   }
   SweepLog log((fs::path(o.out) / "commands.log").string(), o.quiet);
   log.record(fmt::format("# freq-sweep {}", o.to_json().dump()));
+  check_sweep_settings(o);
   const SweepDemos demos = collect_sweep_demos(o, log);
   const std::string tokenizer = train_sweep_tokenizer(o, demos, log);
   std::vector<SweepCell> cells = sweep_cells(o);

@@ -68,6 +68,13 @@ TEST(FreqSweep, TinyEndToEndAndResume) {
   const std::string log = read_file(r.log_path);
   EXPECT_NE(log.find("skip (done): trajcat train-policy"), std::string::npos);
   EXPECT_NE(log.find("trajcat eval --policy"), std::string::npos);
+
+  // Another budget into the same out/ would reuse these cells under its labels: refused.
+  FreqSweepOptions longer = o;
+  longer.policy_steps = 40;
+  const std::string e = testing::error_of([&] { run_freq_sweep(longer); });
+  EXPECT_NE(e.find("holds a sweep made with policy_steps 20, not 40"), std::string::npos) << e;
+  EXPECT_EQ(fs::last_write_time(fs::path(o.out) / "policies/lift-10hz-raw.ckpt"), before);
 }
 
 TEST(FreqSweep, TableShape) {

@@ -109,6 +109,13 @@ class SweepLog {
 /// Demonstration file of every (task, rate).
 using SweepDemos = std::map<std::pair<std::string, double>, std::string>;
 
+/// Stage 0: what every cell of out/ was made with. The first run writes out/settings.json
+/// (demos, seed and every tokenizer and policy budget); a later run into the same out/ must
+/// have the same ones, or it would reuse cells made with other settings under its own labels:
+/// throws trajcat::Error naming the first setting that differs. Tasks, rates, methods,
+/// evaluation episodes, threads and jobs may change (cells are added or re-evaluated).
+void check_sweep_settings(const FreqSweepOptions& options);
+
 /// Stage 1: expert demonstrations of every task at every rate under out/demos, collected
 /// unless a readable file with `demos` episodes is there.
 SweepDemos collect_sweep_demos(const FreqSweepOptions& options, SweepLog& log);
