@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "data/array_rows.h"
 #include "trajcat/core/error.h"
 #include "trajcat/data/timestamps.h"
 
@@ -114,18 +115,6 @@ void Dataset::validate(bool require_rate, bool check_finite) const {
   action_dim();
 }
 
-namespace {
-
-Array2f slice_rows(const Array2f& a, int64_t begin, int64_t end) {
-  Array2f out;
-  out.rows = end - begin;
-  out.cols = a.cols;
-  out.values.assign(a.values.begin() + begin * a.cols, a.values.begin() + end * a.cols);
-  return out;
-}
-
-}  // namespace
-
 Episode slice_frames(const Episode& episode, int64_t begin, int64_t end) {
   const int64_t frames = episode.num_frames();
   if (end < 0) end = frames;
@@ -133,9 +122,9 @@ Episode slice_frames(const Episode& episode, int64_t begin, int64_t end) {
                 "{}: frames {}:{} are not inside its {} frames (expected 0 <= begin < end <= {})",
                 episode.where(), begin, end, frames, frames);
   Episode out;
-  out.actions = slice_rows(episode.actions, begin, end);
+  out.actions = detail::slice_rows(episode.actions, begin, end);
   for (const auto& [name, stream] : episode.observations) {
-    out.observations[name] = slice_rows(stream, begin, end);
+    out.observations[name] = detail::slice_rows(stream, begin, end);
   }
   if (!episode.timestamps.empty()) {
     out.timestamps.assign(episode.timestamps.begin() + begin, episode.timestamps.begin() + end);

@@ -5,6 +5,7 @@
 
 #include <fmt/ranges.h>
 
+#include "data/array_rows.h"
 #include "data/lerobot_meta.h"
 #include "trajcat/core/error.h"
 #include "trajcat/data/parquet.h"
@@ -42,12 +43,6 @@ Array2f read_float_matrix(const ParquetFile& file, const std::string& name) {
   std::vector<double> v = file.read_double_column(name);
   Array2f out(static_cast<int64_t>(v.size()), 1);
   for (size_t i = 0; i < v.size(); ++i) out.values[i] = static_cast<float>(v[i]);
-  return out;
-}
-
-Array2f slice_rows(const Array2f& a, int64_t begin, int64_t count) {
-  Array2f out(count, a.cols);
-  std::copy(a.row(begin), a.row(begin) + count * a.cols, out.values.begin());
   return out;
 }
 
@@ -175,9 +170,9 @@ class Reader {
     }
 
     Episode ep;
-    ep.actions = slice_rows(data.actions, begin, meta.length);
+    ep.actions = detail::slice_rows(data.actions, begin, begin + meta.length);
     for (const auto& [key, obs] : data.observations) {
-      ep.observations[key] = slice_rows(obs, begin, meta.length);
+      ep.observations[key] = detail::slice_rows(obs, begin, begin + meta.length);
     }
     ep.fs = info_.fps;
     ep.timestamps = irregular_timestamps(data, begin, meta);

@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "data/array_rows.h"
 #include "trajcat/core/atomic_file.h"
 #include "trajcat/core/error.h"
 #include "trajcat/data/zarr_array.h"
@@ -54,14 +55,6 @@ Array2f as_rows(ZarrArray<float>&& a, const std::string& where) {
   for (size_t d = 1; d < a.shape.size(); ++d) m.cols *= a.shape[d];
   m.values = std::move(a.values);
   return m;
-}
-
-Array2f slice_rows(const Array2f& m, int64_t begin, int64_t end) {
-  Array2f out;
-  out.rows = end - begin;
-  out.cols = m.cols;
-  out.values.assign(m.values.begin() + begin * m.cols, m.values.begin() + end * m.cols);
-  return out;
 }
 
 std::vector<int64_t> read_episode_ends(const std::string& dir, int64_t num_steps,
@@ -134,9 +127,9 @@ Dataset read_zarr(const std::string& dir, const LoadOptions& options) {
     const int64_t begin = e == 0 ? 0 : ends[static_cast<size_t>(e - 1)];
     const int64_t end = ends[static_cast<size_t>(e)];
     Episode ep;
-    ep.actions = slice_rows(actions, begin, end);
+    ep.actions = detail::slice_rows(actions, begin, end);
     for (const auto& [name, stream] : streams)
-      ep.observations[name] = slice_rows(stream, begin, end);
+      ep.observations[name] = detail::slice_rows(stream, begin, end);
     ep.fs = fs;
     ep.source = dir;
     ep.index = e;

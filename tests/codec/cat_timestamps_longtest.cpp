@@ -14,13 +14,10 @@
 #include <cstdio>
 
 #include <ATen/ATen.h>
-#include <torch/nn/utils/clip_grad.h>
-#include <torch/optim/adamw.h>
 
+#include "tiny_training_loop.h"
 #include "trajcat/codec/cat_loss.h"
 #include "trajcat/codec/cat_model.h"
-#include "trajcat/nn/lr_schedule.h"
-#include "trajcat/nn/trainer_scaffold.h"
 
 namespace trajcat::codec {
 namespace {
@@ -73,21 +70,12 @@ TEST(CatTimestampsTrainingTest, JitteredWindowsDecodeCloseToTheSignal) {
   CatConfig config = CatConfig::preset("tiny");
   config.action_dim = kD;
   CatModel model(config);
-  torch::optim::AdamW optimizer(model->parameters(),
-                                torch::optim::AdamWOptions(kLearningRate).weight_decay(1e-4));
   const auto start = std::chrono::steady_clock::now();
-  for (int64_t step = 0; step < kTrainSteps; ++step) {
-    // 50 warmup steps, then cosine to a tenth of the peak.
-    nn::set_learning_rate(
-        optimizer, nn::warmup_cosine_lr(step, kTrainSteps, 50, kLearningRate, 0.1 * kLearningRate));
+  testing_loop::train_tiny(model, kTrainSteps, kLearningRate, [&](int64_t) {
     Windows batch = make_windows(kBatch);
     CatOutput out = model->forward(batch.actions, batch.fs, batch.mask, batch.times);
-    CatLoss loss = cat_loss(config, out.reconstruction, out.latents, batch.actions, batch.mask);
-    optimizer.zero_grad();
-    loss.total.backward();
-    torch::nn::utils::clip_grad_norm_(model->parameters(), 1.0);
-    optimizer.step();
-  }
+    return cat_loss(config, out.reconstruction, out.latents, batch.actions, batch.mask).total;
+  });
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   torch::NoGradGuard no_grad;

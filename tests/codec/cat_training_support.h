@@ -20,13 +20,10 @@
 #include <cstdio>
 
 #include <ATen/ATen.h>
-#include <torch/nn/utils/clip_grad.h>
-#include <torch/optim/adamw.h>
 
+#include "tiny_training_loop.h"
 #include "trajcat/codec/cat_loss.h"
 #include "trajcat/codec/cat_model.h"
-#include "trajcat/nn/lr_schedule.h"
-#include "trajcat/nn/trainer_scaffold.h"
 
 namespace trajcat::codec {
 namespace {
@@ -83,25 +80,17 @@ Result train_and_validate(const CatConfig& config, uint64_t seed) {
   torch::manual_seed(seed);
   Chunks val = make_chunks(256);
   CatModel model(config);
-  torch::optim::AdamW optimizer(model->parameters(),
-                                torch::optim::AdamWOptions(kLearningRate).weight_decay(1e-4));
   const auto start = std::chrono::steady_clock::now();
-  for (int64_t step = 0; step < kTrainSteps; ++step) {
-    // 50 warmup steps, then cosine to a tenth of the peak.
-    nn::set_learning_rate(
-        optimizer, nn::warmup_cosine_lr(step, kTrainSteps, 50, kLearningRate, 0.1 * kLearningRate));
+  testing_loop::train_tiny(model, kTrainSteps, kLearningRate, [&](int64_t step) {
     Chunks batch = make_chunks(kBatch);
     CatOutput out = model->forward(batch.actions, batch.fs, batch.mask);
     CatLoss loss = cat_loss(config, out.reconstruction, out.latents, batch.actions, batch.mask);
-    optimizer.zero_grad();
-    loss.total.backward();
-    torch::nn::utils::clip_grad_norm_(model->parameters(), 1.0);
-    optimizer.step();
     if (step % 100 == 0 || step == kTrainSteps - 1) {
       std::printf("step %ld reconstruction %.4f dispersive %.4f\n", step,
                   loss.reconstruction.item<double>(), loss.dispersive.item<double>());
     }
-  }
+    return loss.total;
+  });
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   torch::NoGradGuard no_grad;
