@@ -30,6 +30,7 @@
 
 #include "trajcat/codec/cat_loss.h"
 #include "trajcat/codec/cat_model.h"
+#include "trajcat/core/malloc_tuning.h"
 
 namespace {
 
@@ -207,6 +208,7 @@ void profile_region(const char* what, int64_t reps, F&& body) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  trajcat::tune_malloc_for_large_buffers();  // as the trajcat programs do
   const Args a = parse(argc, argv);
   at::set_num_threads(a.threads);
   torch::manual_seed(0);

@@ -20,6 +20,7 @@
 
 #include "trajcat/codec/cat_loss.h"
 #include "trajcat/codec/cat_model.h"
+#include "trajcat/core/malloc_tuning.h"
 
 namespace {
 
@@ -103,4 +104,11 @@ BENCHMARK(BM_Decode)
 
 }  // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  trajcat::tune_malloc_for_large_buffers();  // as the trajcat programs do
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

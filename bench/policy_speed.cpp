@@ -25,6 +25,7 @@
 #include <torch/optim/adamw.h>
 
 #ifdef TRAJCAT_POLICY_CONDITIONING
+#include "trajcat/core/malloc_tuning.h"
 #include "trajcat/nn/inference_threads.h"
 #endif
 #include "trajcat/policy/flow_matching.h"
@@ -56,6 +57,7 @@ PolicyConfig make_config(const std::string& preset, const std::string& repr) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  trajcat::tune_malloc_for_large_buffers();  // as the trajcat programs do
   std::string preset = "base", repr = "cat";
   int64_t batch = 64, steps = 20, iters = 30;
   int threads = 2;

@@ -6,6 +6,9 @@ target_include_directories(trajcat_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DI
 # support/parquet_test_writer.cpp is the library trajcat_parquet_test_writer (fuzz/CMakeLists.txt).
 target_link_libraries(trajcat_test_support PUBLIC trajcat_core GTest::gtest
                       trajcat_parquet_test_writer)
+# The tests' main (support/test_main.cpp): GoogleTest after the CLI's malloc tuning.
+add_library(trajcat_test_main STATIC support/test_main.cpp)
+target_link_libraries(trajcat_test_main PUBLIC trajcat_core GTest::gtest)
 target_compile_definitions(trajcat_test_support PUBLIC
   TRAJCAT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   TRAJCAT_BINARY_DIR="${PROJECT_BINARY_DIR}")
@@ -25,7 +28,7 @@ function(trajcat_add_tests area)
     get_filename_component(name ${source} NAME_WE)
     set(target trajcat_${area}_${name})
     add_executable(${target} ${source})
-    target_link_libraries(${target} PRIVATE trajcat_test_support ${ARG_DEPS} GTest::gtest_main)
+    target_link_libraries(${target} PRIVATE trajcat_test_support ${ARG_DEPS} trajcat_test_main)
     # The areas' private headers (src/<area>/*.h), for tests of internals: "data/hdf5_handles.h".
     target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/src)
     if(name MATCHES "_longtest$")
