@@ -21,6 +21,7 @@
 #include "trajcat/codec/cat_loss.h"
 #include "trajcat/codec/cat_model.h"
 #include "trajcat/core/malloc_tuning.h"
+#include "trajcat/nn/trainer_scaffold.h"
 
 namespace {
 
@@ -47,7 +48,7 @@ void BM_TrainStep(benchmark::State& state) {
   for (auto _ : state) {
     auto out = model->forward(actions, fs);
     auto loss = trajcat::codec::cat_loss(model->config(), out.reconstruction, out.latents, actions);
-    optimizer.zero_grad();
+    trajcat::nn::clear_gradients(optimizer);
     loss.total.backward();
     torch::nn::utils::clip_grad_norm_(model->parameters(), 1.0);
     optimizer.step();

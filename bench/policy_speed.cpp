@@ -27,6 +27,7 @@
 #ifdef TRAJCAT_POLICY_CONDITIONING
 #include "trajcat/core/malloc_tuning.h"
 #include "trajcat/nn/inference_threads.h"
+#include "trajcat/nn/trainer_scaffold.h"
 #endif
 #include "trajcat/policy/flow_matching.h"
 #include "trajcat/policy/policy_model.h"
@@ -96,7 +97,7 @@ int main(int argc, char** argv) {
     const at::Tensor tau = sample_tau(batch, config.flow, gen);
     const at::Tensor v = model->forward(obs, task, fs, interpolate(x, noise, tau), tau);
     const at::Tensor loss = (v - velocity_target(x, noise)).pow(2).mean();
-    optimizer.zero_grad();
+    trajcat::nn::clear_gradients(optimizer);
     loss.backward();
     torch::nn::utils::clip_grad_norm_(model->parameters(), 1.0);
     optimizer.step();

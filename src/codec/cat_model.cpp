@@ -1,4 +1,5 @@
 #include "trajcat/codec/cat_model.h"
+#include "trajcat/nn/linear.h"
 
 #include <algorithm>
 #include <cmath>
@@ -188,7 +189,7 @@ torch::Tensor CatModelImpl::encode(const torch::Tensor& actions, const torch::Te
     if (!valid.all().item<bool>()) attention_mask = encoder_attention_mask(K, valid);
   }
 
-  at::Tensor x = action_in_(actions.to(tensor_options()));  // [B, N, d]
+  at::Tensor x = nn::linear(action_in_, actions.to(tensor_options()));  // [B, N, d]
   at::Tensor seconds = encoder_seconds(timestamps, B, N, rate);
   nn::RotaryPositions rotary;
   if (config_.pos_encoding == PosEncoding::kLearned) {
@@ -201,7 +202,7 @@ torch::Tensor CatModelImpl::encode(const torch::Tensor& actions, const torch::Te
   if (config_.freq_conditioning) tokens = tokens + encoder_freq_(rate.log()).unsqueeze(1);
   if (config_.pos_encoding == PosEncoding::kFrope) rotary = action_rotary(config_, seconds);
   at::Tensor out = encoder_(tokens, attention_mask, rotary);
-  at::Tensor z = to_latent_(encoder_norm_(out.narrow(1, 0, K)));  // [B, K, D_z]
+  at::Tensor z = nn::linear(to_latent_, encoder_norm_(out.narrow(1, 0, K)));  // [B, K, D_z]
   if (config_.latent_norm == LatentNorm::kRms) {
     z = z * at::rsqrt(z.pow(2).mean(-1, /*keepdim=*/true) + kLatentEps);
   }
@@ -253,7 +254,7 @@ torch::Tensor CatModelImpl::decode_tokens(const torch::Tensor& latents,
   const int64_t N = seconds.size(1);
   std::optional<nn::InferenceThreads> threads;  // small inference calls: one thread
   if (!at::GradMode::is_enabled()) threads.emplace(largest_product(config_, B, K + N));
-  at::Tensor lat = from_latent_(latents.to(tensor_options())) + latent_slots_;  // [B, K, d]
+  at::Tensor lat = nn::linear(from_latent_, latents.to(tensor_options())) + latent_slots_;  // [B, K, d]
   at::Tensor queries = query_.expand({B, N, -1});
   if (config_.query_time_embedding) queries = queries + query_time_(seconds);
   nn::RotaryPositions rotary;
@@ -266,7 +267,7 @@ torch::Tensor CatModelImpl::decode_tokens(const torch::Tensor& latents,
   at::Tensor tokens = at::cat({lat, queries}, 1);
   if (config_.freq_conditioning) tokens = tokens + decoder_freq_(rate.log()).unsqueeze(1);
   at::Tensor out = decoder_(tokens, mask, rotary);
-  return action_out_(decoder_norm_(out.narrow(1, K, N)));
+  return nn::linear(action_out_, decoder_norm_(out.narrow(1, K, N)));
 }
 
 CatOutput CatModelImpl::forward(const torch::Tensor& actions, const torch::Tensor& fs,

@@ -388,7 +388,7 @@ json train_step(const CatTrainOptions& o, nn::Distributed& dist, TrainingRun& ru
   CatOutput out = run.model->forward(batch.actions, batch.fs, batch.mask, batch.times);
   CatLoss loss = cat_loss_shard(run.config, dist, o.batch, out.reconstruction, out.latents,
                                 batch.actions, batch.mask);
-  run.optimizer->zero_grad();
+  nn::clear_gradients(*run.optimizer);
   loss.total.backward();
   std::vector<double> rec_sum{loss.reconstruction.item<double>()};
   dist.sum_gradients(run.model->parameters(), &rec_sum);  // world size 1: nothing

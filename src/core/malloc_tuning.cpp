@@ -10,7 +10,8 @@ namespace trajcat {
 namespace {
 
 constexpr int kMmapThreshold = 32 << 20;
-constexpr int kTrimThreshold = std::numeric_limits<int>::max();  // 2 GiB: a training step frees more than 128 MiB at once
+constexpr int kTrimThreshold =
+    std::numeric_limits<int>::max();  // 2 GiB: a training step frees more than 128 MiB at once
 
 bool user_tunes_malloc() {
   const char* tunables = std::getenv("GLIBC_TUNABLES");

@@ -1,10 +1,12 @@
 #include "trajcat/nn/attention.h"
+#include "trajcat/nn/linear.h"
 
 #include <cmath>
 #include <limits>
 
 #include <ATen/ATen.h>
 
+#include "nn/fused_attention.h"
 #include "trajcat/core/error.h"
 #include "trajcat/nn/shape.h"
 
@@ -52,6 +54,21 @@ AttentionContext attention_context(const at::Tensor& mask, const RotaryPositions
   return context;
 }
 
+namespace {
+
+/// softmax(scale · q kᵀ + bias) v with libtorch's batched products (GPU, float64, long L).
+at::Tensor unfused_attention(const at::Tensor& q, const at::Tensor& k, const at::Tensor& v,
+                             const at::Tensor& bias, double scale) {
+  // bmm, then scale and bias in place (bmm's backward needs its inputs, not its output).
+  // Not baddbmm: libtorch 1.13's CPU baddbmm loops over the B·heads matrices through the
+  // dispatcher (one addmm_ each), several times slower than bmm's direct loop.
+  at::Tensor scores = at::bmm(q, k.transpose(1, 2)).mul_(scale);
+  if (bias.defined()) scores.add_(bias);
+  return at::bmm(at::softmax(scores, -1), v);  // [M, L, h]
+}
+
+}  // namespace
+
 MultiHeadAttentionImpl::MultiHeadAttentionImpl(const MultiHeadAttentionOptions& options)
     : options_(options) {
   const int64_t d = options_.d_model();
@@ -87,7 +104,7 @@ torch::Tensor MultiHeadAttentionImpl::forward_with(const torch::Tensor& x,
                 context.batch, context.length, context.heads, shape_of(x), heads);
 
   // [B, L, 3d] → [3, B, heads, L, h]; queries and keys are rotated together in one pass.
-  at::Tensor qkv = qkv_(x).view({B, L, 3, heads, h}).permute({2, 0, 3, 1, 4});
+  at::Tensor qkv = nn::linear(qkv_, x).view({B, L, 3, heads, h}).permute({2, 0, 3, 1, 4});
   at::Tensor qk = qkv.narrow(0, 0, 2);
   if (context.rotary.defined()) qk = apply_rotation(qk, context.rotary);
   // Batched products over B·heads matrices of [L, h].
@@ -95,13 +112,9 @@ torch::Tensor MultiHeadAttentionImpl::forward_with(const torch::Tensor& x,
   at::Tensor k = qk.select(0, 1).reshape({B * heads, L, h});
   at::Tensor v = qkv.select(0, 2).reshape({B * heads, L, h});
   const double scale = 1.0 / std::sqrt(static_cast<double>(h));
-  // bmm, then scale and bias in place (bmm's backward needs its inputs, not its output).
-  // Not baddbmm: libtorch 1.13's CPU baddbmm loops over the B·heads matrices through the
-  // dispatcher (one addmm_ each), several times slower than bmm's direct loop.
-  at::Tensor scores = at::bmm(q, k.transpose(1, 2)).mul_(scale);
-  if (context.bias.defined()) scores.add_(context.bias);
-  at::Tensor y = at::bmm(at::softmax(scores, -1), v);  // [B·heads, L, h]
-  return out_(y.view({B, heads, L, h}).transpose(1, 2).reshape({B, L, d}));
+  at::Tensor y = fused_attention_applies(q) ? fused_attention(q, k, v, context.bias, scale)
+                                            : unfused_attention(q, k, v, context.bias, scale);
+  return nn::linear(out_, y.view({B, heads, L, h}).transpose(1, 2).reshape({B, L, d}));
 }
 
 }  // namespace trajcat::nn

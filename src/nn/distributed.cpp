@@ -279,30 +279,43 @@ void Distributed::sum_gradients(const std::vector<at::Tensor>& parameters,
     // precision is plenty).
     const bool last = i >= parameters.size();
     const int64_t extra = last && !scalars_done ? static_cast<int64_t>(scalars->size()) : 0;
-    at::Tensor flat = at::zeros({numel + extra}, options);
+    // [gradients | one has-gradient count per member | scalars]
+    const int64_t flags = static_cast<int64_t>(members.size());
+    at::Tensor flat = at::zeros({numel + flags + extra}, options);
     int64_t offset = 0;
-    for (size_t m : members) {
-      const at::Tensor& g = parameters[m].grad();
-      const int64_t n = parameters[m].numel();
-      if (g.defined()) flat.narrow(0, offset, n).copy_(g.reshape({-1}));
+    for (size_t k = 0; k < members.size(); ++k) {
+      const at::Tensor& g = parameters[members[k]].grad();
+      const int64_t n = parameters[members[k]].numel();
+      if (g.defined()) {
+        flat.narrow(0, offset, n).copy_(g.reshape({-1}));
+        flat[numel + static_cast<int64_t>(k)].fill_(1);
+      }
       offset += n;
     }
     if (extra > 0) {
       at::Tensor s = at::tensor(*scalars, at::kDouble).to(options);
-      flat.narrow(0, numel, extra).copy_(s);
+      flat.narrow(0, numel + flags, extra).copy_(s);
     }
     std::vector<at::Tensor> buffers{flat};
     run_collective("all-reduce of the gradients", rank_, world_size_, timeout_s_,
                    [&] { return impl_->group_for(flat, rank_, world_size_).allreduce(buffers); });
+    const at::Tensor counts = flat.narrow(0, numel, flags).to(at::kCPU, at::kDouble).contiguous();
     offset = 0;
-    for (size_t m : members) {
-      at::Tensor g = parameters[m].grad();
-      const int64_t n = parameters[m].numel();
-      if (g.defined()) g.copy_(flat.narrow(0, offset, n).view(g.sizes()));
+    for (size_t k = 0; k < members.size(); ++k) {
+      const at::Tensor& p = parameters[members[k]];
+      const int64_t n = p.numel();
+      at::Tensor sum = flat.narrow(0, offset, n).view(p.sizes());
+      // A parameter that got a gradient on some rank gets the sum on every rank, so that all
+      // update the same parameters (trainers clear gradients to undefined between steps); one
+      // that got none anywhere stays without.
+      if (p.grad().defined())
+        p.mutable_grad().copy_(sum);
+      else if (counts[static_cast<int64_t>(k)].item<double>() > 0)
+        p.mutable_grad() = sum.clone();
       offset += n;
     }
     if (extra > 0) {
-      at::Tensor s = flat.narrow(0, numel, extra).to(at::kCPU, at::kDouble).contiguous();
+      at::Tensor s = flat.narrow(0, numel + flags, extra).to(at::kCPU, at::kDouble).contiguous();
       for (int64_t k = 0; k < extra; ++k) (*scalars)[static_cast<size_t>(k)] = s[k].item<double>();
       scalars_done = true;
     }

@@ -1,4 +1,5 @@
 #include "trajcat/nn/sinusoidal.h"
+#include "trajcat/nn/linear.h"
 
 #include <cmath>
 
@@ -63,7 +64,7 @@ torch::Tensor SinusoidalEmbeddingImpl::forward(const torch::Tensor& values) {
   const bool as_kept = values.scalar_type() == omega_float_.scalar_type() &&
                        values.device() == omega_float_.device();
   const at::Tensor omega = as_kept ? omega_float_ : omega_.to(values.options());
-  return out_(at::gelu(in_(features_at(values, omega))));
+  return nn::linear(out_, at::gelu(nn::linear(in_, features_at(values, omega))));
 }
 
 }  // namespace trajcat::nn

@@ -1,4 +1,5 @@
 #include "trajcat/nn/transformer.h"
+#include "trajcat/nn/linear.h"
 
 #include <string>
 
@@ -34,7 +35,7 @@ torch::Tensor TransformerBlockImpl::forward(const torch::Tensor& x, const torch:
 torch::Tensor TransformerBlockImpl::forward_with(const torch::Tensor& x,
                                                  const AttentionContext& context) {
   at::Tensor y = x + attention_->forward_with(attention_norm_(x), context);
-  return y + ffn_out_(at::gelu(ffn_in_(ffn_norm_(y))));
+  return y + nn::linear(ffn_out_, at::gelu(nn::linear(ffn_in_, ffn_norm_(y))));
 }
 
 TransformerImpl::TransformerImpl(const TransformerOptions& options) : options_(options) {

@@ -1,4 +1,5 @@
 #include "trajcat/policy/policy_model.h"
+#include "trajcat/nn/linear.h"
 
 #include <cmath>
 
@@ -101,11 +102,11 @@ torch::Tensor PolicyNetImpl::forward(const PolicyConditioning& c, const torch::T
                 x_tau.sizes().vec());
   TRAJCAT_CHECK(tau.numel() == B, "policy: tau needs {} entries", B);
   const torch::Tensor tau_emb = tau_embedding_->forward(tau.to(at::kFloat)).unsqueeze(1);
-  const torch::Tensor target = target_projection_->forward(x_tau) + tau_emb + c.target_position;
+  const torch::Tensor target = nn::linear(target_projection_, x_tau) + tau_emb + c.target_position;
   torch::Tensor x = at::cat({c.prefix, tau_emb, target}, 1);
   x = transformer_->forward(x + c.rate);
   const int64_t prefix = c.prefix.size(1) + 1;
-  return output_head_->forward(output_norm_->forward(x.narrow(1, prefix, L)));
+  return nn::linear(output_head_, output_norm_->forward(x.narrow(1, prefix, L)));
 }
 
 }  // namespace trajcat::policy

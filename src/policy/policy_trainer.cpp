@@ -280,7 +280,7 @@ json policy_step(const PolicyTrainOptions& o, const Trainee& t, nn::Distributed&
   const PolicyBatch batch =
       next_batch(o, t.demos, t.representation, t.window_targets, t.config.obs_dim(), dist);
   const at::Tensor loss = flow_loss(o, t.config, t.model, batch, step, dist);
-  t.optimizer.zero_grad();
+  nn::clear_gradients(t.optimizer);
   loss.backward();
   std::vector<double> loss_sum{loss.item<double>()};
   dist.sum_gradients(t.model->parameters(), &loss_sum);  // world size 1: nothing

@@ -128,16 +128,20 @@ TEST(DistributedTest, CollectivesAcrossTwoRanks) {
     EXPECT_TRUE(w.equal(at::ones({2, 3})));
     EXPECT_TRUE(i.equal(at::full({4}, int64_t{10})));
 
-    // Gradient sums, a parameter without a gradient stays without one, scalars ride along.
+    // Gradient sums; a parameter without a gradient anywhere stays without one, one with a
+    // gradient on rank 1 only gets it on both; scalars ride along.
     at::Tensor a = at::zeros({3}).requires_grad_(true), b = at::zeros({2, 2}).requires_grad_(true),
-               c = at::zeros({1}).requires_grad_(true);
+               c = at::zeros({1}).requires_grad_(true), e = at::zeros({2}).requires_grad_(true);
     a.mutable_grad() = at::arange(3.0) * (r + 1);
     b.mutable_grad() = at::full({2, 2}, 0.25 * (r + 1));
+    if (r == 1) e.mutable_grad() = at::full({2}, 4.0);
     std::vector<double> s{1.0 + r, 10.0};
-    d->sum_gradients({a, b, c}, &s);
+    d->sum_gradients({a, b, c, e}, &s);
     EXPECT_TRUE(a.grad().allclose(at::arange(3.0) * 3));
     EXPECT_TRUE(b.grad().allclose(at::full({2, 2}, 0.75)));
     EXPECT_FALSE(c.grad().defined());
+    ASSERT_TRUE(e.grad().defined());
+    EXPECT_TRUE(e.grad().allclose(at::full({2}, 4.0)));
     EXPECT_DOUBLE_EQ(s[0], 3.0);
     EXPECT_DOUBLE_EQ(s[1], 20.0);
     EXPECT_DOUBLE_EQ(d->sum(0.5 + r), 2.0);

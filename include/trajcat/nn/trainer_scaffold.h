@@ -61,6 +61,12 @@ void visit_common_training_fields(Options& o, Fields& f) {
 /// Sets the learning rate of every parameter group of an AdamW optimizer.
 void set_learning_rate(torch::optim::AdamW& optimizer, double lr);
 
+/// Drops every parameter's gradient (undefined, as Python's zero_grad(set_to_none=True)), so the
+/// next backward writes fresh gradients: libtorch 1.13's Optimizer::zero_grad zero-fills them and
+/// backward then adds into the zeros, two passes over every parameter per step. Distributed runs
+/// give a parameter that got no gradient a zero one when they sum (nn::Distributed).
+void clear_gradients(torch::optim::Optimizer& optimizer);
+
 /// Copies every named parameter of `from` into `to` (same architecture; no autograd).
 void copy_parameters(const torch::nn::Module& from, torch::nn::Module& to);
 

@@ -1,0 +1,345 @@
+#include "nn/fused_attention.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
+#include <vector>
+
+#include <ATen/Parallel.h>
+#include <torch/csrc/autograd/custom_function.h>
+
+#include "trajcat/core/error.h"
+#include "trajcat/nn/shape.h"
+
+// Every inner loop below is an axpy over contiguous, non-aliasing floats (no reductions), which
+// GCC vectorizes without -ffast-math. The kernels are compiled twice, for AVX2 + FMA and for the
+// baseline, and the first call picks by what the CPU supports (__builtin_cpu_supports; GCC's
+// target_clones "arch=" would test the CPU model, not its features).
+#if defined(__GNUC__) && defined(__x86_64__)
+#define TRAJCAT_X86_DISPATCH 1
+#define TRAJCAT_INLINE inline __attribute__((always_inline))
+#else
+#define TRAJCAT_X86_DISPATCH 0
+#define TRAJCAT_INLINE inline
+#endif
+
+namespace trajcat::nn {
+namespace {
+
+/// One sequence's tensors: row-major [L, h] (q, k, v, y and their gradients), [L, L] (p, bias).
+struct Matrix {
+  const float* q;
+  const float* k;
+  const float* v;
+  const float* bias;  // nullptr: none
+  float* p;
+  int64_t L;
+  int64_t h;
+  float scale;
+};
+
+/// Columns padded to a multiple of this many lanes (one AVX register of floats).
+constexpr int64_t kLanes = 8;
+
+int64_t padded(int64_t n) { return (n + kLanes - 1) / kLanes * kLanes; }
+
+/// dst [h, Lp] = srcᵀ for src [L, h], columns L..Lp zero.
+TRAJCAT_INLINE void transpose_padded(const float* __restrict__ src, float* __restrict__ dst,
+                                     int64_t L, int64_t h) {
+  const int64_t Lp = padded(L);
+  for (int64_t c = 0; c < h; ++c) {
+    for (int64_t r = 0; r < L; ++r) dst[c * Lp + r] = src[r * h + c];
+    for (int64_t r = L; r < Lp; ++r) dst[c * Lp + r] = 0.0f;
+  }
+}
+
+// The helpers are always inlined, so their vector arguments never cross a call boundary.
+#pragma GCC diagnostic ignored "-Wpsabi"
+// Eight floats in one AVX register (GCC vector extensions; two SSE registers in the baseline
+// build), loaded and stored unaligned through memcpy.
+typedef float f8 __attribute__((vector_size(32)));
+typedef int32_t i8 __attribute__((vector_size(32)));
+
+TRAJCAT_INLINE f8 load8(const float* p) {
+  f8 v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+
+TRAJCAT_INLINE void store8(float* p, f8 v) { std::memcpy(p, &v, sizeof v); }
+
+/// out[n] (+)= Σ_r w[r · ws] · x[r · xs + n] for n < 8·B, the sums held in B registers across
+/// r (B independent FMA chains).
+template <int B>
+TRAJCAT_INLINE void weighted_rows_block(const float* __restrict__ w, int64_t ws,
+                                        const float* __restrict__ x, int64_t xs, int64_t rows,
+                                        float* __restrict__ out, bool accumulate) {
+  f8 acc[B];
+  for (int b = 0; b < B; ++b) acc[b] = accumulate ? load8(out + 8 * b) : f8{};
+  for (int64_t r = 0; r < rows; ++r) {
+    const f8 a = f8{} + w[r * ws];
+    const float* __restrict__ xr = x + r * xs;
+    for (int b = 0; b < B; ++b) acc[b] += a * load8(xr + 8 * b);
+  }
+  for (int b = 0; b < B; ++b) store8(out + 8 * b, acc[b]);
+}
+
+/// out[n] (+)= Σ_r w[r · ws] · x[r · xs + n] for n < width: blocks of 32 and 8 lanes, then a
+/// scalar tail.
+TRAJCAT_INLINE void weighted_rows(const float* __restrict__ w, int64_t ws,
+                                  const float* __restrict__ x, int64_t xs, int64_t rows,
+                                  float* __restrict__ out, int64_t width, bool accumulate) {
+  int64_t n = 0;
+  for (; n + 32 <= width; n += 32) {
+    weighted_rows_block<4>(w, ws, x + n, xs, rows, out + n, accumulate);
+  }
+  for (; n + 8 <= width; n += 8)
+    weighted_rows_block<1>(w, ws, x + n, xs, rows, out + n, accumulate);
+  for (; n < width; ++n) {
+    float acc = accumulate ? out[n] : 0.0f;
+    for (int64_t r = 0; r < rows; ++r) acc += w[r * ws] * x[r * xs + n];
+    out[n] = acc;
+  }
+}
+
+/// e^x for x ≤ 0 (softmax after subtracting the row maximum), 0 below −87 and for −inf: range
+/// reduction x = n ln2 + r, |r| ≤ ln2 / 2, and the degree-6 Taylor polynomial (relative error
+/// about 1e-7), eight lanes at a time.
+TRAJCAT_INLINE f8 exp_nonpositive(f8 x) {
+  const f8 lowest = f8{} - 87.0f;
+  const f8 c = x < lowest ? lowest : x;
+  const f8 y = c * 1.44269504f + 0.5f;
+  i8 n = __builtin_convertvector(y, i8);    // toward zero; floor for the negative y:
+  n += __builtin_convertvector(n, f8) > y;  // −1 where truncation rounded up
+  const f8 nf = __builtin_convertvector(n, f8);
+  const f8 r = c - nf * 0.693145752f - nf * 1.42860677e-6f;
+  f8 p = f8{} + 1.0f / 720.0f;
+  p = p * r + 1.0f / 120.0f;
+  p = p * r + 1.0f / 24.0f;
+  p = p * r + 1.0f / 6.0f;
+  p = p * r + 0.5f;
+  p = p * r + 1.0f;
+  p = p * r + 1.0f;
+  const i8 bits = (n + 127) << 23;
+  f8 two_n;
+  std::memcpy(&two_n, &bits, sizeof two_n);
+  return x < lowest ? f8{} : p * two_n;
+}
+
+/// row[0..L) = softmax(scores[0..L)); scores [Lp] is scratch (its tail is overwritten).
+TRAJCAT_INLINE void softmax_row(float* __restrict__ scores, float* __restrict__ row, int64_t L) {
+  const int64_t Lp = padded(L);
+  float top = -std::numeric_limits<float>::infinity();
+  for (int64_t j = 0; j < L; ++j) top = std::max(top, scores[j]);
+  for (int64_t j = L; j < Lp; ++j) scores[j] = -std::numeric_limits<float>::infinity();
+  const f8 shift = f8{} + top;
+  for (int64_t j = 0; j < Lp; j += 8)
+    store8(scores + j, exp_nonpositive(load8(scores + j) - shift));
+  float sum = 0.0f;
+  for (int64_t j = 0; j < L; ++j) sum += scores[j];
+  const float inv = 1.0f / sum;
+  for (int64_t j = 0; j < L; ++j) row[j] = scores[j] * inv;
+}
+
+/// p = softmax(scale · q kᵀ + bias) row by row, y = p v.
+/// Scratch: kt [h, Lp], qs [h], scores [Lp] (the padded width keeps every lane in a register
+/// block).
+TRAJCAT_INLINE void forward_body(const Matrix& m, float* __restrict__ y, float* __restrict__ kt,
+                                 float* __restrict__ qs, float* __restrict__ scores) {
+  const int64_t L = m.L, h = m.h, Lp = padded(L);
+  transpose_padded(m.k, kt, L, h);
+  for (int64_t i = 0; i < L; ++i) {
+    for (int64_t c = 0; c < h; ++c) qs[c] = m.q[i * h + c] * m.scale;
+    weighted_rows(qs, 1, kt, Lp, h, scores, Lp, /*accumulate=*/false);
+    if (m.bias != nullptr) {
+      for (int64_t j = 0; j < L; ++j) scores[j] += m.bias[i * L + j];
+    }
+    float* __restrict__ row = m.p + i * L;
+    softmax_row(scores, row, L);
+    weighted_rows(row, 1, m.v, h, L, y + i * h, h, /*accumulate=*/false);
+  }
+}
+
+/// Gradients of forward_body: dq, dk, dv [L, h] (overwritten) from dy [L, h].
+/// Scratch: vt [h, Lp], ds [L, L], dp [Lp].
+TRAJCAT_INLINE void backward_body(const Matrix& m, const float* __restrict__ dy,
+                                  float* __restrict__ dq, float* __restrict__ dk,
+                                  float* __restrict__ dv, float* __restrict__ vt,
+                                  float* __restrict__ ds, float* __restrict__ dp) {
+  const int64_t L = m.L, h = m.h, Lp = padded(L);
+  transpose_padded(m.v, vt, L, h);
+  for (int64_t i = 0; i < L; ++i) {
+    const float* __restrict__ row = m.p + i * L;
+    float* __restrict__ dsi = ds + i * L;
+    // dP row = dy_i vᵀ, then the softmax backward, with the score scale folded in.
+    weighted_rows(dy + i * h, 1, vt, Lp, h, dp, Lp, /*accumulate=*/false);
+    float dot = 0.0f;
+    for (int64_t j = 0; j < L; ++j) dot += row[j] * dp[j];
+    for (int64_t j = 0; j < L; ++j) dsi[j] = row[j] * (dp[j] - dot) * m.scale;
+    weighted_rows(dsi, 1, m.k, h, L, dq + i * h, h, /*accumulate=*/false);  // dq = dS k
+  }
+  for (int64_t j = 0; j < L; ++j) {
+    weighted_rows(ds + j, L, m.q, h, L, dk + j * h, h, /*accumulate=*/false);  // dk = dSᵀ q
+    weighted_rows(m.p + j, L, dy, h, L, dv + j * h, h, /*accumulate=*/false);  // dv = Pᵀ dy
+  }
+}
+
+#if TRAJCAT_X86_DISPATCH
+__attribute__((target("avx2,fma"))) void forward_avx2(const Matrix& m, float* y, float* kt,
+                                                      float* qs, float* scores) {
+  forward_body(m, y, kt, qs, scores);
+}
+__attribute__((target("avx2,fma"))) void backward_avx2(const Matrix& m, const float* dy, float* dq,
+                                                       float* dk, float* dv, float* vt, float* ds,
+                                                       float* dp) {
+  backward_body(m, dy, dq, dk, dv, vt, ds, dp);
+}
+bool cpu_has_avx2_fma() {
+  static const bool has = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  return has;
+}
+#endif
+
+void forward_matrix(const Matrix& m, float* y, float* kt, float* qs, float* scores) {
+#if TRAJCAT_X86_DISPATCH
+  if (cpu_has_avx2_fma()) return forward_avx2(m, y, kt, qs, scores);
+#endif
+  forward_body(m, y, kt, qs, scores);
+}
+
+void backward_matrix(const Matrix& m, const float* dy, float* dq, float* dk, float* dv, float* vt,
+                     float* ds, float* dp) {
+#if TRAJCAT_X86_DISPATCH
+  if (cpu_has_avx2_fma()) return backward_avx2(m, dy, dq, dk, dv, vt, ds, dp);
+#endif
+  backward_body(m, dy, dq, dk, dv, vt, ds, dp);
+}
+
+/// Contiguous float32 views of the inputs and the bias's per-matrix stride (0: shared).
+struct Inputs {
+  at::Tensor q, k, v, bias;
+  int64_t M = 0, L = 0, h = 0, bias_stride = 0;
+};
+
+Inputs prepare(const at::Tensor& q, const at::Tensor& k, const at::Tensor& v,
+               const at::Tensor& bias) {
+  TRAJCAT_CHECK(fused_attention_applies(q) && k.sizes() == q.sizes() && v.sizes() == q.sizes() &&
+                    k.scalar_type() == at::kFloat && v.scalar_type() == at::kFloat && k.is_cpu() &&
+                    v.is_cpu(),
+                "fused attention: q, k, v must be float32 CPU [M, L ≤ {}, h] of one shape, got "
+                "{}, {}, {}",
+                kMaxFusedAttentionLength, shape_of(q), shape_of(k), shape_of(v));
+  Inputs in{q.contiguous(), k.contiguous(), v.contiguous(), at::Tensor(),
+            q.size(0),      q.size(1),      q.size(2),      0};
+  if (bias.defined() && bias.numel() > 0) {  // [0]: no bias (FusedAttentionFunction)
+    TRAJCAT_CHECK(bias.dim() == 3 && bias.size(1) == in.L && bias.size(2) == in.L &&
+                      (bias.size(0) == 1 || bias.size(0) == in.M) &&
+                      bias.scalar_type() == at::kFloat && bias.is_cpu(),
+                  "fused attention: bias must be float32 [1 or {}, {}, {}], got {}", in.M, in.L,
+                  in.L, shape_of(bias));
+    in.bias = bias.contiguous();
+    in.bias_stride = bias.size(0) == 1 ? 0 : in.L * in.L;
+  }
+  return in;
+}
+
+/// Matrices per parallel task: about 100k multiply-adds each, so batch-1 calls stay inline.
+int64_t grain_size(const Inputs& in) {
+  return std::max<int64_t>(1, 100000 / std::max<int64_t>(1, in.L * in.L * in.h));
+}
+
+Matrix matrix_at(const Inputs& in, const at::Tensor& p, int64_t m, float scale) {
+  const int64_t lh = in.L * in.h;
+  return {in.q.data_ptr<float>() + m * lh,
+          in.k.data_ptr<float>() + m * lh,
+          in.v.data_ptr<float>() + m * lh,
+          in.bias.defined() ? in.bias.data_ptr<float>() + m * in.bias_stride : nullptr,
+          p.data_ptr<float>() + m * in.L * in.L,
+          in.L,
+          in.h,
+          scale};
+}
+
+/// Runs the forward kernel; returns y and fills p [M, L, L].
+at::Tensor run_forward(const Inputs& in, const at::Tensor& p, float scale) {
+  at::Tensor y = at::empty({in.M, in.L, in.h}, in.q.options());
+  float* y_data = y.data_ptr<float>();
+  at::parallel_for(0, in.M, grain_size(in), [&](int64_t begin, int64_t end) {
+    const size_t Lp = static_cast<size_t>(padded(in.L)), h = static_cast<size_t>(in.h);
+    std::vector<float> kt(Lp * h), qs(h), scores(Lp);
+    for (int64_t m = begin; m < end; ++m) {
+      forward_matrix(matrix_at(in, p, m, scale), y_data + m * in.L * in.h, kt.data(), qs.data(),
+                     scores.data());
+    }
+  });
+  return y;
+}
+
+class FusedAttentionFunction : public torch::autograd::Function<FusedAttentionFunction> {
+ public:
+  static at::Tensor forward(torch::autograd::AutogradContext* ctx, const at::Tensor& q,
+                            const at::Tensor& k, const at::Tensor& v, const at::Tensor& bias,
+                            double scale) {
+    Inputs in = prepare(q, k, v, bias);
+    at::Tensor p = at::empty({in.M, in.L, in.L}, in.q.options());
+    at::Tensor y = run_forward(in, p, static_cast<float>(scale));
+    ctx->save_for_backward({in.q, in.k, in.v, p});
+    ctx->saved_data["scale"] = scale;
+    return y;
+  }
+
+  static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx,
+                                                 torch::autograd::variable_list grads) {
+    const auto saved = ctx->get_saved_variables();
+    Inputs in = prepare(saved[0], saved[1], saved[2], at::Tensor());
+    const at::Tensor& p = saved[3];
+    const float scale = static_cast<float>(ctx->saved_data["scale"].toDouble());
+    at::Tensor dy = grads[0].contiguous();
+    at::Tensor dq = at::empty_like(in.q), dk = at::empty_like(in.k), dv = at::empty_like(in.v);
+    const int64_t lh = in.L * in.h;
+    at::parallel_for(0, in.M, grain_size(in), [&](int64_t begin, int64_t end) {
+      const size_t Lp = static_cast<size_t>(padded(in.L));
+      std::vector<float> vt(Lp * static_cast<size_t>(in.h)), ds(static_cast<size_t>(in.L * in.L)),
+          dp(Lp);
+      for (int64_t m = begin; m < end; ++m) {
+        backward_matrix(matrix_at(in, p, m, scale), dy.data_ptr<float>() + m * lh,
+                        dq.data_ptr<float>() + m * lh, dk.data_ptr<float>() + m * lh,
+                        dv.data_ptr<float>() + m * lh, vt.data(), ds.data(), dp.data());
+      }
+    });
+    return {dq, dk, dv, at::Tensor(), at::Tensor()};
+  }
+};
+
+bool fused_attention_enabled() {
+  static const bool enabled = [] {
+    const char* off = std::getenv("TRAJCAT_UNFUSED_ATTENTION");
+    return off == nullptr || std::strcmp(off, "1") != 0;
+  }();
+  return enabled;
+}
+
+}  // namespace
+
+bool fused_attention_applies(const at::Tensor& q) {
+  return fused_attention_enabled() && q.defined() && q.dim() == 3 && q.is_cpu() &&
+         q.scalar_type() == at::kFloat && q.size(1) >= 1 && q.size(1) <= kMaxFusedAttentionLength &&
+         q.size(2) >= 1;
+}
+
+at::Tensor fused_attention(const at::Tensor& q, const at::Tensor& k, const at::Tensor& v,
+                           const at::Tensor& bias, double scale) {
+  const bool differentiable =
+      at::GradMode::is_enabled() && (q.requires_grad() || k.requires_grad() || v.requires_grad());
+  // An undefined tensor cannot be an autograd function's input: no bias travels as [0].
+  if (differentiable) {
+    return FusedAttentionFunction::apply(q, k, v, bias.defined() ? bias : at::empty({0}), scale);
+  }
+  Inputs in = prepare(q, k, v, bias);
+  at::Tensor p = at::empty({in.M, in.L, in.L}, in.q.options());
+  return run_forward(in, p, static_cast<float>(scale));
+}
+
+}  // namespace trajcat::nn
