@@ -13,10 +13,11 @@
 #include "trajcat/core/error.h"
 #include "trajcat/nn/shape.h"
 
-// Every inner loop below is an axpy over contiguous, non-aliasing floats (no reductions), which
-// GCC vectorizes without -ffast-math. The kernels are compiled twice, for AVX2 + FMA and for the
-// baseline, and the first call picks by what the CPU supports (__builtin_cpu_supports; GCC's
-// target_clones "arch=" would test the CPU model, not its features).
+// The products are register-blocked axpys over 8-float vectors (GCC vector extensions) and the
+// softmax's exp is a polynomial on the same vectors, so nothing depends on -ffast-math. The
+// kernels are compiled twice, for AVX2 + FMA and for the baseline, and the first call picks by
+// what the CPU supports (__builtin_cpu_supports; GCC's target_clones "arch=" would test the CPU
+// model, not its features).
 #if defined(__GNUC__) && defined(__x86_64__)
 #define TRAJCAT_X86_DISPATCH 1
 #define TRAJCAT_INLINE inline __attribute__((always_inline))
