@@ -254,7 +254,8 @@ torch::Tensor CatModelImpl::decode_tokens(const torch::Tensor& latents,
   const int64_t N = seconds.size(1);
   std::optional<nn::InferenceThreads> threads;  // small inference calls: one thread
   if (!at::GradMode::is_enabled()) threads.emplace(largest_product(config_, B, K + N));
-  at::Tensor lat = nn::linear(from_latent_, latents.to(tensor_options())) + latent_slots_;  // [B, K, d]
+  at::Tensor lat =
+      nn::linear(from_latent_, latents.to(tensor_options())) + latent_slots_;  // [B, K, d]
   at::Tensor queries = query_.expand({B, N, -1});
   if (config_.query_time_embedding) queries = queries + query_time_(seconds);
   nn::RotaryPositions rotary;
