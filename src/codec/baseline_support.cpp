@@ -6,50 +6,10 @@
 
 namespace trajcat::codec::detail {
 
-void check_option_keys(const std::string& codec, const nlohmann::json& options,
-                       std::initializer_list<const char*> known) {
-  if (options.is_null()) return;
-  TRAJCAT_CHECK(options.is_object(), "{} codec: options must be a JSON object, got {}", codec,
-                options.dump());
-  for (const auto& item : options.items()) {
-    bool found = false;
-    std::string valid;
-    for (const char* key : known) {
-      found = found || item.key() == key;
-      valid += valid.empty() ? key : std::string(", ") + key;
-    }
-    TRAJCAT_CHECK(found, "{} codec: unknown option '{}' (valid: {})", codec, item.key(),
-                  valid.empty() ? "none" : valid);
-  }
-}
-
-int64_t int_option(const std::string& codec, const nlohmann::json& options, const char* key,
-                   int64_t fallback, int64_t low, int64_t high) {
-  if (!options.is_object() || !options.contains(key)) return fallback;
-  const nlohmann::json& value = options.at(key);
-  bool integral =
-      value.is_number_integer() || (value.is_number_float() && std::isfinite(value.get<double>()) &&
-                                    std::floor(value.get<double>()) == value.get<double>() &&
-                                    std::fabs(value.get<double>()) < 9e15);
-  TRAJCAT_CHECK(integral, "{} codec: option '{}' must be an integer, got {}", codec, key,
-                value.dump());
-  int64_t v =
-      value.is_number_integer() ? value.get<int64_t>() : static_cast<int64_t>(value.get<double>());
-  TRAJCAT_CHECK(v >= low && v <= high, "{} codec: option '{}' must be in [{}, {}], got {}", codec,
-                key, low, high, v);
-  return v;
-}
-
-double number_option(const std::string& codec, const nlohmann::json& options, const char* key,
-                     double fallback, double low, double high) {
-  if (!options.is_object() || !options.contains(key)) return fallback;
-  const nlohmann::json& value = options.at(key);
-  TRAJCAT_CHECK(value.is_number(), "{} codec: option '{}' must be a number, got {}", codec, key,
-                value.dump());
-  double v = value.get<double>();
-  TRAJCAT_CHECK(std::isfinite(v) && v >= low && v <= high,
-                "{} codec: option '{}' must be in [{}, {}], got {}", codec, key, low, high, v);
-  return v;
+void check_option_range(const std::string& codec, const char* key, double value, double low,
+                        double high) {
+  TRAJCAT_CHECK(std::isfinite(value) && value >= low && value <= high,
+                "{} codec: option '{}' must be in [{}, {}], got {}", codec, key, low, high, value);
 }
 
 void check_rate(const std::string& codec, double fs) {

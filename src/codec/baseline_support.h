@@ -10,6 +10,7 @@
 
 #include "trajcat/codec/action_codec.h"
 #include "trajcat/core/checkpoint_file.h"
+#include "trajcat/core/field_list.h"
 #include "trajcat/data/array.h"
 #include "trajcat/data/chunk_sampler.h"
 #include "trajcat/data/normalizer.h"
@@ -19,15 +20,18 @@ namespace trajcat::codec::detail {
 /// Largest n decode() accepts (a guard against absurd allocations from a bad argument).
 inline constexpr int64_t kMaxDecodeSteps = int64_t{1} << 22;
 
-/// Throws unless `options` is a JSON object (or null) whose keys are all in `known`.
-void check_option_keys(const std::string& codec, const nlohmann::json& options,
-                       std::initializer_list<const char*> known);
-/// options[key] as an integer in [low, high], or `fallback` when absent.
-int64_t int_option(const std::string& codec, const nlohmann::json& options, const char* key,
-                   int64_t fallback, int64_t low, int64_t high);
-/// options[key] as a finite number in [low, high], or `fallback` when absent.
-double number_option(const std::string& codec, const nlohmann::json& options, const char* key,
-                     double fallback, double low, double high);
+/// A baseline codec's options from JSON (null: all defaults), by the options struct's field list
+/// (core/field_list.h): an unknown key, a wrong type or a non-integral count is a trajcat::Error
+/// naming "<codec> codec options" and the field.
+template <class Options>
+Options parse_options(const std::string& codec, const nlohmann::json& options) {
+  Options parsed;
+  if (!options.is_null()) fields::read_json(parsed, options, codec + " codec options");
+  return parsed;
+}
+/// Throws unless low ≤ value ≤ high (and value is finite), naming the codec and the option.
+void check_option_range(const std::string& codec, const char* key, double value, double low,
+                        double high);
 
 /// fs > 0 and finite.
 void check_rate(const std::string& codec, double fs);

@@ -42,6 +42,17 @@ bool cholesky_solve(std::vector<double>& a, std::vector<double>& b, int64_t m, i
   return true;
 }
 
+struct BsplineOptions {
+  int64_t control_points = 8;  ///< M, [1, 1024] and ≥ degree + 1
+  int64_t degree = 3;          ///< p, [0, 7]
+};
+
+template <class Self, class Fields>
+fields::For<Self, BsplineOptions> visit_fields(Self& o, Fields& f) {
+  f("control_points", o.control_points);
+  f("degree", o.degree);
+}
+
 double sample_u(int64_t t, int64_t n) {
   return n <= 1 ? 0.0 : static_cast<double>(t) / static_cast<double>(n - 1);
 }
@@ -49,9 +60,12 @@ double sample_u(int64_t t, int64_t n) {
 }  // namespace
 
 BsplineCodec::BsplineCodec(const nlohmann::json& options) {
-  detail::check_option_keys(kName, options, {"control_points", "degree"});
-  degree_ = detail::int_option(kName, options, "degree", 3, 0, 7);
-  control_points_ = detail::int_option(kName, options, "control_points", 8, 1, 1024);
+  const auto o = detail::parse_options<BsplineOptions>(kName, options);
+  detail::check_option_range(kName, "degree", static_cast<double>(o.degree), 0, 7);
+  detail::check_option_range(kName, "control_points", static_cast<double>(o.control_points), 1,
+                             1024);
+  degree_ = o.degree;
+  control_points_ = o.control_points;
   TRAJCAT_CHECK(control_points_ >= degree_ + 1,
                 "bspline codec: control_points ({}) must be at least degree + 1 ({})",
                 control_points_, degree_ + 1);
@@ -71,7 +85,7 @@ std::unique_ptr<BsplineCodec> BsplineCodec::from_checkpoint(const CheckpointRead
 }
 
 nlohmann::json BsplineCodec::options() const {
-  return {{"control_points", control_points_}, {"degree", degree_}};
+  return fields::to_json(BsplineOptions{control_points_, degree_});
 }
 
 std::string BsplineCodec::label() const {

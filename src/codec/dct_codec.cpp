@@ -11,11 +11,22 @@
 namespace trajcat::codec {
 namespace {
 const std::string kName = "dct";
+
+struct DctOptions {
+  int64_t coefficients = 8;  ///< M per dimension, [1, 4096]
+};
+
+template <class Self, class Fields>
+fields::For<Self, DctOptions> visit_fields(Self& o, Fields& f) {
+  f("coefficients", o.coefficients);
+}
+
 }  // namespace
 
 DctCodec::DctCodec(const nlohmann::json& options) {
-  detail::check_option_keys(kName, options, {"coefficients"});
-  coefficients_ = detail::int_option(kName, options, "coefficients", 8, 1, 4096);
+  const auto o = detail::parse_options<DctOptions>(kName, options);
+  detail::check_option_range(kName, "coefficients", static_cast<double>(o.coefficients), 1, 4096);
+  coefficients_ = o.coefficients;
 }
 
 std::unique_ptr<DctCodec> DctCodec::from_checkpoint(const CheckpointReader& reader) {
@@ -24,7 +35,7 @@ std::unique_ptr<DctCodec> DctCodec::from_checkpoint(const CheckpointReader& read
   return codec;
 }
 
-nlohmann::json DctCodec::options() const { return {{"coefficients", coefficients_}}; }
+nlohmann::json DctCodec::options() const { return fields::to_json(DctOptions{coefficients_}); }
 
 std::string DctCodec::label() const { return "dct M=" + std::to_string(coefficients_); }
 

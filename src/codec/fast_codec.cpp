@@ -46,16 +46,30 @@ std::vector<int64_t> pick_windows(int64_t total, int64_t count, uint64_t seed) {
   return out;
 }
 
+struct FastOptions {
+  double scale = 10.0;  ///< DCT coefficients are multiplied by this, then rounded; [1e-6, 1e4]
+  int64_t vocab_size = 1024;  ///< BPE vocabulary; [2, 2^20]
+};
+
+template <class Self, class Fields>
+fields::For<Self, FastOptions> visit_fields(Self& o, Fields& f) {
+  f("scale", o.scale);
+  f("vocab_size", o.vocab_size);
+}
+
 }  // namespace
 
 FastCodec::FastCodec(const nlohmann::json& options) {
-  detail::check_option_keys(kName, options, {"scale", "vocab_size"});
-  scale_ = detail::number_option(kName, options, "scale", 10.0, 1e-6, 1e4);
-  vocab_size_ = detail::int_option(kName, options, "vocab_size", 1024, 2, int64_t{1} << 20);
+  const auto o = detail::parse_options<FastOptions>(kName, options);
+  detail::check_option_range(kName, "scale", o.scale, 1e-6, 1e4);
+  detail::check_option_range(kName, "vocab_size", static_cast<double>(o.vocab_size), 2,
+                             static_cast<double>(int64_t{1} << 20));
+  scale_ = o.scale;
+  vocab_size_ = o.vocab_size;
 }
 
 nlohmann::json FastCodec::options() const {
-  return {{"scale", scale_}, {"vocab_size", vocab_size_}};
+  return fields::to_json(FastOptions{scale_, vocab_size_});
 }
 
 std::string FastCodec::label() const {

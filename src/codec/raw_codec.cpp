@@ -11,9 +11,17 @@
 namespace trajcat::codec {
 namespace {
 const std::string kName = "raw";
+
+struct RawOptions {};  // raw chunks take no options
+
+template <class Self, class Fields>
+fields::For<Self, RawOptions> visit_fields(Self&, Fields&) {}
+
 }  // namespace
 
-RawCodec::RawCodec(const nlohmann::json& options) { detail::check_option_keys(kName, options, {}); }
+RawCodec::RawCodec(const nlohmann::json& options) {
+  detail::parse_options<RawOptions>(kName, options);  // rejects any key
+}
 
 std::unique_ptr<RawCodec> RawCodec::from_checkpoint(const CheckpointReader& reader) {
   auto codec = std::make_unique<RawCodec>(detail::read_options(reader));

@@ -9,6 +9,7 @@
 #include <random>
 
 #include "codec/synthetic_actions.h"
+#include "support/test_support.h"
 #include "trajcat/core/error.h"
 
 namespace trajcat::codec {
@@ -102,6 +103,25 @@ TEST(DctCodecTest, ShortChunksAndOptions) {
   EXPECT_THROW(DctCodec(nlohmann::json{{"coefficients", 0}}), Error);
   EXPECT_THROW(DctCodec(nlohmann::json{{"coefficients", "eight"}}), Error);
   EXPECT_THROW(DctCodec(nlohmann::json{{"coeffs", 8}}), Error);
+  // The options' field list names the valid keys and the field that is wrong.
+  const std::string unknown = ::trajcat::testing::error_of([] {
+    DctCodec(nlohmann::json{{"coeffs", 8}});
+  });
+  EXPECT_NE(unknown.find("dct codec options: unknown field 'coeffs'"), std::string::npos)
+      << unknown;
+  EXPECT_NE(unknown.find("coefficients"), std::string::npos) << unknown;
+  const std::string fractional = ::trajcat::testing::error_of([] {
+    DctCodec(nlohmann::json{{"coefficients", 2.5}});
+  });
+  EXPECT_NE(fractional.find("'coefficients' must be an integer"), std::string::npos) << fractional;
+  const std::string range = ::trajcat::testing::error_of([] {
+    DctCodec(nlohmann::json{{"coefficients", 0}});
+  });
+  EXPECT_NE(range.find("option 'coefficients' must be in [1, 4096], got 0"), std::string::npos)
+      << range;
+  EXPECT_EQ(DctCodec(nlohmann::json{{"coefficients", 4}}).options(),
+            (nlohmann::json{{"coefficients", 4}}));
+  EXPECT_EQ(DctCodec(nlohmann::json()).coefficients(), 8);
   EXPECT_EQ(codec.label(), "dct M=8");
 }
 
