@@ -1,5 +1,4 @@
 #include "trajcat/codec/cat_model.h"
-#include "trajcat/nn/linear.h"
 
 #include <algorithm>
 #include <cmath>
@@ -11,6 +10,7 @@
 #include "trajcat/codec/cat_masks.h"
 #include "trajcat/core/error.h"
 #include "trajcat/nn/inference_threads.h"
+#include "trajcat/nn/linear.h"
 #include "trajcat/nn/rotary.h"
 #include "trajcat/nn/shape.h"
 

@@ -1,5 +1,4 @@
 #include "trajcat/nn/attention.h"
-#include "trajcat/nn/linear.h"
 
 #include <cmath>
 #include <limits>
@@ -8,6 +7,7 @@
 
 #include "nn/fused_attention.h"
 #include "trajcat/core/error.h"
+#include "trajcat/nn/linear.h"
 #include "trajcat/nn/shape.h"
 
 namespace trajcat::nn {

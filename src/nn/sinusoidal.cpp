@@ -1,11 +1,11 @@
 #include "trajcat/nn/sinusoidal.h"
-#include "trajcat/nn/linear.h"
 
 #include <cmath>
 
 #include <ATen/ATen.h>
 
 #include "trajcat/core/error.h"
+#include "trajcat/nn/linear.h"
 #include "trajcat/nn/shape.h"
 
 namespace trajcat::nn {

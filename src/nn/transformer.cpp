@@ -1,11 +1,11 @@
 #include "trajcat/nn/transformer.h"
-#include "trajcat/nn/linear.h"
 
 #include <string>
 
 #include <ATen/ATen.h>
 
 #include "trajcat/core/error.h"
+#include "trajcat/nn/linear.h"
 #include "trajcat/nn/shape.h"
 
 namespace trajcat::nn {

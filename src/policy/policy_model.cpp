@@ -1,5 +1,4 @@
 #include "trajcat/policy/policy_model.h"
-#include "trajcat/nn/linear.h"
 
 #include <cmath>
 
@@ -8,6 +7,7 @@
 #include <torch/nn/modules/activation.h>
 
 #include "trajcat/core/error.h"
+#include "trajcat/nn/linear.h"
 
 namespace trajcat::policy {
 
