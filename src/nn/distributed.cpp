@@ -5,6 +5,7 @@
 #include <climits>
 #include <cstdlib>
 #include <string_view>
+#include <vector>
 
 #include <ATen/ATen.h>
 
@@ -283,15 +284,17 @@ void Distributed::sum_gradients(const std::vector<at::Tensor>& parameters,
     const int64_t flags = static_cast<int64_t>(members.size());
     at::Tensor flat = at::zeros({numel + flags + extra}, options);
     int64_t offset = 0;
+    std::vector<double> has_gradient(members.size(), 0.0);
     for (size_t k = 0; k < members.size(); ++k) {
       const at::Tensor& g = parameters[members[k]].grad();
       const int64_t n = parameters[members[k]].numel();
       if (g.defined()) {
         flat.narrow(0, offset, n).copy_(g.reshape({-1}));
-        flat[numel + static_cast<int64_t>(k)].fill_(1);
+        has_gradient[k] = 1.0;
       }
       offset += n;
     }
+    flat.narrow(0, numel, flags).copy_(at::tensor(has_gradient, at::kDouble).to(options));
     if (extra > 0) {
       at::Tensor s = at::tensor(*scalars, at::kDouble).to(options);
       flat.narrow(0, numel + flags, extra).copy_(s);
@@ -300,6 +303,7 @@ void Distributed::sum_gradients(const std::vector<at::Tensor>& parameters,
     run_collective("all-reduce of the gradients", rank_, world_size_, timeout_s_,
                    [&] { return impl_->group_for(flat, rank_, world_size_).allreduce(buffers); });
     const at::Tensor counts = flat.narrow(0, numel, flags).to(at::kCPU, at::kDouble).contiguous();
+    const double* count = counts.data_ptr<double>();
     offset = 0;
     for (size_t k = 0; k < members.size(); ++k) {
       const at::Tensor& p = parameters[members[k]];
@@ -310,7 +314,7 @@ void Distributed::sum_gradients(const std::vector<at::Tensor>& parameters,
       // that got none anywhere stays without.
       if (p.grad().defined())
         p.mutable_grad().copy_(sum);
-      else if (counts[static_cast<int64_t>(k)].item<double>() > 0)
+      else if (count[k] > 0)
         p.mutable_grad() = sum.clone();
       offset += n;
     }
