@@ -16,9 +16,10 @@ target_compile_definitions(trajcat_test_support PUBLIC
 # trajcat_add_tests(<area> DEPS ...): every tests/<area>/<name>_test.cpp becomes its own
 # executable trajcat_<area>_<name>_test (label "unit": run by scripts/test.sh and CI); every
 # <name>_longtest.cpp becomes trajcat_<area>_<name>_longtest (label "long": `ctest -L long`).
-# One executable per file keeps a broken or slow file from holding up the others.
+# One executable per file keeps a broken or slow file from holding up the others. WHOLE: the
+# executable is one ctest test (all its TESTs in one process) instead of one per TEST.
 function(trajcat_add_tests area)
-  cmake_parse_arguments(ARG "" "" "DEPS;EXCLUDE" ${ARGN})
+  cmake_parse_arguments(ARG "WHOLE" "" "DEPS;EXCLUDE" ${ARGN})
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*_test.cpp
                                       ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*_longtest.cpp)
   foreach(excluded ${ARG_EXCLUDE})
@@ -36,7 +37,15 @@ function(trajcat_add_tests area)
     else()
       set(label unit)
     endif()
-    gtest_discover_tests(${target} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
+    if(ARG_WHOLE)
+      # One ctest entry per executable: every process of a libtorch-linked test spends about
+      # 0.5 s loading libtorch and registering its operators, so one process per TEST (as
+      # gtest_discover_tests runs them) cost more than the tests themselves.
+      add_test(NAME ${target} COMMAND ${target})
+      set_tests_properties(${target} PROPERTIES LABELS ${label})
+    else()
+      gtest_discover_tests(${target} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
+    endif()
   endforeach()
 endfunction()
 
@@ -45,10 +54,10 @@ trajcat_add_tests(data DEPS trajcat_data)
 trajcat_add_tests(sim DEPS trajcat_sim)
 trajcat_add_tests(fuzz DEPS trajcat_fuzz_targets)
 if(TARGET trajcat_codec)
-  trajcat_add_tests(nn DEPS trajcat_nn)
-  trajcat_add_tests(codec DEPS trajcat_codec)
-  trajcat_add_tests(policy DEPS trajcat_eval)
-  trajcat_add_tests(eval DEPS trajcat_eval)
+  trajcat_add_tests(nn WHOLE DEPS trajcat_nn)
+  trajcat_add_tests(codec WHOLE DEPS trajcat_codec)
+  trajcat_add_tests(policy WHOLE DEPS trajcat_eval)
+  trajcat_add_tests(eval WHOLE DEPS trajcat_eval)
   # Reuse trajcat_nn's libtorch precompiled header (it is built with -fPIC).
   set(torch_globs)
   foreach(torch_area nn codec policy eval)
