@@ -14,7 +14,8 @@ namespace trajcat::codec {
 
 void save_cat_checkpoint(const std::string& path, const CatConfig& config,
                          const data::Normalizer& normalizer, CatModel& model,
-                         torch::optim::Optimizer* optimizer, const nlohmann::json& training) {
+                         torch::optim::Optimizer* optimizer, const nlohmann::json& training,
+                         const torch::nn::Module* training_model) {
   CheckpointWriter writer;
   writer.put_json("format", {{"kind", "trajcat.cat"}, {"version", 1}});
   writer.put_json("config", config.to_json());
@@ -22,6 +23,7 @@ void save_cat_checkpoint(const std::string& path, const CatConfig& config,
   writer.put_json("training", training);
   writer.put_blob("model", nn::archive_bytes(*model));
   if (optimizer) writer.put_blob("optimizer", nn::archive_bytes(*optimizer));
+  if (training_model) writer.put_blob("training_model", nn::archive_bytes(*training_model));
   writer.write(path);
 }
 
@@ -61,6 +63,9 @@ LoadedCat read_cat_checkpoint(const CheckpointReader& reader, const std::string&
   loaded.model->eval();
   for (const auto& p : loaded.model->parameters()) loaded.parameter_count += p.numel();
   if (reader.has(prefix + "optimizer")) loaded.optimizer_state = reader.blob(prefix + "optimizer");
+  if (reader.has(prefix + "training_model")) {
+    loaded.training_model_state = reader.blob(prefix + "training_model");
+  }
   return loaded;
 }
 

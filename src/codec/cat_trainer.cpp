@@ -7,7 +7,6 @@
 #include <vector>
 
 #include <ATen/ATen.h>
-#include <ATen/CPUGeneratorImpl.h>
 #include <ATen/Parallel.h>
 #include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
@@ -19,6 +18,7 @@
 #include "trajcat/codec/cat_loss.h"
 #include "trajcat/codec/cat_loss_shard.h"
 #include "trajcat/codec/cat_model.h"
+#include "trajcat/codec/chunk_augment.h"
 #include "trajcat/codec/chunk_tensors.h"
 #include "trajcat/codec/recon_eval.h"
 #include "trajcat/core/error.h"
@@ -26,6 +26,7 @@
 #include "trajcat/data/dataset_io.h"
 #include "trajcat/data/rate_range_sampler.h"
 #include "trajcat/data/resample.h"
+#include "trajcat/nn/archive.h"
 #include "trajcat/nn/distributed.h"
 #include "trajcat/nn/lr_schedule.h"
 #include "trajcat/nn/trainer_scaffold.h"
@@ -164,20 +165,6 @@ CatConfig build_config(const CatTrainOptions& o, int64_t action_dim) {
   return config;
 }
 
-/// Adds a random constant offset per chunk and dimension, uniform in [−shift, shift]
-/// (normalized units), to the actions. Drawn from a generator seeded by (seed, step), so a
-/// resumed run draws the same offsets. Teaches the codec to represent levels it has not seen
-/// instead of memorizing the training poses. Offsets are drawn for the global batch of
-/// `global_batch` rows; `batch` holds rows [first, first + B) of it (data-parallel shard).
-void augment_shift(ChunkTensors& batch, double shift, uint64_t seed, int64_t step,
-                   int64_t global_batch, int64_t first) {
-  at::Generator gen = at::detail::createCPUGenerator(seed * 0x9E3779B97F4A7C15ULL +
-                                                     static_cast<uint64_t>(step) + 1);
-  const int64_t B = batch.actions.size(0), D = batch.actions.size(2);
-  at::Tensor offset = (at::rand({global_batch, 1, D}, gen, at::kFloat) * 2.0 - 1.0) * shift;
-  batch.actions = batch.actions + offset.narrow(0, first, B);
-}
-
 json validation_json(const std::vector<ReconMetrics>& metrics) {
   json per_rate = json::array();
   for (const auto& m : metrics) per_rate.push_back(m.to_json());
@@ -225,6 +212,10 @@ void CatTrainOptions::validate(bool require_data) const {
   TRAJCAT_CHECK(grad_clip > 0, "gradient clip {} must be positive", grad_clip);
   TRAJCAT_CHECK(std::isfinite(augment_shift) && augment_shift >= 0,
                 "--augment-shift {}: must be ≥ 0", augment_shift);
+  TRAJCAT_CHECK(std::isfinite(augment_scale) && augment_scale >= 0 && augment_scale <= 3,
+                "--augment-scale {}: the log-gain range must be in [0, 3]", augment_scale);
+  TRAJCAT_CHECK(std::isfinite(ema) && ema >= 0 && ema < 1,
+                "--ema {}: the averaging decay must be in [0, 1) (0 = off)", ema);
   TRAJCAT_CHECK(checkpoint_every >= 1, "--checkpoint-every {}: must be at least 1",
                 checkpoint_every);
   TRAJCAT_CHECK(val_every >= 1, "--val-every {}: must be at least 1", val_every);
@@ -242,6 +233,8 @@ json CatTrainOptions::to_json() const {
   }
   if (!val_fs.empty()) j["val_fs"] = val_fs;
   if (!init.empty()) j["init"] = init;
+  if (ema > 0) j["ema"] = ema;
+  if (augment_scale > 0) j["augment_scale"] = augment_scale;
   return j;
 }
 
@@ -292,7 +285,8 @@ LoadedCat load_init(const CatTrainOptions& o, int64_t action_dim) {
 struct TrainingRun {
   CatConfig config;
   data::Normalizer normalizer;
-  CatModel model{nullptr};
+  CatModel model{nullptr};    ///< the weights the optimizer updates
+  CatModel average{nullptr};  ///< their moving average (options.ema), or null
   std::unique_ptr<torch::optim::AdamW> optimizer;
   std::unique_ptr<BatchSource> sampler;
   std::vector<double> rates;  ///< recorded training rates (empty with fs_range)
@@ -312,6 +306,10 @@ TrainingRun build_run(const CatTrainOptions& o, data::Dataset train) {
   run.normalizer = init ? init->normalizer : fit_normalizer(o, train);
   run.model = nn::build_seeded(o.seed, [&] { return CatModel(run.config); });
   if (init) nn::copy_parameters(*init->model, *run.model);
+  if (o.ema > 0) {
+    run.average = nn::build_seeded(o.seed, [&] { return CatModel(run.config); });
+    nn::copy_parameters(*run.model, *run.average);
+  }
   run.optimizer = std::make_unique<torch::optim::AdamW>(
       run.model->parameters(), torch::optim::AdamWOptions(o.lr).weight_decay(o.weight_decay));
   run.rates = uses_range(o) ? std::vector<double>() : train.rates();  // a range: fs_range
@@ -326,7 +324,19 @@ void resume_run(const CatTrainOptions& o, const json& identity, TrainingRun& run
   LoadedCat loaded = load_cat_checkpoint(o.out);
   const nn::ResumePoint point = nn::check_resume(o.out, loaded.training, identity,
                                                  loaded.config.to_json(), run.config.to_json());
-  nn::copy_parameters(*loaded.model, *run.model);
+  if (run.average) {
+    // "model" holds the average; the optimizer's weights are "training_model".
+    TRAJCAT_CHECK(loaded.training_model_state.has_value(),
+                  "cannot resume '{}': it has no 'training_model' section (not written by a run "
+                  "with --ema)",
+                  o.out);
+    torch::serialize::InputArchive archive =
+        nn::read_archive(*loaded.training_model_state, o.out, "training_model");
+    run.model->load(archive);
+    nn::copy_parameters(*loaded.model, *run.average);
+  } else {
+    nn::copy_parameters(*loaded.model, *run.model);
+  }
   nn::load_optimizer_state(loaded.optimizer_state, *run.optimizer, o.out);
   run.sampler->set_state(point.sampler_state);
   run.step = point.step;
@@ -353,6 +363,9 @@ json training_json(const CatTrainOptions& o, const json& identity, const Trainin
   return j;
 }
 
+/// The weights the tokenizer is used with: the average when there is one.
+CatModel& used_model(TrainingRun& run) { return run.average ? run.average : run.model; }
+
 /// Held-out reconstruction at every validation rate (null without held-out episodes).
 json validate_run(const CatTrainOptions& o, TrainingRun& run, const data::Dataset& val) {
   if (val.episodes.empty()) return nullptr;
@@ -362,7 +375,7 @@ json validate_run(const CatTrainOptions& o, TrainingRun& run, const data::Datase
     data::Dataset at = at_rate(val, fs);
     const int64_t n = spec.steps_at(fs);
     per_rate.push_back(
-        evaluate_reconstruction(run.model, run.normalizer, at, spec,
+        evaluate_reconstruction(used_model(run), run.normalizer, at, spec,
                                 o.val_stride > 0 ? o.val_stride : std::max<int64_t>(1, n / 2)));
   }
   return validation_json(per_rate);
@@ -382,9 +395,9 @@ json train_step(const CatTrainOptions& o, nn::Distributed& dist, TrainingRun& ru
   nn::set_learning_rate(*run.optimizer, lr);
   // Every rank draws the global batch and keeps its shard (all of it at world size 1).
   ChunkTensors batch = to_tensors(run.sampler->next_shard(o.batch, dist), run.normalizer);
-  if (o.augment_shift > 0) {
-    augment_shift(batch, o.augment_shift, o.seed, run.step, o.batch, dist.shard(o.batch).first);
-  }
+  const AugmentDraw draw{o.seed, run.step, o.batch, dist.shard(o.batch).first};
+  if (o.augment_scale > 0) augment_scale(batch, o.augment_scale, draw);
+  if (o.augment_shift > 0) augment_shift(batch, o.augment_shift, draw);
   CatOutput out = run.model->forward(batch.actions, batch.fs, batch.mask, batch.times);
   CatLoss loss = cat_loss_shard(run.config, dist, o.batch, out.reconstruction, out.latents,
                                 batch.actions, batch.mask);
@@ -394,6 +407,9 @@ json train_step(const CatTrainOptions& o, nn::Distributed& dist, TrainingRun& ru
   dist.sum_gradients(run.model->parameters(), &rec_sum);  // world size 1: nothing
   const double grad_norm = torch::nn::utils::clip_grad_norm_(run.model->parameters(), o.grad_clip);
   run.optimizer->step();
+  if (run.average) {
+    nn::update_parameter_average(*run.model, *run.average, nn::average_decay(o.ema, run.step));
+  }
   ++run.step;
 
   const double rec = rec_sum[0];
@@ -446,8 +462,9 @@ CatTrainResult run_training(const CatTrainOptions& o, data::Dataset train, const
               {"reg", record["reg"].get<double>()},
               {"lr", record["lr"].get<double>()}});
     if (save && dist->is_main()) {
-      save_cat_checkpoint(o.out, run.config, run.normalizer, run.model, run.optimizer.get(),
-                          training_json(o, identity, run, last_val));
+      save_cat_checkpoint(o.out, run.config, run.normalizer, used_model(run), run.optimizer.get(),
+                          training_json(o, identity, run, last_val),
+                          run.average ? run.model.get() : nullptr);
     }
     if (validate || save) dist->wait_for_main();  // rank 0 validated/saved
   }

@@ -54,6 +54,23 @@ void copy_parameters(const torch::nn::Module& from, torch::nn::Module& to) {
   }
 }
 
+double average_decay(double decay, int64_t updates) {
+  const double u = static_cast<double>(std::max<int64_t>(updates, 0));
+  return std::min(decay, (1.0 + u) / (10.0 + u));
+}
+
+void update_parameter_average(const torch::nn::Module& model, torch::nn::Module& average,
+                              double decay) {
+  torch::NoGradGuard no_grad;
+  const auto source = model.named_parameters();
+  for (auto& p : average.named_parameters()) {
+    const at::Tensor* s = source.find(p.key());
+    TRAJCAT_CHECK(s != nullptr && s->sizes() == p.value().sizes(),
+                  "averaging parameters: '{}' is missing or has another shape", p.key());
+    p.value().lerp_(*s, 1.0 - decay);
+  }
+}
+
 ResumePoint check_resume(const std::string& path, const nlohmann::json& training,
                          const nlohmann::json& identity, const nlohmann::json& recorded_config,
                          const nlohmann::json& config) {

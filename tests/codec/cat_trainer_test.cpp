@@ -8,9 +8,11 @@
 #include <cmath>
 #include <filesystem>
 #include <random>
+#include <sstream>
 
 #include <ATen/ATen.h>
 #include <ATen/Parallel.h>
+#include <torch/serialize/input-archive.h>
 
 #include "support/test_support.h"
 #include "trajcat/codec/cat_checkpoint.h"
@@ -149,12 +151,15 @@ TEST(CatTrainerTest, CorruptedCheckpointIsRejected) {
 TEST(CatTrainerTest, ResumeMatchesTrainingStraightThrough) {
   testing::ScratchDir straight_dir, resumed_dir;
   CatTrainOptions straight = tiny_options(straight_dir);
+  straight.augment_scale = 0.5;  // its draws, like the shift's, are fixed by (seed, step)
   train_cat(straight);
 
   CatTrainOptions interrupted = tiny_options(resumed_dir);
+  interrupted.augment_scale = 0.5;
   interrupted.stop_at = 10;
   EXPECT_EQ(train_cat(interrupted).step, 10);
   CatTrainOptions resumed = tiny_options(resumed_dir);
+  resumed.augment_scale = 0.5;
   resumed.resume = true;
   EXPECT_EQ(train_cat(resumed).step, 24);
 
@@ -167,6 +172,56 @@ TEST(CatTrainerTest, ResumeMatchesTrainingStraightThrough) {
     EXPECT_TRUE(at::equal(p.value(), pb[p.key()])) << p.key() << " differs after resume";
   }
   EXPECT_EQ(a.training["sampler_state"], b.training["sampler_state"]);
+}
+
+TEST(CatTrainerTest, WeightAverageIsTheCheckpointsModelAndResumesExactly) {
+  testing::ScratchDir straight_dir, resumed_dir, plain_dir;
+  CatTrainOptions straight = tiny_options(straight_dir);
+  straight.ema = 0.9;
+  const CatTrainResult r = train_cat(straight);
+  LoadedCat a = load_cat_checkpoint(straight.out);
+  ASSERT_TRUE(a.training_model_state.has_value());
+  EXPECT_EQ(a.training["options"]["ema"], 0.9);
+
+  // "model" is the average, not the optimizer's weights; validation measured the average.
+  LoadedCat trained = load_cat_checkpoint(straight.out);
+  torch::serialize::InputArchive archive;
+  std::istringstream in(*a.training_model_state);
+  archive.load_from(in);
+  trained.model->load(archive);
+  bool differs = false;
+  for (const auto& p : a.model->named_parameters()) {
+    differs = differs || !at::equal(p.value(), trained.model->named_parameters()[p.key()]);
+  }
+  EXPECT_TRUE(differs) << "the checkpoint's model should be the average";
+  EXPECT_TRUE(r.last_validation.is_array());
+
+  // Interrupted and resumed: both the average and the optimizer's weights continue exactly.
+  CatTrainOptions interrupted = tiny_options(resumed_dir);
+  interrupted.ema = 0.9;
+  interrupted.stop_at = 12;
+  train_cat(interrupted);
+  CatTrainOptions resumed = interrupted;
+  resumed.stop_at = 0;
+  resumed.resume = true;
+  EXPECT_EQ(train_cat(resumed).step, 24);
+  LoadedCat b = load_cat_checkpoint(resumed.out);
+  for (const auto& p : a.model->named_parameters()) {
+    EXPECT_TRUE(at::equal(p.value(), b.model->named_parameters()[p.key()])) << p.key();
+  }
+  EXPECT_EQ(*a.training_model_state, *b.training_model_state);
+
+  // A run without averaging cannot resume with it (the identity differs), and a checkpoint
+  // without the optimizer's weights cannot continue an averaged run.
+  CatTrainOptions plain = tiny_options(plain_dir);
+  plain.stop_at = 12;
+  train_cat(plain);
+  plain.ema = 0.9;
+  plain.resume = true;
+  EXPECT_THROW(train_cat(plain), Error);
+  CatTrainOptions bad = tiny_options(plain_dir);
+  bad.ema = 1.0;
+  EXPECT_NE(testing::error_of([&] { bad.validate(); }).find("--ema 1"), std::string::npos);
 }
 
 TEST(CatTrainerTest, ResumeRefusesOtherSettings) {

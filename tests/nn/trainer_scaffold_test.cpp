@@ -54,6 +54,28 @@ TEST(TrainerScaffoldTest, CopiesParametersAndRefusesAnotherShape) {
   EXPECT_NE(e.find("'weight' is missing or has another shape"), std::string::npos) << e;
 }
 
+TEST(TrainerScaffoldTest, WeightAverageMovesTowardTheModelByOneMinusDecay) {
+  EXPECT_DOUBLE_EQ(average_decay(0.999, 0), 0.1);  // (1 + 0) / (10 + 0): follows early
+  EXPECT_DOUBLE_EQ(average_decay(0.999, 90), 0.91);
+  EXPECT_DOUBLE_EQ(average_decay(0.999, 1000000), 0.999);  // settles at the decay
+  EXPECT_DOUBLE_EQ(average_decay(0.0, 5), 0.0);
+
+  torch::NoGradGuard no_grad;
+  torch::nn::Linear model(3, 2), average(3, 2), other(4, 2);
+  model->weight.fill_(1.0);
+  model->bias.fill_(-2.0);
+  average->weight.fill_(5.0);
+  average->bias.fill_(2.0);
+  update_parameter_average(*model, *average, 0.75);
+  EXPECT_TRUE(average->weight.allclose(torch::full({2, 3}, 4.0)));  // 0.75·5 + 0.25·1
+  EXPECT_TRUE(average->bias.allclose(torch::full({2}, 1.0)));       // 0.75·2 − 0.25·2
+  EXPECT_TRUE(model->weight.allclose(torch::ones({2, 3})));         // the model is untouched
+  update_parameter_average(*model, *average, 0.0);                  // decay 0: a copy
+  EXPECT_TRUE(average->weight.equal(model->weight));
+  const std::string e = error_of([&] { update_parameter_average(*other, *average, 0.5); });
+  EXPECT_NE(e.find("'weight' is missing or has another shape"), std::string::npos) << e;
+}
+
 TEST(TrainerScaffoldTest, OptimizerStateRoundTripsAndMissingStateIsAnError) {
   torch::nn::Linear model(3, 2);
   torch::optim::AdamW optimizer(model->parameters(), torch::optim::AdamWOptions(1e-3));

@@ -154,6 +154,14 @@ void add_train_tokenizer_command(CLI::App& app) {
   cmd->add_option("--augment-shift", o.augment_shift,
                   "random per-chunk offset (normalized units, ±value) added to training chunks")
       ->capture_default_str();
+  cmd->add_option("--augment-scale", o.augment_scale,
+                  "random per-chunk gain exp(±value) on each training chunk's motion about its "
+                  "mean (0 = off)")
+      ->capture_default_str();
+  cmd->add_option("--ema", o.ema,
+                  "exponential moving average of the weights, decay per step in [0, 1) "
+                  "(0 = off); the checkpoint holds the average")
+      ->capture_default_str();
   cmd->add_option("--lambda-reg", a->lambda,
                   "weight λ of the dispersive regularizer (default: preset, 0.1)");
   cmd->add_option("--K", a->k, "number of latent tokens (default: preset, 4)")

@@ -5,6 +5,9 @@
 /// Sections: "config" (CatConfig JSON), "normalizer" (data::Normalizer JSON), "model" (libtorch
 /// archive of the parameters), "training" (step, options, data description, sampler state,
 /// metrics summary), and for resumable checkpoints "optimizer" (libtorch archive of AdamW).
+/// A run that averages its weights (CatTrainOptions::ema) stores the average as "model", the
+/// weights the tokenizer is used with, and the optimizer's own weights as "training_model", the
+/// ones a resumed run continues from.
 
 #include <optional>
 #include <string>
@@ -25,10 +28,12 @@ class CheckpointReader;
 
 namespace trajcat::codec {
 
-/// Writes the checkpoint atomically. `optimizer` may be null (inference-only file).
+/// Writes the checkpoint atomically. `optimizer` may be null (inference-only file);
+/// `training_model`, the optimizer's weights when `model` holds their average, may be null.
 void save_cat_checkpoint(const std::string& path, const CatConfig& config,
                          const data::Normalizer& normalizer, CatModel& model,
-                         torch::optim::Optimizer* optimizer, const nlohmann::json& training);
+                         torch::optim::Optimizer* optimizer, const nlohmann::json& training,
+                         const torch::nn::Module* training_model = nullptr);
 
 struct LoadedCat {
   CatConfig config;
@@ -36,6 +41,8 @@ struct LoadedCat {
   CatModel model{nullptr};
   nlohmann::json training;
   std::optional<std::string> optimizer_state;  ///< libtorch archive bytes, when saved
+  /// The optimizer's weights (libtorch archive bytes) when `model` holds their average.
+  std::optional<std::string> training_model_state;
   int64_t parameter_count = 0;
 };
 

@@ -8,7 +8,8 @@
 /// training actions. Chunks are windows of `window_s` seconds (N = round(fs · window_s) per
 /// rate) or a fixed `chunk`, sampled uniformly at random (one rate per batch).
 /// Optimization: AdamW, linear warmup then cosine decay lr → lr_min, gradient clipping, loss
-/// L_rec + λ·L_reg (codec/cat_loss.h). Every `val_every` steps: reconstruction metrics on the
+/// L_rec + λ·L_reg (codec/cat_loss.h), optionally an average of the weights (`ema`). Every
+/// `val_every` steps: reconstruction metrics on the
 /// held-out episodes at each rate. Every `checkpoint_every` steps and at the end: an atomic,
 /// checksummed checkpoint at `out` holding config, normalizer, model, optimizer, sampler RNG
 /// state and step; metrics go to `<out stem>.metrics.jsonl` beside it. `resume` continues from
@@ -73,6 +74,13 @@ struct CatTrainOptions {
   /// Random per-chunk, per-dimension offset in normalized units, uniform in ±augment_shift,
   /// added to the training chunks (0 = off). Validation is never augmented.
   double augment_shift = 0.5;
+  /// Random per-chunk, per-dimension gain exp(u), u uniform in ±augment_scale, applied to each
+  /// training chunk's motion about its mean before the shift (0 = off).
+  double augment_scale = 0.0;
+  /// Exponential moving average of the weights, decay per step in [0, 1) (0 = off; warmed up
+  /// by nn::average_decay). When on, validation and the checkpoint's "model" are the average
+  /// and the checkpoint also keeps the optimizer's weights for --resume (codec/cat_checkpoint.h).
+  double ema = 0.0;
   uint64_t seed = 0;
   int threads = 0;  ///< 0 = all cores
   bool resume = false;

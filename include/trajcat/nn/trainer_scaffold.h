@@ -70,6 +70,17 @@ void clear_gradients(torch::optim::Optimizer& optimizer);
 /// Copies every named parameter of `from` into `to` (same architecture; no autograd).
 void copy_parameters(const torch::nn::Module& from, torch::nn::Module& to);
 
+/// The decay of an exponential moving average of weights after `updates` updates:
+/// min(decay, (1 + updates) / (10 + updates)), so the average follows the weights closely early
+/// in a run (when they move fast) and settles at `decay` later. decay ∈ [0, 1).
+double average_decay(double decay, int64_t updates);
+
+/// One step of an exponential moving average of weights: every named parameter of `average`
+/// becomes decay · average + (1 − decay) · the same parameter of `model` (same architecture;
+/// no autograd). Throws trajcat::Error when a parameter is missing or has another shape.
+void update_parameter_average(const torch::nn::Module& model, torch::nn::Module& average,
+                              double decay);
+
 /// What --resume continues from: the step and the batch sampler's state.
 struct ResumePoint {
   int64_t step = 0;
