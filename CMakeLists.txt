@@ -64,9 +64,10 @@ if(TRAJCAT_WITH_TORCH)
     target_link_libraries(trajcat_nn PUBLIC ${TRAJCAT_GOMP_LIBRARY})
   endif()
   # at::parallel_for is an OpenMP region in ATen's header only when the file is built with
-  # OpenMP; without it the fused attention kernel would run on one thread.
-  set_source_files_properties(src/nn/fused_attention.cpp PROPERTIES COMPILE_OPTIONS -fopenmp
-                              SKIP_PRECOMPILE_HEADERS ON)
+  # OpenMP; without it the fused attention, RMSNorm and rotation kernels would run on one thread.
+  set_source_files_properties(src/nn/fused_attention.cpp src/nn/fused_rms_norm.cpp
+                              src/nn/fused_rotary.cpp PROPERTIES
+                              COMPILE_OPTIONS -fopenmp SKIP_PRECOMPILE_HEADERS ON)
   trajcat_add_area(codec DEPS trajcat_nn trajcat_data)
   target_precompile_headers(trajcat_nn PRIVATE <ATen/ATen.h> <torch/nn/module.h>
     <torch/nn/modules/linear.h> <torch/nn/modules/embedding.h> <torch/nn/init.h>

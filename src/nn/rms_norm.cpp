@@ -2,6 +2,7 @@
 
 #include <ATen/ATen.h>
 
+#include "nn/fused_rms_norm.h"
 #include "trajcat/core/error.h"
 #include "trajcat/nn/shape.h"
 
@@ -16,6 +17,7 @@ torch::Tensor RMSNormImpl::forward(const torch::Tensor& x) {
   TRAJCAT_CHECK(x.dim() >= 1 && x.size(-1) == options_.dim(),
                 "RMSNorm: input must end in dimension {}, got shape {}", options_.dim(),
                 shape_of(x));
+  if (fused_rms_norm_applies(x, weight_)) return fused_rms_norm(x, weight_, options_.eps());
   // In place on the [..., 1] statistics: the same values with two temporaries fewer.
   at::Tensor inv_rms = x.pow(2).mean(-1, /*keepdim=*/true).add_(options_.eps()).rsqrt_();
   return x * inv_rms * weight_;

@@ -2,6 +2,7 @@
 
 #include <ATen/ATen.h>
 
+#include "nn/fused_rotary.h"
 #include "trajcat/core/error.h"
 #include "trajcat/nn/shape.h"
 
@@ -65,6 +66,7 @@ at::Tensor apply_rotation(const at::Tensor& x, const RotaryTable& table) {
                 "F-RoPE: expected x [..., B, H, L, h] and a table [B or 1, 1, L, h/2], got {} and "
                 "{}",
                 shape_of(x), shape_of(table.cos));
+  if (fused_rotation_applies(x, table)) return fused_rotation(x, table);
   const int64_t half = table.cos.size(3);
   at::Tensor x1 = x.narrow(-1, 0, half);
   at::Tensor x2 = x.narrow(-1, half, half);
