@@ -10,6 +10,7 @@
 #include <ATen/Parallel.h>
 #include <torch/csrc/autograd/custom_function.h>
 
+#include "nn/kernel_switch.h"
 #include "trajcat/core/error.h"
 #include "trajcat/nn/shape.h"
 
@@ -315,10 +316,7 @@ class FusedAttentionFunction : public torch::autograd::Function<FusedAttentionFu
 };
 
 bool fused_attention_enabled() {
-  static const bool enabled = [] {
-    const char* off = std::getenv("TRAJCAT_UNFUSED_ATTENTION");
-    return off == nullptr || std::strcmp(off, "1") != 0;
-  }();
+  static const bool enabled = !switched_off("TRAJCAT_UNFUSED_ATTENTION");
   return enabled;
 }
 

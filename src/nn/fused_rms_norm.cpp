@@ -1,13 +1,14 @@
 #include "nn/fused_rms_norm.h"
 
+#include <algorithm>
 #include <cmath>
-#include <cstdlib>
-#include <cstring>
 #include <vector>
 
 #include <ATen/ATen.h>
 #include <ATen/Parallel.h>
 #include <torch/csrc/autograd/custom_function.h>
+
+#include "nn/kernel_switch.h"
 
 namespace trajcat::nn {
 namespace {
@@ -99,10 +100,7 @@ class FusedRmsNormFunction : public torch::autograd::Function<FusedRmsNormFuncti
 };
 
 bool fused_rms_norm_enabled() {
-  static const bool enabled = [] {
-    const char* off = std::getenv("TRAJCAT_UNFUSED_RMS_NORM");
-    return off == nullptr || std::strcmp(off, "1") != 0;
-  }();
+  static const bool enabled = !switched_off("TRAJCAT_UNFUSED_RMS_NORM");
   return enabled;
 }
 

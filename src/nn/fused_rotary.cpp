@@ -1,11 +1,12 @@
 #include "nn/fused_rotary.h"
 
-#include <cstdlib>
-#include <cstring>
+#include <algorithm>
 
 #include <ATen/ATen.h>
 #include <ATen/Parallel.h>
 #include <torch/csrc/autograd/custom_function.h>
+
+#include "nn/kernel_switch.h"
 
 namespace trajcat::nn {
 namespace {
@@ -75,10 +76,7 @@ class FusedRotationFunction : public torch::autograd::Function<FusedRotationFunc
 };
 
 bool fused_rotation_enabled() {
-  static const bool enabled = [] {
-    const char* off = std::getenv("TRAJCAT_UNFUSED_ROTARY");
-    return off == nullptr || std::strcmp(off, "1") != 0;
-  }();
+  static const bool enabled = !switched_off("TRAJCAT_UNFUSED_ROTARY");
   return enabled;
 }
 

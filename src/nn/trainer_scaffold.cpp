@@ -43,15 +43,29 @@ void clear_gradients(torch::optim::Optimizer& optimizer) {
   }
 }
 
-void copy_parameters(const torch::nn::Module& from, torch::nn::Module& to) {
+namespace {
+
+/// Calls update(target, source) for every named parameter of `to` and the same-named one of
+/// `from`, without autograd; `what` names the operation in the error on a missing parameter or
+/// another shape.
+template <class Update>
+void for_each_parameter_pair(const torch::nn::Module& from, torch::nn::Module& to, const char* what,
+                             Update&& update) {
   torch::NoGradGuard no_grad;
   const auto source = from.named_parameters();
   for (auto& p : to.named_parameters()) {
     const at::Tensor* s = source.find(p.key());
     TRAJCAT_CHECK(s != nullptr && s->sizes() == p.value().sizes(),
-                  "copying parameters: '{}' is missing or has another shape", p.key());
-    p.value().copy_(*s);
+                  "{} parameters: '{}' is missing or has another shape", what, p.key());
+    update(p.value(), *s);
   }
+}
+
+}  // namespace
+
+void copy_parameters(const torch::nn::Module& from, torch::nn::Module& to) {
+  for_each_parameter_pair(from, to, "copying",
+                          [](at::Tensor& t, const at::Tensor& s) { t.copy_(s); });
 }
 
 double average_decay(double decay, int64_t updates) {
@@ -61,14 +75,8 @@ double average_decay(double decay, int64_t updates) {
 
 void update_parameter_average(const torch::nn::Module& model, torch::nn::Module& average,
                               double decay) {
-  torch::NoGradGuard no_grad;
-  const auto source = model.named_parameters();
-  for (auto& p : average.named_parameters()) {
-    const at::Tensor* s = source.find(p.key());
-    TRAJCAT_CHECK(s != nullptr && s->sizes() == p.value().sizes(),
-                  "averaging parameters: '{}' is missing or has another shape", p.key());
-    p.value().lerp_(*s, 1.0 - decay);
-  }
+  for_each_parameter_pair(model, average, "averaging",
+                          [&](at::Tensor& t, const at::Tensor& s) { t.lerp_(s, 1.0 - decay); });
 }
 
 ResumePoint check_resume(const std::string& path, const nlohmann::json& training,

@@ -1,0 +1,16 @@
+#pragma once
+/// The environment switches that turn trajcat's fused CPU kernels off (private to trajcat_nn):
+/// TRAJCAT_UNFUSED_ATTENTION, TRAJCAT_UNFUSED_RMS_NORM, TRAJCAT_UNFUSED_ROTARY, for A/B timing
+/// and as an escape hatch. Read once per variable; "1" turns the kernel off.
+#include <cstdlib>
+#include <cstring>
+
+namespace trajcat::nn {
+
+/// Whether the environment variable `name` is "1".
+inline bool switched_off(const char* name) {
+  const char* value = std::getenv(name);
+  return value != nullptr && std::strcmp(value, "1") == 0;
+}
+
+}  // namespace trajcat::nn
