@@ -105,12 +105,9 @@ void run_train_tokenizer(TrainTokenizerArgs& a) {
   if (o.distributed->is_main()) print_result(r, o.out);
 }
 
-}  // namespace
-
-void add_train_tokenizer_command(CLI::App& app) {
-  auto a = std::make_shared<TrainTokenizerArgs>();
+/// Data, chunking and rates.
+void add_data_flags(CLI::App* cmd, TrainTokenizerArgs* a) {
   auto& o = a->options;
-  CLI::App* cmd = app.add_subcommand("train-tokenizer", "Train the CAT action tokenizer");
   cmd->add_option("--data", o.data, "dataset paths (LeRobot, zarr, HDF5, CSV)")->required();
   cmd->add_option("--out", o.out, "checkpoint to write (atomic, checksummed)")
       ->capture_default_str();
@@ -140,6 +137,10 @@ void add_train_tokenizer_command(CLI::App& app) {
   cmd->add_option("--init", o.init,
                   "fine-tune: start from this CAT checkpoint (config, weights, normalizer)");
   cmd->add_option("--fs", o.input_fs, "rate of sources that record none")->check(rate_hz());
+}
+
+/// The optimizer's schedule, augmentations and weight averaging.
+void add_schedule_flags(CLI::App* cmd, codec::CatTrainOptions& o) {
   cmd->add_option("--steps", o.steps, "optimizer steps")->capture_default_str()->check(count());
   cmd->add_option("--batch", o.batch, "chunks per step")
       ->capture_default_str()
@@ -162,6 +163,11 @@ void add_train_tokenizer_command(CLI::App& app) {
                   "exponential moving average of the weights, decay per step in [0, 1) "
                   "(0 = off); the checkpoint holds the average")
       ->capture_default_str();
+}
+
+/// The model (preset fields), held-out data and the run's bookkeeping.
+void add_model_and_run_flags(CLI::App* cmd, TrainTokenizerArgs* a) {
+  auto& o = a->options;
   cmd->add_option("--lambda-reg", a->lambda,
                   "weight λ of the dispersive regularizer (default: preset, 0.1)");
   cmd->add_option("--K", a->k, "number of latent tokens (default: preset, 4)")
@@ -191,6 +197,16 @@ void add_train_tokenizer_command(CLI::App& app) {
       ->check(count());
   cmd->add_flag("--quiet", o.quiet, "no progress output");
   add_overwrite_flag(*cmd, a->overwrite);
+}
+
+}  // namespace
+
+void add_train_tokenizer_command(CLI::App& app) {
+  auto a = std::make_shared<TrainTokenizerArgs>();
+  CLI::App* cmd = app.add_subcommand("train-tokenizer", "Train the CAT action tokenizer");
+  add_data_flags(cmd, a.get());
+  add_schedule_flags(cmd, a->options);
+  add_model_and_run_flags(cmd, a.get());
   a->dist.add_to(cmd);
   cmd->callback([a] { run_train_tokenizer(*a); });
 }
