@@ -75,8 +75,9 @@ struct CatTrainOptions {
   /// added to the training chunks (0 = off). Validation is never augmented.
   double augment_shift = 0.5;
   /// Random per-chunk, per-dimension gain exp(u), u uniform in ±augment_scale, applied to each
-  /// training chunk's motion about its mean before the shift (0 = off).
-  double augment_scale = 0.0;
+  /// training chunk's motion about its mean before the shift (0 = off). 0.7: lower held-out
+  /// error on G1 at every rate and on robosuite door at 10 and 20 Hz (docs/results.md).
+  double augment_scale = 0.7;
   /// Exponential moving average of the weights, decay per step in [0, 1) (0 = off; warmed up
   /// by nn::average_decay). When on, validation and the checkpoint's "model" are the average
   /// and the checkpoint also keeps the optimizer's weights for --resume (codec/cat_checkpoint.h).
