@@ -27,6 +27,28 @@ void save_cat_checkpoint(const std::string& path, const CatConfig& config,
   writer.write(path);
 }
 
+namespace {
+
+/// The parameters of section `prefix` + `section` in a model built from `config`; a section
+/// that does not match the config is a trajcat::Error naming the file and the section.
+CatModel read_model(const CheckpointReader& reader, const std::string& prefix,
+                    const std::string& section, const CatConfig& config) {
+  CatModel model(config);
+  try {
+    torch::serialize::InputArchive archive;
+    std::istringstream in(reader.blob(prefix + section));
+    archive.load_from(in);
+    model->load(archive);
+  } catch (const c10::Error& e) {
+    fail("checkpoint '{}': section '{}{}' does not match the config: {}", reader.path(), prefix,
+         section, e.what_without_backtrace());
+  }
+  model->eval();
+  return model;
+}
+
+}  // namespace
+
 LoadedCat read_cat_checkpoint(const CheckpointReader& reader, const std::string& prefix) {
   const std::string& path = reader.path();
   for (const char* section : {"config", "normalizer", "model"}) {
@@ -50,21 +72,11 @@ LoadedCat read_cat_checkpoint(const CheckpointReader& reader, const std::string&
                 loaded.normalizer.dim(), loaded.config.action_dim);
   loaded.training =
       reader.has(prefix + "training") ? reader.json(prefix + "training") : nlohmann::json::object();
-  loaded.model = CatModel(loaded.config);
-  try {
-    torch::serialize::InputArchive archive;
-    std::istringstream in(reader.blob(prefix + "model"));
-    archive.load_from(in);
-    loaded.model->load(archive);
-  } catch (const c10::Error& e) {
-    fail("checkpoint '{}': section '{}model' does not match the config: {}", path, prefix,
-         e.what_without_backtrace());
-  }
-  loaded.model->eval();
+  loaded.model = read_model(reader, prefix, "model", loaded.config);
   for (const auto& p : loaded.model->parameters()) loaded.parameter_count += p.numel();
   if (reader.has(prefix + "optimizer")) loaded.optimizer_state = reader.blob(prefix + "optimizer");
   if (reader.has(prefix + "training_model")) {
-    loaded.training_model_state = reader.blob(prefix + "training_model");
+    loaded.training_model = read_model(reader, prefix, "training_model", loaded.config);
   }
   return loaded;
 }

@@ -26,7 +26,6 @@
 #include "trajcat/data/dataset_io.h"
 #include "trajcat/data/rate_range_sampler.h"
 #include "trajcat/data/resample.h"
-#include "trajcat/nn/archive.h"
 #include "trajcat/nn/distributed.h"
 #include "trajcat/nn/lr_schedule.h"
 #include "trajcat/nn/trainer_scaffold.h"
@@ -326,13 +325,11 @@ void resume_run(const CatTrainOptions& o, const json& identity, TrainingRun& run
                                                  loaded.config.to_json(), run.config.to_json());
   if (run.average) {
     // "model" holds the average; the optimizer's weights are "training_model".
-    TRAJCAT_CHECK(loaded.training_model_state.has_value(),
+    TRAJCAT_CHECK(!loaded.training_model.is_empty(),
                   "cannot resume '{}': it has no 'training_model' section (not written by a run "
                   "with --ema)",
                   o.out);
-    torch::serialize::InputArchive archive =
-        nn::read_archive(*loaded.training_model_state, o.out, "training_model");
-    run.model->load(archive);
+    nn::copy_parameters(*loaded.training_model, *run.model);
     nn::copy_parameters(*loaded.model, *run.average);
   } else {
     nn::copy_parameters(*loaded.model, *run.model);

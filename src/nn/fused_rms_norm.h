@@ -2,7 +2,7 @@
 /// RMSNorm as one kernel each way (private to trajcat_nn): libtorch 1.13 runs the expression
 /// x · rsqrt(mean(x²) + eps) · w as five elementwise and reduction ops forward and about ten
 /// backward, each a pass over the activations and a node of the autograd graph. Same values
-/// as the expression up to float rounding; float32 contiguous CPU tensors only.
+/// as the expression up to float rounding; float32 CPU tensors only (others are made contiguous).
 #include <ATen/core/Tensor.h>
 
 namespace trajcat::nn {

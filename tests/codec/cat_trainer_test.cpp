@@ -8,11 +8,9 @@
 #include <cmath>
 #include <filesystem>
 #include <random>
-#include <sstream>
 
 #include <ATen/ATen.h>
 #include <ATen/Parallel.h>
-#include <torch/serialize/input-archive.h>
 
 #include "support/test_support.h"
 #include "trajcat/codec/cat_checkpoint.h"
@@ -180,18 +178,13 @@ TEST(CatTrainerTest, WeightAverageIsTheCheckpointsModelAndResumesExactly) {
   straight.ema = 0.9;
   const CatTrainResult r = train_cat(straight);
   LoadedCat a = load_cat_checkpoint(straight.out);
-  ASSERT_TRUE(a.training_model_state.has_value());
+  ASSERT_FALSE(a.training_model.is_empty());
   EXPECT_EQ(a.training["options"]["ema"], 0.9);
 
   // "model" is the average, not the optimizer's weights; validation measured the average.
-  LoadedCat trained = load_cat_checkpoint(straight.out);
-  torch::serialize::InputArchive archive;
-  std::istringstream in(*a.training_model_state);
-  archive.load_from(in);
-  trained.model->load(archive);
   bool differs = false;
   for (const auto& p : a.model->named_parameters()) {
-    differs = differs || !at::equal(p.value(), trained.model->named_parameters()[p.key()]);
+    differs = differs || !at::equal(p.value(), a.training_model->named_parameters()[p.key()]);
   }
   EXPECT_TRUE(differs) << "the checkpoint's model should be the average";
   EXPECT_TRUE(r.last_validation.is_array());
@@ -209,7 +202,10 @@ TEST(CatTrainerTest, WeightAverageIsTheCheckpointsModelAndResumesExactly) {
   for (const auto& p : a.model->named_parameters()) {
     EXPECT_TRUE(at::equal(p.value(), b.model->named_parameters()[p.key()])) << p.key();
   }
-  EXPECT_EQ(*a.training_model_state, *b.training_model_state);
+  ASSERT_FALSE(b.training_model.is_empty());
+  for (const auto& p : a.training_model->named_parameters()) {
+    EXPECT_TRUE(at::equal(p.value(), b.training_model->named_parameters()[p.key()])) << p.key();
+  }
 
   // A run without averaging cannot resume with it (the identity differs), and a checkpoint
   // without the optimizer's weights cannot continue an averaged run.

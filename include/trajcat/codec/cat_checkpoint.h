@@ -41,8 +41,9 @@ struct LoadedCat {
   CatModel model{nullptr};
   nlohmann::json training;
   std::optional<std::string> optimizer_state;  ///< libtorch archive bytes, when saved
-  /// The optimizer's weights (libtorch archive bytes) when `model` holds their average.
-  std::optional<std::string> training_model_state;
+  /// The optimizer's weights when `model` holds their average (section "training_model",
+  /// verified against the config like "model"), else null.
+  CatModel training_model{nullptr};
   int64_t parameter_count = 0;
 };
 
