@@ -90,6 +90,14 @@ if(TRAJCAT_WITH_TORCH)
   endif()
 endif()
 
+# Serving: the gRPC policy server, the robot-side client runtime, eval through the network.
+if(TRAJCAT_HAVE_SERVE)
+  include(cmake/ServeProto.cmake)
+  # No precompiled header from trajcat_nn: gRPC's -pthread defines _REENTRANT, which makes it
+  # unusable; only three files of the area see libtorch.
+  trajcat_add_area(serve DEPS trajcat_eval trajcat_serve_proto)
+endif()
+
 add_subdirectory(tools/trajcat)
 add_subdirectory(fuzz)
 

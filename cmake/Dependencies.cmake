@@ -86,3 +86,17 @@ if(Parquet_FOUND)
 else()
   message(STATUS "Arrow parquet not found: the LeRobot reader uses trajcat's own parquet reader")
 endif()
+
+# Serving (serve area, `trajcat serve`, `trajcat eval --server`): gRPC + protobuf from Debian
+# (libgrpc++-dev, protobuf-compiler-grpc). Without them the build succeeds without the area.
+option(TRAJCAT_WITH_SERVE "Build the gRPC policy server and client (needs libgrpc++-dev)" ON)
+set(TRAJCAT_HAVE_SERVE OFF)
+if(TRAJCAT_WITH_TORCH AND TRAJCAT_WITH_SERVE)
+  find_package(Protobuf QUIET)
+  find_package(gRPC CONFIG QUIET)
+  if(Protobuf_FOUND AND gRPC_FOUND AND TARGET gRPC::grpc_cpp_plugin)
+    set(TRAJCAT_HAVE_SERVE ON)
+  else()
+    message(STATUS "trajcat: gRPC or protobuf not found; building without the serve area")
+  endif()
+endif()

@@ -12,6 +12,9 @@ PACKAGES=(
   nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev libpng-dev
   gnuplot-nox
+  # serving (trajcat serve, eval --server): gRPC + protobuf, and the Python client's runtime
+  libgrpc++-dev libprotobuf-dev protobuf-compiler protobuf-compiler-grpc
+  python3-grpcio python3-protobuf
   # bench/compare_reference.sh: the PyTorch reference on the same libtorch 1.13; perf profiles
   python3-torch linux-perf
 )

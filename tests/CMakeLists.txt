@@ -58,6 +58,10 @@ if(TARGET trajcat_codec)
   trajcat_add_tests(codec WHOLE DEPS trajcat_codec)
   trajcat_add_tests(policy WHOLE DEPS trajcat_eval)
   trajcat_add_tests(eval WHOLE DEPS trajcat_eval)
+  # No shared precompiled header: gRPC's -pthread (_REENTRANT) would make it unusable.
+  if(TARGET trajcat_serve)
+    trajcat_add_tests(serve WHOLE DEPS trajcat_serve)
+  endif()
   # Reuse trajcat_nn's libtorch precompiled header (it is built with -fPIC).
   set(torch_globs)
   foreach(torch_area nn codec policy eval)

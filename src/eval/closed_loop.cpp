@@ -92,11 +92,11 @@ class EpisodeVideo {
 };
 
 /// Steps one episode to its end; an Error of the simulator ends it as "sim_error".
-void run_episode(sim::Env& env, policy::RecedingHorizon& runner, ObjectTrack& track,
-                 EpisodeVideo& video, sim::Observation obs, EpisodeOutcome& out) {
+void run_episode(sim::Env& env, EpisodeActor& actor, ObjectTrack& track, EpisodeVideo& video,
+                 sim::Observation obs, EpisodeOutcome& out) {
   try {
-    while (true) {
-      const std::vector<float> a = runner.next(obs);
+    for (int64_t step = 0;; ++step) {
+      const std::vector<float> a = actor.act(obs, step);
       sim::Action action{};
       for (size_t k = 0; k < action.size() && k < a.size(); ++k) action[k] = a[k];
       sim::StepResult r = env.step(action);
@@ -132,6 +132,26 @@ void summarize(ClosedLoopReport& report, int episodes) {
                                       : std::numeric_limits<double>::quiet_NaN();
 }
 
+/// The policy in this process, receding horizon, reseeded per episode.
+class InProcessActor : public EpisodeActor {
+ public:
+  InProcessActor(policy::Policy& policy, const ClosedLoopOptions& o)
+      : policy_(policy),
+        runner_(policy, o.fs, o.execute, policy.config().tasks.size() == 1 ? "" : o.task) {}
+  void start(uint64_t seed, const sim::Observation&) override {
+    policy_.reseed(seed);
+    runner_.reset();
+  }
+  std::vector<float> act(const sim::Observation& obs, int64_t) override {
+    return runner_.next(obs);
+  }
+  int64_t predictions() const override { return runner_.predictions(); }
+
+ private:
+  policy::Policy& policy_;
+  policy::RecedingHorizon runner_;
+};
+
 }  // namespace
 
 void ClosedLoopOptions::validate() const {
@@ -144,14 +164,18 @@ void ClosedLoopOptions::validate() const {
 
 ClosedLoopReport evaluate_policy(policy::Policy& policy, const ClosedLoopOptions& o) {
   o.validate();
+  InProcessActor actor(policy, o);
+  return evaluate_actor(actor, o);
+}
+
+ClosedLoopReport evaluate_actor(EpisodeActor& actor, const ClosedLoopOptions& o) {
+  o.validate();
   const auto wall_start = std::chrono::steady_clock::now();
   sim::EnvConfig config;
   config.fs = o.fs;
   config.controller = o.controller;
   config.time_limit_s = o.time_limit_s;
   sim::Env env(o.task, config);
-  const std::string task_name = policy.config().tasks.size() == 1 ? "" : o.task;
-  policy::RecedingHorizon runner(policy, o.fs, o.execute, task_name);
   EpisodeVideo video(o, env);
 
   ClosedLoopReport report;
@@ -161,17 +185,16 @@ ClosedLoopReport evaluate_policy(policy::Policy& policy, const ClosedLoopOptions
   for (int i = 0; i < o.episodes; ++i) {
     EpisodeOutcome out;
     out.seed = o.seed + static_cast<uint64_t>(i);
-    policy.reseed(out.seed);
-    runner.reset();
-    const int64_t predictions_before = runner.predictions();
+    const int64_t predictions_before = actor.predictions();
     sim::Observation obs = env.reset(out.seed);
+    actor.start(out.seed, obs);
     ObjectTrack track{grasped_object(o.task)};
     track.start(obs);
     video.start(i, out.seed);
-    run_episode(env, runner, track, video, std::move(obs), out);
+    run_episode(env, actor, track, video, std::move(obs), out);
     const std::string video_path = video.finish();
     if (!video_path.empty()) report.videos.push_back(video_path);
-    out.predictions = runner.predictions() - predictions_before;
+    out.predictions = actor.predictions() - predictions_before;
     if (out.success) {
       ++report.successes;
     } else {
@@ -213,6 +236,7 @@ json ClosedLoopReport::to_json() const {
           {"failures", failures},
           {"videos", videos},
           {"wall_s", wall_s},
+          {"runtime", runtime},
           {"outcomes", episodes_json}};
 }
 
@@ -230,6 +254,7 @@ ClosedLoopReport ClosedLoopReport::from_json(const json& j) {
         t.is_null() ? std::numeric_limits<double>::quiet_NaN() : t.get<double>();
     r.failures = j.at("failures").get<std::map<std::string, int64_t>>();
     r.wall_s = j.value("wall_s", 0.0);
+    r.runtime = j.value("runtime", json());
     for (const auto& e : j.at("outcomes")) {
       EpisodeOutcome o;
       o.seed = e.at("seed").get<uint64_t>();

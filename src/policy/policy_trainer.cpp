@@ -292,10 +292,20 @@ json policy_step(const PolicyTrainOptions& o, const Trainee& t, nn::Distributed&
   return {{"step", step + 1}, {"loss", value}, {"lr", lr}, {"grad_norm", grad_norm}};
 }
 
-/// The checkpoint's training section: what resume reads.
+/// Per action dimension, its kind in the training data ("absolute", "delta", "gripper").
+json action_kinds(const data::Dataset& dataset) {
+  json kinds = json::array();
+  if (dataset.episodes.empty()) return kinds;
+  const data::Episode& e = dataset.episodes.front();
+  for (int64_t d = 0; d < e.action_dim(); ++d) kinds.push_back(data::to_string(e.kind(d)));
+  return kinds;
+}
+
+/// The checkpoint's training section: what resume reads (action_kinds: what the server reports).
 json training_json(const PolicyTrainOptions& o, const data::ChunkSampler& sampler,
                    int64_t parameters, int64_t step) {
   return {{"step", step},
+          {"action_kinds", action_kinds(sampler.dataset())},
           {"options", o.to_json()},
           {"identity", identity_of(o)},
           {"sampler_state", sampler.state()},

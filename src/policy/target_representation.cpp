@@ -1,5 +1,6 @@
 #include "trajcat/policy/target_representation.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <ATen/ATen.h>
@@ -31,6 +32,13 @@ at::Tensor batch_mask(const data::ChunkBatch& b) {
 
 at::Tensor batch_fs(const data::ChunkBatch& b) {
   return at::from_blob(const_cast<float*>(b.fs.data()), {b.batch}, at::kFloat).clone();
+}
+
+void check_decode_times(const std::vector<double>& times) {
+  for (size_t i = 0; i < times.size(); ++i) {
+    TRAJCAT_CHECK(std::isfinite(times[i]) && times[i] >= 0,
+                  "decode_at: time {} is {} s (expected finite and ≥ 0)", i, times[i]);
+  }
 }
 
 int64_t steps_for(double fs, double window_s) {
@@ -116,11 +124,23 @@ class CatRepresentation : public TargetRepresentation {
   }
 
   data::Array2f decode(const at::Tensor& targets, double fs, int64_t n) const override {
+    return tokenizer_.decode(latents(targets), fs, n);
+  }
+
+  /// CAT's decoder is continuous in time: the actions at exactly these times.
+  data::Array2f decode_at(const at::Tensor& targets, double fs, int64_t /*n*/,
+                          const std::vector<double>& times) const override {
+    check_decode_times(times);
+    return tokenizer_.decode_at(latents(targets), times, fs);
+  }
+
+  /// Standardized targets [K, D_z] → the tokenizer's latents.
+  at::Tensor latents(const at::Tensor& targets) const {
     TRAJCAT_CHECK(targets.dim() == 2 && targets.size(0) == tokenizer_.num_latents() &&
                       targets.size(1) == tokenizer_.latent_dim(),
                   "cat decode: targets {} are not [{}, {}]", targets.sizes().vec(),
                   tokenizer_.num_latents(), tokenizer_.latent_dim());
-    return tokenizer_.decode(targets.to(at::kFloat) * std_ + mean_, fs, n);
+    return targets.to(at::kFloat) * std_ + mean_;
   }
 
   void save(CheckpointWriter& writer) const override {
@@ -250,6 +270,24 @@ std::pair<at::Tensor, at::Tensor> window_statistics(const data::ChunkSampler& wi
 }
 
 }  // namespace
+
+data::Array2f TargetRepresentation::decode_at(const at::Tensor& targets, double fs, int64_t n,
+                                              const std::vector<double>& times) const {
+  check_decode_times(times);
+  const data::Array2f steps = decode(targets, fs, n);
+  data::Array2f out(static_cast<int64_t>(times.size()), steps.cols);
+  for (size_t i = 0; i < times.size(); ++i) {
+    const double u = std::min(times[i] * fs, static_cast<double>(steps.rows - 1));
+    const int64_t lo = static_cast<int64_t>(std::floor(u));
+    const int64_t hi = std::min(lo + 1, steps.rows - 1);
+    const float w = static_cast<float>(u - static_cast<double>(lo));
+    for (int64_t d = 0; d < steps.cols; ++d) {
+      out.at(static_cast<int64_t>(i), d) =
+          (1 - w) * steps.at(lo, d) + w * steps.at(hi, d);
+    }
+  }
+  return out;
+}
 
 std::unique_ptr<TargetRepresentation> make_raw_representation(const data::Dataset& train) {
   return std::make_unique<RawRepresentation>(data::Normalizer::fit(train));

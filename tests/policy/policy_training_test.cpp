@@ -109,6 +109,17 @@ TEST(PolicyTraining, CatRepresentationTrainsAndActs) {
     EXPECT_EQ(chunk.cols, 7);
     for (float v : chunk.values) EXPECT_TRUE(std::isfinite(v));
   }
+  // act_at decodes the same sample at any times; on the step grid it is act().
+  policy.reseed(9);
+  const data::Array2f grid = policy.act(obs, 10.0);
+  policy.reseed(9);
+  const data::Array2f at_steps = policy.act_at(obs, 10.0, {0.0, 0.3, 0.9});
+  for (int64_t d = 0; d < 7; ++d) {
+    EXPECT_NEAR(at_steps.at(0, d), grid.at(0, d), 1e-4);
+    EXPECT_NEAR(at_steps.at(1, d), grid.at(3, d), 1e-4);
+    EXPECT_NEAR(at_steps.at(2, d), grid.at(9, d), 1e-4);
+  }
+  EXPECT_THROW(policy.act_at(obs, 10.0, {1.5}), Error);  // past the 1 s window
 }
 
 TEST(PolicyTraining, ContinuousCodecRepresentation) {
@@ -132,6 +143,15 @@ TEST(PolicyTraining, ContinuousCodecRepresentation) {
   data::Array2f chunk = policy.act(env.reset(2), 10.0);
   EXPECT_EQ(chunk.rows, 10);
   EXPECT_EQ(chunk.cols, 7);
+  // Between steps a codec policy interpolates its window linearly.
+  policy.reseed(4);
+  const data::Array2f grid = policy.act(env.reset(2), 10.0);
+  policy.reseed(4);
+  const data::Array2f mid = policy.act_at(env.reset(2), 10.0, {0.25, 0.95});
+  for (int64_t d = 0; d < 7; ++d) {
+    EXPECT_NEAR(mid.at(0, d), 0.5f * (grid.at(2, d) + grid.at(3, d)), 1e-5);
+    EXPECT_NEAR(mid.at(1, d), grid.at(9, d), 1e-5);  // past the last step: held
+  }
 
   // Discrete codes need an autoregressive head: refused with a clear error.
   auto fast = codec::make_codec("fast", {});

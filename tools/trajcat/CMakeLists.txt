@@ -11,6 +11,9 @@ set(trajcat_torch_commands ${CMAKE_CURRENT_SOURCE_DIR}/train_tokenizer_command.c
 if(NOT TRAJCAT_WITH_TORCH)
   list(REMOVE_ITEM trajcat_cli_sources ${trajcat_torch_commands})
 endif()
+if(NOT TRAJCAT_HAVE_SERVE)
+  list(REMOVE_ITEM trajcat_cli_sources ${CMAKE_CURRENT_SOURCE_DIR}/serve_command.cpp)
+endif()
 
 # trajcat-full: every command (libtorch, MuJoCo, HDF5, ...; ~300 shared libraries, about a
 # second to start).
@@ -19,6 +22,10 @@ target_link_libraries(trajcat-full PRIVATE trajcat_data trajcat_sim CLI11::CLI11
 if(TRAJCAT_WITH_TORCH)
   target_link_libraries(trajcat-full PRIVATE trajcat_codec trajcat_policy trajcat_eval)
   target_compile_definitions(trajcat-full PRIVATE TRAJCAT_WITH_TORCH)
+endif()
+if(TRAJCAT_HAVE_SERVE)
+  target_link_libraries(trajcat-full PRIVATE trajcat_serve)
+  target_compile_definitions(trajcat-full PRIVATE TRAJCAT_WITH_SERVE)
 endif()
 target_compile_options(trajcat-full PRIVATE -Wall -Wextra)
 trajcat_use_omp_defaults(trajcat-full)

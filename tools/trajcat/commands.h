@@ -16,7 +16,10 @@ void add_train_tokenizer_command(CLI::App& app);
 void add_tokenizer_commands(CLI::App& app);
 void add_bench_codecs_command(CLI::App& app);
 void add_train_policy_command(CLI::App& app);
+/// eval (in process, or through a policy server with --server).
 void add_eval_command(CLI::App& app);
+/// serve: the gRPC policy server (built with gRPC only).
+void add_serve_command(CLI::App& app);
 /// freq-sweep.
 void add_experiment_command(CLI::App& app);
 

@@ -14,12 +14,21 @@
 #include "trajcat/core/output_guard.h"
 #include "trajcat/eval/closed_loop.h"
 #include "trajcat/policy/policy.h"
+#ifdef TRAJCAT_WITH_SERVE
+#include "trajcat/serve/remote_eval.h"
+#include "trajcat/serve/token_file.h"
+#endif
 
 namespace trajcat::cli {
 namespace {
 
 struct EvalArgs {
   std::string policy;
+  std::string server;  ///< --server: through a policy server instead of --policy
+#ifdef TRAJCAT_WITH_SERVE
+  serve::RemoteEvalOptions remote;
+  std::string token_file, blend = "receding";
+#endif
   eval::ClosedLoopOptions options;
   std::string json;
   int threads = 1;
@@ -27,13 +36,46 @@ struct EvalArgs {
   SimFlags sim;
 };
 
+eval::ClosedLoopReport evaluate(EvalArgs& a) {
+  TRAJCAT_CHECK(a.policy.empty() != a.server.empty(),
+                "eval: give --policy (in process) or --server (through a policy server)");
+  if (!a.policy.empty()) {
+    at::set_num_threads(resolve_threads(a.threads));
+    policy::Policy policy = policy::Policy::load(a.policy, a.options.seed);
+    return eval::evaluate_policy(policy, a.options);
+  }
+#ifdef TRAJCAT_WITH_SERVE
+  a.remote.client.address = a.server;
+  if (!a.token_file.empty()) a.remote.client.token = serve::read_token_file(a.token_file);
+  a.remote.blend = serve::parse_blend(a.blend);
+  return serve::evaluate_through_server(a.options, a.remote);
+#else
+  fail("eval --server: this trajcat was built without gRPC (install libgrpc++-dev)");
+#endif
+}
+
+void print_runtime(const nlohmann::json& rt) {
+  if (rt.is_null()) return;
+  fmt::print(
+      "  through {}: {} steps, {} deadlines missed, {} late steps, {} requests ({} failed), "
+      "round trip p50 {:.2f} ms p99 {:.2f} ms, server p50 {:.2f} ms p99 {:.2f} ms, queue "
+      "depth {}–{} (mean {:.1f} of {})\n",
+      rt["server"].get<std::string>(), rt["steps"].get<int64_t>(),
+      rt["deadline_misses"].get<int64_t>(), rt["late_steps"].get<int64_t>(),
+      rt["requests"].get<int64_t>(), rt["failed_requests"].get<int64_t>(),
+      rt["round_trip_ms"]["p50"].get<double>(), rt["round_trip_ms"]["p99"].get<double>(),
+      rt["server_latency_ms"]["p50"].get<double>(), rt["server_latency_ms"]["p99"].get<double>(),
+      rt["queue_depth"]["min"].get<int64_t>(), rt["queue_depth"]["max"].get<int64_t>(),
+      rt["queue_depth"]["mean"].get<double>(), rt["queue_depth"]["chunk_steps"].get<int64_t>());
+}
+
 void run(EvalArgs& a) {
-  check_output({"--json", a.json, FileKind::kJson}, {a.policy}, a.overwrite);
-  check_output_directory("--render", a.options.render_dir, {a.policy});
-  at::set_num_threads(resolve_threads(a.threads));
-  policy::Policy policy = policy::Policy::load(a.policy, a.options.seed);
+  const std::vector<std::string> inputs =
+      a.policy.empty() ? std::vector<std::string>{} : std::vector<std::string>{a.policy};
+  check_output({"--json", a.json, FileKind::kJson}, inputs, a.overwrite);
+  check_output_directory("--render", a.options.render_dir, inputs);
   a.options.controller = a.sim.controller();
-  eval::ClosedLoopReport r = eval::evaluate_policy(policy, a.options);
+  const eval::ClosedLoopReport r = evaluate(a);
   std::string failures;
   for (const auto& [type, count] : r.failures) failures += fmt::format(" {} {}", type, count);
   fmt::print(
@@ -42,12 +84,38 @@ void run(EvalArgs& a) {
       r.task, r.fs, r.successes, r.episodes, 100 * r.success_rate, 100 * r.interval.low,
       100 * r.interval.high, r.mean_time_to_success_s, failures.empty() ? " none" : failures,
       r.wall_s);
+  print_runtime(r.runtime);
   for (const auto& v : r.videos) fmt::print("  video: {}\n", v);
   if (!a.json.empty()) {
     nlohmann::json j = r.to_json();
-    j["policy"] = a.policy;
+    j["policy"] = a.policy.empty() ? a.server : a.policy;
     write_file_atomic(a.json, j.dump(2) + "\n");
   }
+}
+
+/// --server's runtime flags (serve/action_queue.h, serve/remote_eval.h).
+void add_remote_flags([[maybe_unused]] CLI::App& cmd, [[maybe_unused]] EvalArgs& a) {
+#ifdef TRAJCAT_WITH_SERVE
+  serve::RemoteEvalOptions& r = a.remote;
+  cmd.add_option("--token-file", a.token_file, "--server: file whose first line is the token");
+  cmd.add_option("--tls-ca", r.client.tls_ca, "--server: PEM CA of the server (TLS)");
+  cmd.add_option("--timeout", r.client.timeout_s, "--server: deadline of each request (s)")
+      ->capture_default_str()
+      ->check(seconds(0.001, 600));
+  cmd.add_option("--refill", r.refill_fraction,
+                 "--server: ask for the next chunk below this fraction of a chunk queued")
+      ->capture_default_str()
+      ->check(CLI::Range(0.01, 1.0));
+  cmd.add_option("--blend", a.blend, "--server: overlap of chunks: receding, linear or none")
+      ->capture_default_str();
+  cmd.add_option("--latency-margin", r.latency_margin_s,
+                 "--server: added to the measured latency when choosing action times (s)")
+      ->capture_default_str()
+      ->check(seconds(0, 10));
+  cmd.add_flag("!--no-real-time", r.real_time, "--server: do not pace steps at wall-clock time");
+  cmd.add_option("--trace", r.trace_csv, "--server: write every step's queue state as CSV");
+  cmd.add_option("--queue-plot", r.depth_plot, "--server: PNG of the queue depth over time");
+#endif
 }
 
 }  // namespace
@@ -57,7 +125,10 @@ void add_eval_command(CLI::App& app) {
   auto& o = a->options;
   CLI::App* cmd =
       app.add_subcommand("eval", "Evaluate a policy in closed loop in a simulated task");
-  cmd->add_option("--policy", a->policy, "policy checkpoint (trajcat train-policy)")->required();
+  cmd->add_option("--policy", a->policy, "policy checkpoint (trajcat train-policy)");
+  cmd->add_option("--server", a->server,
+                  "evaluate through a policy server at this address (trajcat serve), paced in "
+                  "real time");
   cmd->add_option("--task", o.task, "task name (trajcat sim tasks)")->required();
   cmd->add_option("--fs", o.fs, "control rate in Hz")->required()->check(rate_hz());
   cmd->add_option("--episodes", o.episodes, "episodes")->capture_default_str()->check(count());
@@ -78,6 +149,7 @@ void add_eval_command(CLI::App& app) {
   add_overwrite_flag(*cmd, a->overwrite);
   cmd->add_flag("--quiet", o.quiet, "no progress output");
   a->sim.add_to(*cmd);
+  add_remote_flags(*cmd, *a);
   cmd->callback([a] { run(*a); });
 }
 

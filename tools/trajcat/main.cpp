@@ -55,6 +55,9 @@ int main(int argc, char** argv) {
   trajcat::cli::add_eval_command(app);
   trajcat::cli::add_experiment_command(app);
 #endif
+#if defined(TRAJCAT_WITH_SERVE) && !defined(TRAJCAT_FRONT)
+  trajcat::cli::add_serve_command(app);
+#endif
   if (argc > 1 && argv[1][0] != '-') {
     try {
       app.get_subcommand(argv[1]);

@@ -16,6 +16,7 @@
 
 #include "trajcat/eval/wilson.h"
 #include "trajcat/sim/controller.h"
+#include "trajcat/sim/task.h"
 
 namespace trajcat::policy {
 class Policy;
@@ -62,10 +63,30 @@ struct ClosedLoopReport {
   std::vector<EpisodeOutcome> outcomes;
   std::vector<std::string> videos;
   double wall_s = 0;
+  /// What a real-time actor measured (serve/remote_eval.h: deadlines missed, latency, queue
+  /// depth); null otherwise.
+  nlohmann::json runtime;
   nlohmann::json to_json() const;
   static ClosedLoopReport from_json(const nlohmann::json& json);
 };
 
+/// Where a closed-loop episode's actions come from: the policy in process (receding horizon),
+/// or a policy server through the robot-side runtime (serve/remote_eval.h).
+class EpisodeActor {
+ public:
+  virtual ~EpisodeActor() = default;
+  /// An episode with this seed starts from `obs`.
+  virtual void start(uint64_t seed, const sim::Observation& obs) = 0;
+  /// The action for control step `step` (simulated time step / fs).
+  virtual std::vector<float> act(const sim::Observation& obs, int64_t step) = 0;
+  /// Predictions made so far (all episodes).
+  virtual int64_t predictions() const = 0;
+};
+
+/// Episodes seed, seed + 1, ... of options.task driven by `actor`.
+ClosedLoopReport evaluate_actor(EpisodeActor& actor, const ClosedLoopOptions& options);
+
+/// evaluate_actor with the policy in process, receding horizon (options.execute).
 ClosedLoopReport evaluate_policy(policy::Policy& policy, const ClosedLoopOptions& options);
 
 }  // namespace trajcat::eval

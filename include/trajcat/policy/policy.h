@@ -31,6 +31,12 @@ class Policy {
   /// The chunk for the window starting now at control rate fs (Hz): [N, D] actions,
   /// N = round(fs · window_s). `task` selects the task embedding ("" for a one-task policy).
   data::Array2f act(const ObservationMap& obs, double fs, const std::string& task = "");
+  /// The same prediction, decoded at `times` seconds after the observation (each finite and in
+  /// [0, window_s]): [len(times), D]. CAT policies decode at exactly these times (latency
+  /// compensation, any rate); raw and codec policies interpolate their window at fs. Noise
+  /// comes from `generator` when given (a serving session's own), else the policy's.
+  data::Array2f act_at(const ObservationMap& obs, double fs, const std::vector<double>& times,
+                       const std::string& task = "", at::Generator* generator = nullptr);
   /// Restarts the noise generator (episodes are reproducible per seed).
   void reseed(uint64_t seed);
 
@@ -39,6 +45,12 @@ class Policy {
   int64_t steps_for(double fs) const;
 
  private:
+  /// One flow-matching sample of the targets [L, D_t] for this observation.
+  at::Tensor sample_targets(const ObservationMap& obs, double fs, const std::string& task,
+                            at::Generator& generator);
+  /// The size of one backbone product at rate fs, for nn::InferenceThreads.
+  double product_flops(double fs) const;
+
   LoadedPolicy loaded_;
   at::Generator generator_;
 };

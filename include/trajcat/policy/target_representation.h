@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <ATen/core/Tensor.h>
 #include <nlohmann/json.hpp>
@@ -48,6 +49,13 @@ class TargetRepresentation {
   virtual Targets encode(const data::ChunkBatch& batch) const = 0;
   /// targets [L, D_t] → actions [n, D] in data units at rate fs.
   virtual data::Array2f decode(const at::Tensor& targets, double fs, int64_t n) const = 0;
+  /// targets [L, D_t] → actions [len(times), D] at `times` seconds from the chunk start
+  /// (finite, ≥ 0), conditioned on rate fs, for a window of n steps at fs. CAT decodes at the
+  /// times themselves; the others decode the n steps and interpolate linearly between them
+  /// (the last step is held past the window). Throws trajcat::Error for a non-finite or
+  /// negative time.
+  virtual data::Array2f decode_at(const at::Tensor& targets, double fs, int64_t n,
+                                  const std::vector<double>& times) const;
   /// Writes the representation's sections ("representation" JSON and blobs).
   virtual void save(CheckpointWriter& writer) const = 0;
 };
