@@ -14,7 +14,7 @@ PACKAGES=(
   gnuplot-nox
   # serving (trajcat serve, eval --server): gRPC + protobuf, and the Python client's runtime
   libgrpc++-dev libprotobuf-dev protobuf-compiler protobuf-compiler-grpc
-  python3-grpcio python3-protobuf
+  python3-grpcio python3-protobuf openssl
   # bench/compare_reference.sh: the PyTorch reference on the same libtorch 1.13; perf profiles
   python3-torch linux-perf
 )

@@ -61,6 +61,15 @@ if(TARGET trajcat_codec)
   # No shared precompiled header: gRPC's -pthread (_REENTRANT) would make it unusable.
   if(TARGET trajcat_serve)
     trajcat_add_tests(serve WHOLE DEPS trajcat_serve)
+    # The Python client against the built `trajcat serve` (needs Debian's python3-grpcio).
+    execute_process(COMMAND /usr/bin/python3 -c "import grpc, google.protobuf"
+                    RESULT_VARIABLE python_grpc_missing OUTPUT_QUIET ERROR_QUIET)
+    if(NOT python_grpc_missing AND TARGET trajcat_serve_python)
+      add_test(NAME trajcat_serve_python_client
+               COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/serve/python_client_test.py
+                       --trajcat $<TARGET_FILE:trajcat-full> --pythonpath ${PROJECT_BINARY_DIR}/python)
+      set_tests_properties(trajcat_serve_python_client PROPERTIES LABELS unit TIMEOUT 180)
+    endif()
   endif()
   # Reuse trajcat_nn's libtorch precompiled header (it is built with -fPIC).
   set(torch_globs)

@@ -38,40 +38,46 @@ double Policy::product_flops(double fs) const {
   return nn::product_flops(tokens, c.d_model, std::max<int64_t>(3, c.ffn_mult) * c.d_model);
 }
 
-at::Tensor Policy::sample_targets(const ObservationMap& obs, double fs, const std::string& task,
-                                  at::Generator& generator) {
+at::Tensor Policy::sample_targets(const std::vector<const ObservationMap*>& obs, double fs,
+                                  const std::vector<std::string>& tasks,
+                                  const std::vector<at::Generator*>& generators) {
   const int64_t n = steps_for(fs);
   const PolicyConfig& c = loaded_.config;
-  std::vector<float> values = observation_vector(obs, c.obs);
-  loaded_.obs_normalizer.normalize(values.data(), 1);
-  const int64_t task_id = c.task_index(task);
+  const int64_t B = static_cast<int64_t>(obs.size());
   const int64_t L = c.representation == "raw" ? n : c.target_tokens;
-
-  const at::Tensor o = at::from_blob(values.data(), {1, c.obs_dim()}, at::kFloat).clone();
-  const at::Tensor t = at::full({1}, task_id, at::kLong);
-  const at::Tensor rate = at::full({1}, fs, at::kFloat);
-  const at::Tensor noise = at::randn({1, L, c.target_dim}, generator, at::kFloat);
+  std::vector<float> values;
+  values.reserve(static_cast<size_t>(B * c.obs_dim()));
+  std::vector<int64_t> task_ids;
+  std::vector<at::Tensor> noise;
+  for (int64_t b = 0; b < B; ++b) {
+    const std::vector<float> v = observation_vector(*obs[b], c.obs);
+    values.insert(values.end(), v.begin(), v.end());
+    task_ids.push_back(c.task_index(tasks[b]));
+    noise.push_back(at::randn({1, L, c.target_dim}, *generators[b], at::kFloat));
+  }
+  loaded_.obs_normalizer.normalize(values.data(), B);
+  const at::Tensor o = at::from_blob(values.data(), {B, c.obs_dim()}, at::kFloat).clone();
+  const at::Tensor t = at::tensor(task_ids, at::kLong);
+  const at::Tensor rate = at::full({B}, fs, at::kFloat);
   PolicyNet& model = loaded_.model;
   // Observation, task, rate and position embeddings are computed once for all Euler steps.
   const PolicyConditioning conditioning = model->condition(o, t, rate, L);
-  const at::Tensor x =
-      euler_sample([&](const at::Tensor& x_tau,
-                       const at::Tensor& tau) { return model->forward(conditioning, x_tau, tau); },
-                   noise, c.flow.sample_steps);
-  return x[0];
+  return euler_sample(
+      [&](const at::Tensor& x_tau, const at::Tensor& tau) {
+        return model->forward(conditioning, x_tau, tau);
+      },
+      at::cat(noise, 0), c.flow.sample_steps);
 }
 
 data::Array2f Policy::act(const ObservationMap& obs, double fs, const std::string& task) {
   // The result leaves as an array: InferenceMode (no autograd bookkeeping at all) is safe here.
   c10::InferenceMode inference;
   nn::InferenceThreads threads(product_flops(fs));
-  const at::Tensor x = sample_targets(obs, fs, task, generator_);
-  return loaded_.representation->decode(x, fs, steps_for(fs));
+  const at::Tensor x = sample_targets({&obs}, fs, {task}, {&generator_});
+  return loaded_.representation->decode(x[0], fs, steps_for(fs));
 }
 
-data::Array2f Policy::act_at(const ObservationMap& obs, double fs,
-                             const std::vector<double>& times, const std::string& task,
-                             at::Generator* generator) {
+void Policy::check_times(const std::vector<double>& times) const {
   const double window = loaded_.config.window_s;
   for (size_t i = 0; i < times.size(); ++i) {
     TRAJCAT_CHECK(std::isfinite(times[i]) && times[i] >= 0 && times[i] <= window + 1e-9,
@@ -79,10 +85,43 @@ data::Array2f Policy::act_at(const ObservationMap& obs, double fs,
                   "window)",
                   i, times[i], window);
   }
+}
+
+data::Array2f Policy::act_at(const ObservationMap& obs, double fs, const std::vector<double>& times,
+                             const std::string& task, at::Generator* generator) {
+  check_times(times);
   c10::InferenceMode inference;
   nn::InferenceThreads threads(product_flops(fs));
-  const at::Tensor x = sample_targets(obs, fs, task, generator ? *generator : generator_);
-  return loaded_.representation->decode_at(x, fs, steps_for(fs), times);
+  const at::Tensor x = sample_targets({&obs}, fs, {task}, {generator ? generator : &generator_});
+  return loaded_.representation->decode_at(x[0], fs, steps_for(fs), times);
+}
+
+std::vector<data::Array2f> Policy::act_at_batch(const std::vector<TimedQuery>& queries, double fs) {
+  std::vector<const ObservationMap*> obs;
+  std::vector<std::string> tasks;
+  std::vector<at::Generator*> generators;
+  for (size_t q = 0; q < queries.size(); ++q) {
+    try {
+      TRAJCAT_CHECK(queries[q].obs != nullptr, "no observation");
+      check_times(queries[q].times);
+    } catch (const Error& e) {
+      fail("query {} of the batch: {}", q, e.what());
+    }
+    obs.push_back(queries[q].obs);
+    tasks.push_back(queries[q].task);
+    generators.push_back(queries[q].generator ? queries[q].generator : &generator_);
+  }
+  std::vector<data::Array2f> out;
+  if (queries.empty()) return out;
+  c10::InferenceMode inference;
+  // The batch's products are B times larger: InferenceThreads picks the threads for that.
+  nn::InferenceThreads threads(product_flops(fs) * static_cast<double>(queries.size()));
+  const at::Tensor x = sample_targets(obs, fs, tasks, generators);
+  for (size_t q = 0; q < queries.size(); ++q) {
+    out.push_back(loaded_.representation->decode_at(x[static_cast<int64_t>(q)], fs, steps_for(fs),
+                                                    queries[q].times));
+  }
+  return out;
 }
 
 RecedingHorizon::RecedingHorizon(Policy& policy, double fs, int64_t execute, std::string task)

@@ -41,6 +41,30 @@ void check_decode_times(const std::vector<double>& times) {
   }
 }
 
+/// Sorted times (non-decreasing, ≥ 0) with the decoder's causal context added: queries every
+/// 1 / fs back from times[0] to 0, and every 1 / fs inside gaps wider than 1.5 steps. rows[i]
+/// is the index of times[i] in the result.
+std::vector<double> with_causal_context(const std::vector<double>& times, double fs,
+                                        std::vector<size_t>& rows) {
+  const double step = 1.0 / fs;
+  std::vector<double> q;
+  const int64_t before = static_cast<int64_t>(std::floor(times[0] / step + 1e-6));
+  for (int64_t k = before; k >= 1; --k) {
+    q.push_back(std::max(0.0, times[0] - static_cast<double>(k) * step));
+  }
+  rows.clear();
+  for (size_t i = 0; i < times.size(); ++i) {
+    if (i > 0) {
+      TRAJCAT_CHECK(times[i] >= times[i - 1], "decode_at: time {} ({} s) is before time {} ({} s)",
+                    i, times[i], i - 1, times[i - 1]);
+      for (double t = times[i - 1] + step; t < times[i] - 0.5 * step; t += step) q.push_back(t);
+    }
+    rows.push_back(q.size());
+    q.push_back(times[i]);
+  }
+  return q;
+}
+
 int64_t steps_for(double fs, double window_s) {
   const int64_t n = std::llround(fs * window_s);
   TRAJCAT_CHECK(n >= 1, "{} Hz × {} s gives no action steps", fs, window_s);
@@ -127,11 +151,25 @@ class CatRepresentation : public TargetRepresentation {
     return tokenizer_.decode(latents(targets), fs, n);
   }
 
-  /// CAT's decoder is continuous in time: the actions at exactly these times.
+  /// CAT's decoder is continuous in time, and causal over its queries: the action at t
+  /// attends to the queries before it, which in training are the steps of a chunk at about
+  /// 1 / fs from 0. So the asked times are decoded together with that context (queries every
+  /// 1 / fs back from the first time to the window start, and in gaps wider than a step) and
+  /// only their rows are returned. On the step grid this is decode() at those steps.
   data::Array2f decode_at(const at::Tensor& targets, double fs, int64_t /*n*/,
                           const std::vector<double>& times) const override {
     check_decode_times(times);
-    return tokenizer_.decode_at(latents(targets), times, fs);
+    if (times.empty()) return data::Array2f(0, tokenizer_.action_dim());
+    std::vector<size_t> rows;
+    const std::vector<double> queries = with_causal_context(times, fs, rows);
+    const data::Array2f all = tokenizer_.decode_at(latents(targets), queries, fs);
+    data::Array2f out(static_cast<int64_t>(times.size()), all.cols);
+    for (size_t i = 0; i < rows.size(); ++i) {
+      std::copy(all.row(static_cast<int64_t>(rows[i])),
+                all.row(static_cast<int64_t>(rows[i])) + all.cols,
+                out.row(static_cast<int64_t>(i)));
+    }
+    return out;
   }
 
   /// Standardized targets [K, D_z] → the tokenizer's latents.
@@ -282,8 +320,7 @@ data::Array2f TargetRepresentation::decode_at(const at::Tensor& targets, double 
     const int64_t hi = std::min(lo + 1, steps.rows - 1);
     const float w = static_cast<float>(u - static_cast<double>(lo));
     for (int64_t d = 0; d < steps.cols; ++d) {
-      out.at(static_cast<int64_t>(i), d) =
-          (1 - w) * steps.at(lo, d) + w * steps.at(hi, d);
+      out.at(static_cast<int64_t>(i), d) = (1 - w) * steps.at(lo, d) + w * steps.at(hi, d);
     }
   }
   return out;

@@ -13,13 +13,13 @@ void check_observation(const policy::ObservationMap& obs, const policy::PolicyCo
   for (const policy::ObsStream& s : config.obs) {
     known.insert(s.name);
     auto it = obs.find(s.name);
-    TRAJCAT_CHECK(it != obs.end(), "observation.{}: missing (the policy reads {} values)",
-                  s.name, s.dim);
+    TRAJCAT_CHECK(it != obs.end(), "observation.{}: missing (the policy reads {} values)", s.name,
+                  s.dim);
     TRAJCAT_CHECK(static_cast<int64_t>(it->second.size()) == s.dim,
                   "observation.{}: {} values, expected {}", s.name, it->second.size(), s.dim);
     for (size_t i = 0; i < it->second.size(); ++i) {
-      TRAJCAT_CHECK(std::isfinite(it->second[i]), "observation.{}[{}]: {} is not finite",
-                    s.name, i, it->second[i]);
+      TRAJCAT_CHECK(std::isfinite(it->second[i]), "observation.{}[{}]: {} is not finite", s.name, i,
+                    it->second[i]);
     }
   }
   for (const auto& [name, values] : obs) {
@@ -57,8 +57,8 @@ void check_times(const ActQuery& q, double window_s, const ServeLimits& limits) 
                   "times_s[{}]: {} s after the observation (expected 0 to the policy's {} s "
                   "window)",
                   i, offset, window_s);
-    TRAJCAT_CHECK(i == 0 || t >= q.times_s[i - 1], "times_s[{}]: {} is before times_s[{}] = {}",
-                  i, t, i - 1, q.times_s[i - 1]);
+    TRAJCAT_CHECK(i == 0 || t >= q.times_s[i - 1], "times_s[{}]: {} is before times_s[{}] = {}", i,
+                  t, i - 1, q.times_s[i - 1]);
   }
 }
 

@@ -11,8 +11,7 @@ namespace trajcat::serve {
 namespace {
 
 double steady_s() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
 constexpr size_t kRoundTripsKept = 8;
@@ -28,9 +27,12 @@ Blend parse_blend(const std::string& name) {
 
 const char* to_string(Blend blend) {
   switch (blend) {
-    case Blend::kReceding: return "receding";
-    case Blend::kLinear: return "linear";
-    case Blend::kNone: return "none";
+    case Blend::kReceding:
+      return "receding";
+    case Blend::kLinear:
+      return "linear";
+    case Blend::kNone:
+      return "none";
   }
   return "?";
 }

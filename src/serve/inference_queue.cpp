@@ -10,15 +10,14 @@ namespace trajcat::serve {
 namespace {
 
 double now_s() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
 }  // namespace
 
 InferenceQueue::InferenceQueue(const std::string& policy_path, int workers, size_t max_pending,
-                               uint64_t seed)
-    : max_pending_(std::max<size_t>(1, max_pending)) {
+                               size_t max_batch, uint64_t seed)
+    : max_pending_(std::max<size_t>(1, max_pending)), max_batch_(std::max<size_t>(1, max_batch)) {
   TRAJCAT_CHECK(workers >= 1, "serve: {} workers (expected at least 1)", workers);
   for (int w = 0; w < workers; ++w) {
     policies_.push_back(std::make_unique<policy::Policy>(
@@ -64,37 +63,61 @@ std::future<TimedActions> InferenceQueue::submit(ActQuery query, at::Generator* 
   return future;
 }
 
+std::vector<InferenceQueue::Job> InferenceQueue::take_batch() {
+  std::vector<Job> batch;
+  batch.push_back(std::move(jobs_.front()));
+  jobs_.pop_front();
+  const double fs = batch.front().query.control_rate_hz;
+  for (auto it = jobs_.begin(); it != jobs_.end() && batch.size() < max_batch_;) {
+    if (it->query.control_rate_hz == fs) {
+      batch.push_back(std::move(*it));
+      it = jobs_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  return batch;
+}
+
 void InferenceQueue::work(policy::Policy& policy) {
   while (true) {
-    Job job;
+    std::vector<Job> batch;
     {
       std::unique_lock<std::mutex> lock(mutex_);
       ready_.wait(lock, [&] { return stopping_ || !jobs_.empty(); });
       if (jobs_.empty()) return;  // stopping, nothing left
-      job = std::move(jobs_.front());
-      jobs_.pop_front();
+      batch = take_batch();
     }
-    try {
-      job.answer.set_value(answer(policy, job));
-    } catch (...) {
-      job.answer.set_exception(std::current_exception());
-    }
+    answer(policy, batch);
   }
 }
 
-TimedActions InferenceQueue::answer(policy::Policy& policy, Job& job) {
-  const ActQuery& q = job.query;
+void InferenceQueue::answer(policy::Policy& policy, std::vector<Job>& jobs) {
   const double window = policy.config().window_s;
-  std::vector<double> offsets(q.times_s.size());
-  for (size_t i = 0; i < offsets.size(); ++i) {
-    // validate_query allowed a rounding tolerance at both ends of the window.
-    offsets[i] = std::clamp(q.times_s[i] - q.observation_time_s, 0.0, window);
+  std::vector<policy::Policy::TimedQuery> queries;
+  for (Job& job : jobs) {
+    const ActQuery& q = job.query;
+    policy::Policy::TimedQuery t{&q.observation, q.task, {}, job.generator};
+    for (double time : q.times_s) {
+      // validate_query allowed a rounding tolerance at both ends of the window.
+      t.times.push_back(std::clamp(time - q.observation_time_s, 0.0, window));
+    }
+    queries.push_back(std::move(t));
   }
-  TimedActions out;
-  out.actions = policy.act_at(q.observation, q.control_rate_hz, offsets, q.task, job.generator);
-  out.times_s = q.times_s;
-  out.server_ms = 1000 * (now_s() - job.queued_at);
-  return out;
+  try {
+    std::vector<data::Array2f> actions =
+        policy.act_at_batch(queries, jobs.front().query.control_rate_hz);
+    const double done = now_s();
+    for (size_t i = 0; i < jobs.size(); ++i) {
+      TimedActions out;
+      out.actions = std::move(actions[i]);
+      out.times_s = jobs[i].query.times_s;
+      out.server_ms = 1000 * (done - jobs[i].queued_at);
+      jobs[i].answer.set_value(std::move(out));
+    }
+  } catch (...) {
+    for (Job& job : jobs) job.answer.set_exception(std::current_exception());
+  }
 }
 
 }  // namespace trajcat::serve

@@ -1,7 +1,9 @@
 #pragma once
 /// The server's bounded request queue: handlers submit validated queries, `workers` threads
-/// (each with its own copy of the policy) answer them in arrival order. A full queue refuses
-/// the submission instead of growing (the server answers RESOURCE_EXHAUSTED).
+/// (each with its own copy of the policy) answer them in arrival order. A worker takes the
+/// oldest query and up to max_batch − 1 more waiting at the same control rate, and answers
+/// them in one batched prediction (Policy::act_at_batch). A full queue refuses the submission
+/// instead of growing (the server answers RESOURCE_EXHAUSTED).
 #include <condition_variable>
 #include <cstddef>
 #include <deque>
@@ -24,7 +26,8 @@ class InferenceQueue {
  public:
   /// Loads the policy once per worker from `policy_path`. Throws trajcat::Error as
   /// Policy::load does.
-  InferenceQueue(const std::string& policy_path, int workers, size_t max_pending, uint64_t seed);
+  InferenceQueue(const std::string& policy_path, int workers, size_t max_pending, size_t max_batch,
+                 uint64_t seed);
   ~InferenceQueue();
   InferenceQueue(const InferenceQueue&) = delete;
   InferenceQueue& operator=(const InferenceQueue&) = delete;
@@ -47,7 +50,9 @@ class InferenceQueue {
     double queued_at = 0;  ///< steady clock, s
   };
   void work(policy::Policy& policy);
-  static TimedActions answer(policy::Policy& policy, Job& job);
+  /// The oldest job and those waiting at its rate, at most max_batch_ (lock held).
+  std::vector<Job> take_batch();
+  static void answer(policy::Policy& policy, std::vector<Job>& jobs);
 
   policy::PolicyConfig config_;
   nlohmann::json training_;
@@ -57,6 +62,7 @@ class InferenceQueue {
   std::condition_variable ready_;
   std::deque<Job> jobs_;
   size_t max_pending_;
+  size_t max_batch_;
   bool stopping_ = false;
 };
 

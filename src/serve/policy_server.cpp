@@ -154,6 +154,8 @@ void ServerOptions::validate() const {
                 "serve: --tls-cert and --tls-key go together (got only one)");
   TRAJCAT_CHECK(workers >= 1 && workers <= 64, "serve: --workers {} (expected 1 to 64)", workers);
   TRAJCAT_CHECK(max_pending >= 1, "serve: --max-pending {} (expected ≥ 1)", max_pending);
+  TRAJCAT_CHECK(max_batch >= 1 && max_batch <= 1024, "serve: --max-batch {} (expected 1 to 1024)",
+                max_batch);
   TRAJCAT_CHECK(limits.max_actions >= 1, "serve: --max-actions {} (expected ≥ 1)",
                 limits.max_actions);
   TRAJCAT_CHECK(limits.max_message_bytes >= 1024 && limits.max_message_bytes <= (1u << 30),
@@ -164,7 +166,7 @@ void ServerOptions::validate() const {
 struct PolicyServer::Impl {
   explicit Impl(const ServerOptions& o)
       : options(o),
-        queue(o.policy, o.workers, o.max_pending, o.seed),
+        queue(o.policy, o.workers, o.max_pending, o.max_batch, o.seed),
         service(options, queue, latency) {}
   ServerOptions options;
   InferenceQueue queue;

@@ -15,6 +15,7 @@ namespace trajcat::serve {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+constexpr int kStartAttempts = 5;
 
 struct StepRecord {
   int episode = 0;
@@ -33,9 +34,21 @@ class RemoteActor : public eval::EpisodeActor {
     for (const auto& [name, size] : info.observation_streams) streams_.push_back(name);
   }
 
+  /// The episode's first chunk; a server that does not answer (restarting, say) is given a
+  /// few tries before the evaluation stops with its error.
   void start(uint64_t seed, const sim::Observation& obs) override {
     ++episode_;
-    queue_.start(read(obs), 0.0, seed);
+    for (int attempt = 1;; ++attempt) {
+      try {
+        queue_.start(read(obs), 0.0, seed);
+        break;
+      } catch (const CallError& e) {
+        ++failed_requests_;
+        last_error_ = e.what();
+        if (attempt == kStartAttempts) throw;
+        std::this_thread::sleep_for(std::chrono::milliseconds(500));
+      }
+    }
     ++predictions_;
     origin_ = Clock::now();
   }
@@ -43,8 +56,8 @@ class RemoteActor : public eval::EpisodeActor {
   std::vector<float> act(const sim::Observation& obs, int64_t step) override {
     const double t = static_cast<double>(step) / o_.fs;
     if (r_.real_time) {
-      const auto tick = origin_ + std::chrono::duration_cast<Clock::duration>(
-                                      std::chrono::duration<double>(t));
+      const auto tick =
+          origin_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(t));
       if (Clock::now() - tick > std::chrono::duration<double>(1.0 / o_.fs)) ++late_steps_;
       std::this_thread::sleep_until(tick);
     }
@@ -113,9 +126,13 @@ class RemoteActor : public eval::EpisodeActor {
   }
 
   void write_depth_plot(const std::string& path, int episodes) const {
-    eval::Panel panel{fmt::format("{} @ {:g} Hz through {}", o_.task, o_.fs,
-                                  client_.options().address),
-                      "time in episode (s)", "actions queued", false, false, {}};
+    eval::Panel panel{
+        fmt::format("{} @ {:g} Hz through {}", o_.task, o_.fs, client_.options().address),
+        "time in episode (s)",
+        "actions queued",
+        false,
+        false,
+        {}};
     for (int e = 1; e <= episodes; ++e) {
       eval::Series s{fmt::format("episode {}", e), {}, {}};
       for (const StepRecord& r : records_) {
@@ -175,8 +192,8 @@ eval::ClosedLoopReport evaluate_through_server(const eval::ClosedLoopOptions& o,
   o.validate();
   PolicyClient client(r.client);
   const ServerInfo info = client.info();
-  TRAJCAT_CHECK(info.window_s > 0, "eval --server: {} reports a window of {} s",
-                r.client.address, info.window_s);
+  TRAJCAT_CHECK(info.window_s > 0, "eval --server: {} reports a window of {} s", r.client.address,
+                info.window_s);
   RemoteActor actor(client, info, o, r);
   eval::ClosedLoopReport report = eval::evaluate_actor(actor, o);
   report.runtime = actor.runtime(client.info());

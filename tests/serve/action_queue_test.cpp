@@ -190,8 +190,7 @@ TEST(ActionQueue, OptionsAreChecked) {
   FakePolicy p;
   ActionQueueOptions o = options();
   o.refill_fraction = 0;
-  EXPECT_NE(::trajcat::testing::error_of([&] { ActionQueue q(p.function(), o); })
-                .find("--refill"),
+  EXPECT_NE(::trajcat::testing::error_of([&] { ActionQueue q(p.function(), o); }).find("--refill"),
             std::string::npos);
   o = options();
   o.fs = 1;  // 1 Hz × 1 s: one step

@@ -67,8 +67,7 @@ v1::ActRequest request(const policy::PolicyConfig& config, uint32_t count = 5) {
 }
 
 std::unique_ptr<v1::PolicyService::Stub> stub(const std::string& addr) {
-  return v1::PolicyService::NewStub(
-      grpc::CreateChannel(addr, grpc::InsecureChannelCredentials()));
+  return v1::PolicyService::NewStub(grpc::CreateChannel(addr, grpc::InsecureChannelCredentials()));
 }
 
 grpc::Status call_act(v1::PolicyService::Stub& s, const v1::ActRequest& r,
@@ -82,8 +81,8 @@ grpc::Status call_act(v1::PolicyService::Stub& s, const v1::ActRequest& r,
 }
 
 /// A unary call with raw bytes to any method (grpc::GenericStub).
-grpc::Status raw_call(const std::string& addr, const std::string& method,
-                      const std::string& bytes, std::string* reply = nullptr) {
+grpc::Status raw_call(const std::string& addr, const std::string& method, const std::string& bytes,
+                      std::string* reply = nullptr) {
   auto channel = grpc::CreateChannel(addr, grpc::InsecureChannelCredentials());
   grpc::GenericStub generic(channel);
   grpc::CompletionQueue cq;
@@ -138,8 +137,7 @@ TEST(PolicyServer, ActionsEqualTheInProcessPolicy) {
   q.seed = 5;
   const TimedActions remote = client.act(q);
   at::Generator generator = at::detail::createCPUGenerator(5);
-  const data::Array2f expected =
-      local.act_at(q.observation, 10, {0.1, 0.25, 0.9}, "", &generator);
+  const data::Array2f expected = local.act_at(q.observation, 10, {0.1, 0.25, 0.9}, "", &generator);
   ASSERT_EQ(remote.actions.rows, 3);
   ASSERT_EQ(remote.actions.cols, 7);
   for (size_t i = 0; i < expected.values.size(); ++i) {
@@ -147,6 +145,36 @@ TEST(PolicyServer, ActionsEqualTheInProcessPolicy) {
   }
   EXPECT_EQ(remote.times_s, q.times_s);
   EXPECT_EQ(client.info().latency.count, 1u);
+}
+
+TEST(PolicyServer, BatchedPredictionEqualsOneByOne) {
+  policy::Policy local = policy::Policy::load(tiny_policy());
+  std::vector<policy::ObservationMap> obs;
+  std::vector<at::Generator> batch_noise, single_noise;
+  for (uint64_t i = 0; i < 3; ++i) {
+    obs.push_back(observation(local.config(), 1 + i));
+    batch_noise.push_back(at::detail::createCPUGenerator(20 + i));
+    single_noise.push_back(at::detail::createCPUGenerator(20 + i));
+  }
+  std::vector<policy::Policy::TimedQuery> queries;
+  for (size_t i = 0; i < 3; ++i) {
+    queries.push_back(
+        {&obs[i], "", {0.0, 0.05 * static_cast<double>(i + 1), 1.0}, &batch_noise[i]});
+  }
+  const std::vector<data::Array2f> batched = local.act_at_batch(queries, 20.0);
+  ASSERT_EQ(batched.size(), 3u);
+  for (size_t i = 0; i < 3; ++i) {
+    const data::Array2f one = local.act_at(obs[i], 20.0, queries[i].times, "", &single_noise[i]);
+    ASSERT_EQ(one.values.size(), batched[i].values.size());
+    for (size_t k = 0; k < one.values.size(); ++k) {
+      EXPECT_NEAR(batched[i].values[k], one.values[k], 1e-4) << i << " " << k;
+    }
+  }
+  queries[1].times = {2.0};  // past the window: the query is named
+  EXPECT_NE(::trajcat::testing::error_of([&] {
+              local.act_at_batch(queries, 20.0);
+            }).find("query 1 of the batch"),
+            std::string::npos);
 }
 
 TEST(PolicyServer, BadRequestsAreRefusedNamingTheField) {
@@ -373,6 +401,27 @@ TEST(PolicyServer, ClientHoldsThroughARestartAndReconnects) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   EXPECT_TRUE(recovered) << "the client never got actions from the restarted server";
+}
+
+TEST(PolicyServer, TlsWithTheServersCertificate) {
+  ::trajcat::testing::ScratchDir dir;
+  const std::string cert = dir.file("cert.pem"), key = dir.file("key.pem");
+  const auto made = ::trajcat::testing::run_command(
+      "openssl req -x509 -newkey rsa:2048 -nodes -days 1 -subj /CN=localhost -addext "
+      "subjectAltName=DNS:localhost,IP:127.0.0.1 -keyout " +
+      key + " -out " + cert);
+  if (made.exit_code != 0) GTEST_SKIP() << "openssl could not make a certificate: " << made.output;
+  ServerOptions o = options();
+  o.tls_cert = cert;
+  o.tls_key = key;
+  PolicyServer server(o);
+  EXPECT_EQ(PolicyClient({address(server), "", cert, 5.0}).info().action_dim, 7);
+  try {
+    PolicyClient({address(server), "", "", 1.0}).info();  // plaintext to a TLS port
+    ADD_FAILURE() << "a plaintext call reached the TLS server";
+  } catch (const CallError& e) {
+    EXPECT_NE(e.code(), 0);
+  }
 }
 
 TEST(PolicyServer, OptionsAreChecked) {

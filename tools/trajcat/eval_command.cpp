@@ -74,6 +74,10 @@ void run(EvalArgs& a) {
       a.policy.empty() ? std::vector<std::string>{} : std::vector<std::string>{a.policy};
   check_output({"--json", a.json, FileKind::kJson}, inputs, a.overwrite);
   check_output_directory("--render", a.options.render_dir, inputs);
+#ifdef TRAJCAT_WITH_SERVE
+  check_output({"--trace", a.remote.trace_csv, FileKind::kCsv}, inputs, a.overwrite);
+  check_output({"--queue-plot", a.remote.depth_plot, FileKind::kPng}, inputs, a.overwrite);
+#endif
   a.options.controller = a.sim.controller();
   const eval::ClosedLoopReport r = evaluate(a);
   std::string failures;

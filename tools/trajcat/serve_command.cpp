@@ -68,6 +68,10 @@ void add_serve_command(CLI::App& app) {
                   "predictions waiting at once; beyond: RESOURCE_EXHAUSTED")
       ->capture_default_str()
       ->check(count(1, 100000));
+  cmd->add_option("--max-batch", o.max_batch,
+                  "concurrent queries at one rate answered in one batched prediction")
+      ->capture_default_str()
+      ->check(count(1, 1024));
   cmd->add_option("--max-actions", o.limits.max_actions, "actions per request at most")
       ->capture_default_str()
       ->check(count(1, 1000000));

@@ -37,6 +37,18 @@ class Policy {
   /// comes from `generator` when given (a serving session's own), else the policy's.
   data::Array2f act_at(const ObservationMap& obs, double fs, const std::vector<double>& times,
                        const std::string& task = "", at::Generator* generator = nullptr);
+  /// One query of act_at_batch: its observation, task, times (as act_at) and noise source.
+  struct TimedQuery {
+    const ObservationMap* obs = nullptr;
+    std::string task;
+    std::vector<double> times;
+    at::Generator* generator = nullptr;  ///< null: the policy's own
+  };
+  /// act_at for several queries at one control rate in one batched prediction (a server
+  /// answering concurrent robots). Each query draws its noise from its own generator, so its
+  /// actions equal act_at's for the same generator state, up to float rounding of batched
+  /// products. Throws as act_at does, naming the query.
+  std::vector<data::Array2f> act_at_batch(const std::vector<TimedQuery>& queries, double fs);
   /// Restarts the noise generator (episodes are reproducible per seed).
   void reseed(uint64_t seed);
 
@@ -45,9 +57,11 @@ class Policy {
   int64_t steps_for(double fs) const;
 
  private:
-  /// One flow-matching sample of the targets [L, D_t] for this observation.
-  at::Tensor sample_targets(const ObservationMap& obs, double fs, const std::string& task,
-                            at::Generator& generator);
+  /// One flow-matching sample of the targets [B, L, D_t] per query, at rate fs.
+  at::Tensor sample_targets(const std::vector<const ObservationMap*>& obs, double fs,
+                            const std::vector<std::string>& tasks,
+                            const std::vector<at::Generator*>& generators);
+  void check_times(const std::vector<double>& times) const;
   /// The size of one backbone product at rate fs, for nn::InferenceThreads.
   double product_flops(double fs) const;
 

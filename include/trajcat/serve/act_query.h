@@ -15,7 +15,7 @@ namespace trajcat::serve {
 
 /// Limits every request is held to (refused beyond them, not truncated).
 struct ServeLimits {
-  uint32_t max_actions = 4096;     ///< actions per request
+  uint32_t max_actions = 4096;  ///< actions per request
   double max_control_rate_hz = 2000;
   size_t max_message_bytes = 4 << 20;  ///< gRPC receive limit
 };

@@ -106,8 +106,8 @@ class ActionQueue {
 
   std::mutex mutex_;
   std::condition_variable wake_;
-  std::optional<ActQuery> pending_;    ///< handed to the worker
-  std::optional<Finished> finished_;   ///< answered by the worker
+  std::optional<ActQuery> pending_;   ///< handed to the worker
+  std::optional<Finished> finished_;  ///< answered by the worker
   bool in_flight_ = false;
   bool stopping_ = false;
   std::thread worker_;

@@ -10,7 +10,7 @@
 namespace trajcat::serve {
 
 struct LatencySummary {
-  uint64_t count = 0;  ///< every sample ever recorded
+  uint64_t count = 0;                                     ///< every sample ever recorded
   double p50_ms = 0, p90_ms = 0, p99_ms = 0, max_ms = 0;  ///< over the kept samples
   /// "n 120, p50 3.1 ms, p90 3.9 ms, p99 5.2 ms, max 7.0 ms" ("no requests" when empty).
   std::string text() const;

@@ -22,15 +22,16 @@
 namespace trajcat::serve {
 
 struct ServerOptions {
-  std::string policy;                   ///< policy checkpoint (trajcat train-policy)
+  std::string policy;  ///< policy checkpoint (trajcat train-policy)
   std::string listen = "127.0.0.1:50051";
-  std::string token;                    ///< shared secret ("" = none)
-  std::string tls_cert, tls_key;        ///< PEM file paths; both or neither
-  int workers = 1;                      ///< prediction threads, each with its own policy copy
-  size_t max_pending = 32;              ///< predictions waiting at once
-  uint64_t seed = 0;                    ///< noise of requests without a seed
+  std::string token;              ///< shared secret ("" = none)
+  std::string tls_cert, tls_key;  ///< PEM file paths; both or neither
+  int workers = 1;                ///< prediction threads, each with its own policy copy
+  size_t max_pending = 32;        ///< predictions waiting at once
+  size_t max_batch = 8;           ///< queries at one rate answered in one prediction
+  uint64_t seed = 0;              ///< noise of requests without a seed
   ServeLimits limits;
-  bool log_sessions = true;             ///< one line per StreamAct session on stderr
+  bool log_sessions = true;  ///< one line per StreamAct session on stderr
   /// Throws trajcat::Error naming the option on impossible values.
   void validate() const;
 };
