@@ -99,6 +99,7 @@ if(TRAJCAT_HAVE_SERVE)
 endif()
 
 add_subdirectory(tools/trajcat)
+add_subdirectory(python)
 add_subdirectory(fuzz)
 
 if(TRAJCAT_BUILD_TESTS)

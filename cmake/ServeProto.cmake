@@ -36,16 +36,3 @@ if(TRAJCAT_GRPC_PYTHON_PLUGIN)
   add_custom_target(trajcat_serve_python ALL DEPENDS ${py_out})
 endif()
 
-# The Python client's own modules (python/trajcat/) beside the generated ones, so that
-# build/python is one importable root: PYTHONPATH=build/python python3 -c "import trajcat.serve".
-file(GLOB_RECURSE py_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/python/trajcat/*.py)
-set(py_copies)
-foreach(source ${py_sources})
-  file(RELATIVE_PATH relative ${PROJECT_SOURCE_DIR}/python ${source})
-  add_custom_command(OUTPUT ${PROJECT_BINARY_DIR}/python/${relative}
-                     COMMAND ${CMAKE_COMMAND} -E copy_if_different ${source}
-                             ${PROJECT_BINARY_DIR}/python/${relative}
-                     DEPENDS ${source})
-  list(APPEND py_copies ${PROJECT_BINARY_DIR}/python/${relative})
-endforeach()
-add_custom_target(trajcat_python_sources ALL DEPENDS ${py_copies})

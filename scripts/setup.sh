@@ -15,6 +15,8 @@ PACKAGES=(
   # serving (trajcat serve, eval --server): gRPC + protobuf, and the Python client's runtime
   libgrpc++-dev libprotobuf-dev protobuf-compiler protobuf-compiler-grpc
   python3-grpcio python3-protobuf openssl
+  # the Python module (python/, import trajcat) and its tests
+  pybind11-dev python3-dev python3-numpy python3-pytest
   # bench/compare_reference.sh: the PyTorch reference on the same libtorch 1.13; perf profiles
   python3-torch linux-perf
 )

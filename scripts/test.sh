@@ -19,14 +19,26 @@ set +e
 ctest --test-dir "$BUILD_DIR" -L unit -j "$(nproc)" --output-on-failure -V ${TRAJCAT_CTEST_ARGS:-} \
   2>&1 | tee "$log"
 status=${PIPESTATUS[0]}
+# The Python module's tests (tests/python, pytest) against the same build.
+pylog=$(mktemp)
+trap 'rm -f "$log" "$pylog"' EXIT
+PYTHONPATH="$PWD/$BUILD_DIR/python" TRAJCAT_BIN="$PWD/$BUILD_DIR/trajcat" \
+  /usr/bin/python3 -m pytest -q -rs -p no:cacheprovider tests/python 2>&1 | tee "$pylog"
+py_status=${PIPESTATUS[0]}
+[ "$status" -eq 0 ] && status=$py_status
 set -e
 # googletest prints "<file>:<line>: Skipped" and then the reason; ctest -V prefixes "N: ".
 reasons=$(awk '/: Skipped$/ { if ((getline line) > 0) { sub(/^[0-9]+: /, "", line); print line } }' \
   "$log" | sort | uniq -c | sed -E 's/^ *([0-9]+) (.*)$/\1 × "\2"/' | paste -sd ';' - || true)
 skipped=$(grep -cE '^[0-9]+: \[  SKIPPED \] [^ ]+ \(' "$log" || true)
+py_skipped=$(awk '/^SKIPPED \[[0-9]+\]/ { gsub(/[^0-9]/, "", $2); n += $2 } END { print n + 0 }' "$pylog")
+py_reasons=$(grep -E '^SKIPPED \[' "$pylog" | sed -E 's/^SKIPPED \[[0-9]+\] [^:]+:[0-9]+: //' | sort -u | paste -sd ';' - || true)
 if [ "${skipped:-0}" -gt 0 ]; then
   echo "test.sh: ${skipped} test(s) skipped: ${reasons:-reasons not printed}"
 else
   echo "test.sh: no test skipped"
+fi
+if [ "${py_skipped:-0}" -gt 0 ]; then
+  echo "test.sh: ${py_skipped} Python test(s) skipped: ${py_reasons}"
 fi
 exit "$status"

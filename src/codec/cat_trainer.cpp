@@ -458,12 +458,14 @@ CatTrainResult run_training(const CatTrainOptions& o, data::Dataset train, const
               {"rec", record["rec"].get<double>()},
               {"reg", record["reg"].get<double>()},
               {"lr", record["lr"].get<double>()}});
-    if (save && dist->is_main()) {
+    const bool stop = o.on_step && !o.on_step(step, record);
+    if ((save || stop) && dist->is_main()) {
       save_cat_checkpoint(o.out, run.config, run.normalizer, used_model(run), run.optimizer.get(),
                           training_json(o, identity, run, last_val),
                           run.average ? run.model.get() : nullptr);
     }
-    if (validate || save) dist->wait_for_main();  // rank 0 validated/saved
+    if (validate || save || stop) dist->wait_for_main();  // rank 0 validated/saved
+    if (stop) break;
   }
   loop.finish();
 

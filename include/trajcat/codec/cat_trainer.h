@@ -21,6 +21,7 @@
 /// ActionCodec is fitted on) instead of paths; everything after loading is the same.
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -90,6 +91,10 @@ struct CatTrainOptions {
   int64_t val_stride = 0;  ///< validation window stride (0 = N/2)
   int64_t stop_at = 0;     ///< stop after this step as if interrupted (0 = run to steps)
   bool quiet = false;      ///< no progress line
+  /// Called after every step with its metrics record (the metrics file's line); returning
+  /// false stops the run there as an interruption does: the checkpoint is written at that step
+  /// (so --resume continues) and train_cat returns. Not part of the run's identity.
+  std::function<bool(int64_t step, const nlohmann::json& record)> on_step;
   /// Data-parallel group (nn/distributed.h); null = this process alone. Every rank passes the
   /// same options; `batch` is the global batch, each rank computes its shard, rank 0 alone
   /// validates and writes the checkpoint and metrics. Not part of the checkpoint's identity, so

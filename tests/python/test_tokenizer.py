@@ -1,0 +1,74 @@
+"""trajcat.CatTokenizer equals the CLI's encode, decodes at any rate and times, batched."""
+import json
+
+import numpy as np
+import pytest
+
+import trajcat
+from conftest import run
+
+
+def test_encode_equals_the_cli(tokenizer, g1, work):
+    out = str(work / "latents.json")
+    run("encode", "--ckpt", tokenizer, "--data", g1, "--episodes", "0", "--out", out)
+    chunks = json.load(open(out))["chunks"]
+    cat = trajcat.CatTokenizer.load(tokenizer)
+    e = trajcat.load_dataset(g1, episodes="0")[0]
+    n = cat.steps_for(e.fs)
+    for c in chunks[:3]:
+        z = cat.encode(e.actions[c["start"]:c["start"] + n], e.fs)
+        np.testing.assert_allclose(z, np.array(c["latents"], dtype=np.float32), atol=2e-5)
+
+
+def test_shapes_batches_and_any_rate(tokenizer, g1):
+    cat = trajcat.CatTokenizer.load(tokenizer)
+    e = trajcat.load_dataset(g1, episodes="0")[0]
+    chunk = e.actions[:30]
+    z = cat.encode(chunk, 30.0)
+    assert z.shape == (cat.num_latents, cat.latent_dim) == (4, cat.latent_dim)
+    batch = np.stack([e.actions[:30], e.actions[30:60]])
+    zb = cat.encode(batch, 30.0)
+    assert zb.shape == (2, 4, cat.latent_dim)
+    np.testing.assert_allclose(zb[0], z, atol=1e-5)
+    assert cat.decode(z, 60.0, 60).shape == (60, 26)
+    assert cat.decode(zb, 30.0, 30).shape == (2, 30, 26)
+    grid = cat.decode(z, 30.0, 30)
+    at = cat.decode_at(z, np.arange(30) / 30.0, 30.0)
+    np.testing.assert_allclose(at, grid, atol=1e-4)  # decode_at on the grid is decode
+
+
+def test_bad_input_is_refused(tokenizer, work):
+    cat = trajcat.CatTokenizer.load(tokenizer)
+    with pytest.raises(trajcat.Error, match="NaN or Inf"):
+        cat.encode(np.full((30, 26), np.nan, dtype=np.float32), 30.0)
+    with pytest.raises(trajcat.Error):
+        cat.encode(np.zeros((30, 5), dtype=np.float32), 30.0)
+    with pytest.raises(trajcat.Error):
+        cat.encode(np.zeros((30, 26), dtype=np.float32), -1.0)
+    with pytest.raises(trajcat.Error, match="not finite"):
+        cat.decode_at(np.zeros((4, cat.latent_dim), dtype=np.float32), [0.0, float("inf")], 30.0)
+    broken = work / "broken.ckpt"
+    data = bytearray(open(tokenizer, "rb").read())
+    data[len(data) // 2] ^= 0xFF
+    broken.write_bytes(bytes(data))
+    with pytest.raises(trajcat.Error):
+        trajcat.CatTokenizer.load(str(broken))
+
+
+def test_torch_tensors_in_and_out(tokenizer, g1):
+    torch = pytest.importorskip("torch")
+    cat = trajcat.CatTokenizer.load(tokenizer)
+    e = trajcat.load_dataset(g1, episodes="0")[0]
+    batch = np.stack([e.actions[:30], e.actions[30:60]])
+    z = cat.encode(torch.from_numpy(batch), 30.0)
+    assert isinstance(z, torch.Tensor) and z.shape == (2, 4, cat.latent_dim)
+    np.testing.assert_allclose(z.numpy(), cat.encode(batch, 30.0), atol=1e-6)
+    a = cat.decode(z, 30.0, 30)
+    assert isinstance(a, torch.Tensor) and a.dtype == torch.float32 and a.shape == (2, 30, 26)
+    # A torch training loop: latents of a batch as targets, gradients stay on the torch side.
+    head = torch.nn.Linear(26, cat.latent_dim)
+    loss = ((head(torch.from_numpy(batch)).mean(1, keepdim=True) - z[:, :1]) ** 2).mean()
+    loss.backward()
+    assert head.weight.grad is not None
+    with pytest.raises(trajcat.Error, match="NaN or Inf"):
+        cat.encode(torch.full((30, 26), float("nan")), 30.0)
