@@ -6,6 +6,7 @@
 #include "trajcat/data/dataset_io.h"
 #include "trajcat/data/episode.h"
 #include "trajcat/data/episode_selection.h"
+#include "trajcat/data/normalizer.h"
 #include "trajcat/data/resample.h"
 
 namespace trajcat::python {
@@ -119,11 +120,50 @@ void register_dataset(py::module_& m) {
       });
 }
 
+/// values [rows, D] normalized or denormalized into a new array.
+py::array_t<float> apply(const data::Normalizer& n, const py::handle& values, bool forward) {
+  data::Array2f a = array2f(values, forward ? "Normalizer.normalize" : "Normalizer.denormalize");
+  TRAJCAT_CHECK(a.cols == n.dim(), "Normalizer: values have {} columns, the statistics {}", a.cols,
+                n.dim());
+  forward ? n.normalize(a) : n.denormalize(a);
+  return to_numpy(a);
+}
+
+void register_normalizer(py::module_& m) {
+  py::class_<data::Normalizer>(m, "Normalizer",
+                               "Per-dimension quantile (q01/q99 → ±1, unclipped) or mean/std "
+                               "scaling of actions (data/normalizer.h)")
+      .def_static(
+          "fit",
+          [](const data::Dataset& d, const std::string& mode, double low, double high) {
+            data::NormalizerOptions o;
+            o.mode = data::parse_norm_mode(mode);
+            o.low_quantile = low;
+            o.high_quantile = high;
+            py::gil_scoped_release release;
+            return data::Normalizer::fit(d, o);
+          },
+          py::arg("dataset"), py::arg("mode") = "quantile", py::arg("low_quantile") = 0.01,
+          py::arg("high_quantile") = 0.99, "Statistics of every action of the dataset")
+      .def(
+          "normalize",
+          [](const data::Normalizer& n, const py::handle& v) { return apply(n, v, true); },
+          py::arg("values"), "[rows, D] data units → normalized (a new array)")
+      .def(
+          "denormalize",
+          [](const data::Normalizer& n, const py::handle& v) { return apply(n, v, false); },
+          py::arg("values"), "[rows, D] normalized → data units (a new array)")
+      .def("save", &data::Normalizer::save, py::arg("path"))
+      .def_static("load", &data::Normalizer::load, py::arg("path"))
+      .def_property_readonly("dim", &data::Normalizer::dim);
+}
+
 }  // namespace
 
 void register_data(py::module_& m) {
   register_episode(m);
   register_dataset(m);
+  register_normalizer(m);
   m.def("load_dataset", &load, py::arg("path"), py::arg("fs") = py::none(),
         py::arg("episodes") = py::none(), py::arg("action_kinds") = py::none(),
         py::arg("observations") = true, py::arg("action_key") = py::none(),

@@ -11,8 +11,8 @@ The package is importable from the build tree: put build/python on sys.path (doc
 Errors of the library are trajcat.Error (a ValueError) with the library's message.
 """
 try:
-    from trajcat._core import (CatTokenizer, Dataset, Episode, Error, Policy, codecs,
-                               load_dataset, resample, sim, train_tokenizer)
+    from trajcat._core import (CatTokenizer, Dataset, Episode, Error, Normalizer, Policy,
+                               codecs, load_dataset, resample, sim, train_tokenizer)
 except ImportError as _missing:  # built without pybind11: trajcat.serve still works
     _why = _missing
 
@@ -20,5 +20,5 @@ except ImportError as _missing:  # built without pybind11: trajcat.serve still w
         raise ImportError(f"trajcat.{name} needs the compiled module trajcat._core "
                           f"(build with pybind11-dev installed): {_why}")
 else:
-    __all__ = ["CatTokenizer", "Dataset", "Episode", "Error", "Policy", "codecs",
+    __all__ = ["CatTokenizer", "Dataset", "Episode", "Error", "Normalizer", "Policy", "codecs",
                "load_dataset", "resample", "sim", "train_tokenizer"]

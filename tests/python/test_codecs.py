@@ -59,3 +59,29 @@ def test_bad_input_is_refused(dataset):
     wide = np.asfortranarray(dataset[0].actions[:30].astype(np.float64))
     np.testing.assert_allclose(codec.encode(wide, 30.0), codec.encode(dataset[0].actions[:30], 30.0),
                                atol=1e-6)
+
+
+def test_benchmark_figure_equals_bench_codecs(g1, tmp_path):
+    """The DCT's held-out NMSE computed in Python (docs/codecs.md, "Benchmark") is the figure
+    `trajcat bench-codecs` reports for the same split."""
+    import csv
+
+    from conftest import run
+    out = tmp_path / "bench"
+    run("bench-codecs", "--data", g1, "--train-episodes", "0-9", "--test-episodes", "10-12",
+        "--fs", "30", "--codecs", "dct", "--out", str(out))
+    rows = {r["knob"]: r for r in csv.DictReader(open(out / "results.csv"))}
+    cli = float(rows["coefficients=4"]["nmse"])
+    train = trajcat.load_dataset(g1, episodes="0-9", observations=False)
+    test = trajcat.load_dataset(g1, episodes="10-12", observations=False)
+    scale = trajcat.Normalizer.fit(train)  # the benchmark's own units
+    codec = trajcat.codecs.create("dct", coefficients=4)
+    codec.fit(train)
+    n, errors = 30, []
+    for e in test:
+        for start in range(0, e.num_frames - n + 1, n // 2):  # full windows at stride N/2
+            x = e.actions[start:start + n]
+            x_hat = codec.decode(codec.encode(x, 30.0), fs=30.0, n=n)
+            errors.append((scale.normalize(x_hat) - scale.normalize(x)) ** 2)
+    assert len(errors) == int(rows["coefficients=4"]["chunks"])
+    assert abs(np.mean(np.concatenate(errors)) - cli) < 1e-6 * cli

@@ -57,3 +57,21 @@ def test_errors_are_trajcat_errors_with_the_message(g1, work):
         trajcat.load_dataset(str(corrupt))
     with pytest.raises(IndexError):
         trajcat.load_dataset(g1, episodes="0")[5]
+
+
+def test_normalizer_round_trip_and_no_clipping(g1, tmp_path):
+    ds = trajcat.load_dataset(g1, episodes="0-4", observations=False)
+    n = trajcat.Normalizer.fit(ds)
+    a = ds[0].actions
+    z = n.normalize(a)
+    assert z.shape == a.shape and np.abs(z).max() > 0.5
+    np.testing.assert_allclose(n.denormalize(z), a, atol=1e-4)
+    far = a[:1] * 10  # beyond the fitted range: passes through, not clipped
+    np.testing.assert_allclose(n.denormalize(n.normalize(far)), far, rtol=1e-4, atol=1e-3)
+    path = str(tmp_path / "norm.json")
+    n.save(path)
+    np.testing.assert_allclose(trajcat.Normalizer.load(path).normalize(a), z, atol=1e-6)
+    with pytest.raises(trajcat.Error, match="columns"):
+        n.normalize(np.zeros((3, 5), dtype=np.float32))
+    with pytest.raises(trajcat.Error, match="numeric"):
+        n.normalize("not an array")

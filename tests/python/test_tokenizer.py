@@ -20,6 +20,20 @@ def test_encode_equals_the_cli(tokenizer, g1, work):
         np.testing.assert_allclose(z, np.array(c["latents"], dtype=np.float32), atol=2e-5)
 
 
+def test_decode_equals_the_cli(tokenizer, g1, work):
+    latents = str(work / "latents-dec.json")
+    csv = str(work / "decoded-60hz.csv")
+    run("encode", "--ckpt", tokenizer, "--data", g1, "--episodes", "0", "--out", latents)
+    run("decode", "--ckpt", tokenizer, "--latents", latents, "--fs", "60", "--out", csv)
+    rows = np.loadtxt(csv, delimiter=",", skiprows=1, dtype=np.float64)
+    chunks = json.load(open(latents))["chunks"]
+    cat = trajcat.CatTokenizer.load(tokenizer)
+    for i, c in enumerate(chunks[:3]):
+        mine = cat.decode(np.array(c["latents"], dtype=np.float32), 60.0, 60)
+        cli = rows[rows[:, 1] == c["start"]][:, 3:]
+        np.testing.assert_allclose(mine, cli, atol=1e-5, rtol=1e-5)
+
+
 def test_shapes_batches_and_any_rate(tokenizer, g1):
     cat = trajcat.CatTokenizer.load(tokenizer)
     e = trajcat.load_dataset(g1, episodes="0")[0]
