@@ -63,13 +63,13 @@ std::future<TimedActions> InferenceQueue::submit(ActQuery query, at::Generator* 
   return future;
 }
 
-std::vector<InferenceQueue::Job> InferenceQueue::take_batch() {
+std::vector<InferenceQueue::Job> InferenceQueue::take_batch(const policy::Policy& policy) {
   std::vector<Job> batch;
   batch.push_back(std::move(jobs_.front()));
   jobs_.pop_front();
-  const double fs = batch.front().query.control_rate_hz;
+  const int64_t tokens = policy.target_tokens(batch.front().query.control_rate_hz);
   for (auto it = jobs_.begin(); it != jobs_.end() && batch.size() < max_batch_;) {
-    if (it->query.control_rate_hz == fs) {
+    if (policy.target_tokens(it->query.control_rate_hz) == tokens) {
       batch.push_back(std::move(*it));
       it = jobs_.erase(it);
     } else {
@@ -86,7 +86,7 @@ void InferenceQueue::work(policy::Policy& policy) {
       std::unique_lock<std::mutex> lock(mutex_);
       ready_.wait(lock, [&] { return stopping_ || !jobs_.empty(); });
       if (jobs_.empty()) return;  // stopping, nothing left
-      batch = take_batch();
+      batch = take_batch(policy);
     }
     answer(policy, batch);
   }
@@ -97,7 +97,7 @@ void InferenceQueue::answer(policy::Policy& policy, std::vector<Job>& jobs) {
   std::vector<policy::Policy::TimedQuery> queries;
   for (Job& job : jobs) {
     const ActQuery& q = job.query;
-    policy::Policy::TimedQuery t{&q.observation, q.task, {}, job.generator};
+    policy::Policy::TimedQuery t{&q.observation, q.task, q.control_rate_hz, {}, job.generator};
     for (double time : q.times_s) {
       // validate_query allowed a rounding tolerance at both ends of the window.
       t.times.push_back(std::clamp(time - q.observation_time_s, 0.0, window));
@@ -105,8 +105,7 @@ void InferenceQueue::answer(policy::Policy& policy, std::vector<Job>& jobs) {
     queries.push_back(std::move(t));
   }
   try {
-    std::vector<data::Array2f> actions =
-        policy.act_at_batch(queries, jobs.front().query.control_rate_hz);
+    std::vector<data::Array2f> actions = policy.act_at_batch(queries);
     const double done = now_s();
     for (size_t i = 0; i < jobs.size(); ++i) {
       TimedActions out;

@@ -1,8 +1,9 @@
 #pragma once
 /// The server's bounded request queue: handlers submit validated queries, `workers` threads
 /// (each with its own copy of the policy) answer them in arrival order. A worker takes the
-/// oldest query and up to max_batch − 1 more waiting at the same control rate, and answers
-/// them in one batched prediction (Policy::act_at_batch). A full queue refuses the submission
+/// oldest query and up to max_batch − 1 more waiting that predict as many tokens (any rate for
+/// cat and codec policies, the same chunk length for raw ones), and answers them in one
+/// batched prediction (Policy::act_at_batch). A full queue refuses the submission
 /// instead of growing (the server answers RESOURCE_EXHAUSTED).
 #include <condition_variable>
 #include <cstddef>
@@ -50,8 +51,8 @@ class InferenceQueue {
     double queued_at = 0;  ///< steady clock, s
   };
   void work(policy::Policy& policy);
-  /// The oldest job and those waiting at its rate, at most max_batch_ (lock held).
-  std::vector<Job> take_batch();
+  /// The oldest job and those waiting that batch with it, at most max_batch_ (lock held).
+  std::vector<Job> take_batch(const policy::Policy& policy);
   static void answer(policy::Policy& policy, std::vector<Job>& jobs);
 
   policy::PolicyConfig config_;

@@ -8,6 +8,7 @@
 #include <fstream>
 
 #include <ATen/ATen.h>
+#include <ATen/CPUGeneratorImpl.h>
 #include <nlohmann/json.hpp>
 
 #include "support/test_support.h"
@@ -120,6 +121,18 @@ TEST(PolicyTraining, CatRepresentationTrainsAndActs) {
     EXPECT_NEAR(at_steps.at(2, d), grid.at(9, d), 1e-4);
   }
   EXPECT_THROW(policy.act_at(obs, 10.0, {1.5}), Error);  // past the 1 s window
+  // A cat policy predicts K tokens at every rate: queries at different rates batch together.
+  at::Generator g10 = at::detail::createCPUGenerator(5), g25 = at::detail::createCPUGenerator(6);
+  const auto batched = policy.act_at_batch(
+      {{&obs, "", 10.0, {0.1, 0.5}, &g10}, {&obs, "", 25.0, {0.04, 0.96}, &g25}});
+  g10 = at::detail::createCPUGenerator(5);
+  g25 = at::detail::createCPUGenerator(6);
+  const data::Array2f one10 = policy.act_at(obs, 10.0, {0.1, 0.5}, "", &g10);
+  const data::Array2f one25 = policy.act_at(obs, 25.0, {0.04, 0.96}, "", &g25);
+  for (size_t k = 0; k < one10.values.size(); ++k) {
+    EXPECT_NEAR(batched[0].values[k], one10.values[k], 1e-4);
+    EXPECT_NEAR(batched[1].values[k], one25.values[k], 1e-4);
+  }
 }
 
 TEST(PolicyTraining, ContinuousCodecRepresentation) {

@@ -159,9 +159,9 @@ TEST(PolicyServer, BatchedPredictionEqualsOneByOne) {
   std::vector<policy::Policy::TimedQuery> queries;
   for (size_t i = 0; i < 3; ++i) {
     queries.push_back(
-        {&obs[i], "", {0.0, 0.05 * static_cast<double>(i + 1), 1.0}, &batch_noise[i]});
+        {&obs[i], "", 20.0, {0.0, 0.05 * static_cast<double>(i + 1), 1.0}, &batch_noise[i]});
   }
-  const std::vector<data::Array2f> batched = local.act_at_batch(queries, 20.0);
+  const std::vector<data::Array2f> batched = local.act_at_batch(queries);
   ASSERT_EQ(batched.size(), 3u);
   for (size_t i = 0; i < 3; ++i) {
     const data::Array2f one = local.act_at(obs[i], 20.0, queries[i].times, "", &single_noise[i]);
@@ -170,9 +170,16 @@ TEST(PolicyServer, BatchedPredictionEqualsOneByOne) {
       EXPECT_NEAR(batched[i].values[k], one.values[k], 1e-4) << i << " " << k;
     }
   }
+  // A raw policy batches one chunk length: a query at another rate is refused, named.
+  queries[2].fs = 10.0;
+  EXPECT_NE(::trajcat::testing::error_of([&] {
+              local.act_at_batch(queries);
+            }).find("query 2 at 10 Hz predicts 10 tokens"),
+            std::string::npos);
+  queries[2].fs = 20.0;
   queries[1].times = {2.0};  // past the window: the query is named
   EXPECT_NE(::trajcat::testing::error_of([&] {
-              local.act_at_batch(queries, 20.0);
+              local.act_at_batch(queries);
             }).find("query 1 of the batch"),
             std::string::npos);
 }

@@ -69,7 +69,7 @@ void add_serve_command(CLI::App& app) {
       ->capture_default_str()
       ->check(count(1, 100000));
   cmd->add_option("--max-batch", o.max_batch,
-                  "concurrent queries at one rate answered in one batched prediction")
+                  "waiting queries answered in one batched prediction (any rate for cat policies)")
       ->capture_default_str()
       ->check(count(1, 1024));
   cmd->add_option("--max-actions", o.limits.max_actions, "actions per request at most")

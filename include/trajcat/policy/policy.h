@@ -37,18 +37,23 @@ class Policy {
   /// comes from `generator` when given (a serving session's own), else the policy's.
   data::Array2f act_at(const ObservationMap& obs, double fs, const std::vector<double>& times,
                        const std::string& task = "", at::Generator* generator = nullptr);
-  /// One query of act_at_batch: its observation, task, times (as act_at) and noise source.
+  /// One query of act_at_batch: its observation, task, control rate, times (as act_at) and
+  /// noise source.
   struct TimedQuery {
     const ObservationMap* obs = nullptr;
     std::string task;
+    double fs = 0;  ///< control rate (Hz)
     std::vector<double> times;
     at::Generator* generator = nullptr;  ///< null: the policy's own
   };
-  /// act_at for several queries at one control rate in one batched prediction (a server
-  /// answering concurrent robots). Each query draws its noise from its own generator, so its
-  /// actions equal act_at's for the same generator state, up to float rounding of batched
-  /// products. Throws as act_at does, naming the query.
-  std::vector<data::Array2f> act_at_batch(const std::vector<TimedQuery>& queries, double fs);
+  /// act_at for several queries in one batched prediction (a server answering concurrent
+  /// robots). The queries' rates may differ where their target_tokens() agree (every rate for
+  /// cat and codec policies; one chunk length for raw ones). Each query draws its noise from
+  /// its own generator, so its actions equal act_at's for the same generator state, up to
+  /// float rounding of batched products. Throws as act_at does, naming the query.
+  std::vector<data::Array2f> act_at_batch(const std::vector<TimedQuery>& queries);
+  /// Tokens the backbone predicts at rate fs: K for cat and codec policies, N for raw ones.
+  int64_t target_tokens(double fs) const;
   /// Restarts the noise generator (episodes are reproducible per seed).
   void reseed(uint64_t seed);
 
@@ -57,9 +62,10 @@ class Policy {
   int64_t steps_for(double fs) const;
 
  private:
-  /// One flow-matching sample of the targets [B, L, D_t] per query, at rate fs.
-  at::Tensor sample_targets(const std::vector<const ObservationMap*>& obs, double fs,
-                            const std::vector<std::string>& tasks,
+  /// One flow-matching sample of the targets [B, L, D_t] per query, query b at rate fs[b]
+  /// (all with the same target_tokens).
+  at::Tensor sample_targets(const std::vector<const ObservationMap*>& obs,
+                            const std::vector<double>& fs, const std::vector<std::string>& tasks,
                             const std::vector<at::Generator*>& generators);
   void check_times(const std::vector<double>& times) const;
   /// The size of one backbone product at rate fs, for nn::InferenceThreads.

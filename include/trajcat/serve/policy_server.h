@@ -28,8 +28,8 @@ struct ServerOptions {
   std::string tls_cert, tls_key;  ///< PEM file paths; both or neither
   int workers = 1;                ///< prediction threads, each with its own policy copy
   size_t max_pending = 32;        ///< predictions waiting at once
-  size_t max_batch = 8;           ///< queries at one rate answered in one prediction
-  uint64_t seed = 0;              ///< noise of requests without a seed
+  size_t max_batch = 8;  ///< waiting queries answered in one prediction (Policy::act_at_batch)
+  uint64_t seed = 0;     ///< noise of requests without a seed
   ServeLimits limits;
   bool log_sessions = true;  ///< one line per StreamAct session on stderr
   /// Throws trajcat::Error naming the option on impossible values.
