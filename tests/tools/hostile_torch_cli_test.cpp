@@ -93,5 +93,25 @@ TEST(HostileTorchCliTest, ImpossibleSizesAreRefusedBeforeAnyWork) {
   EXPECT_FALSE(fs::exists(dir.file("t.metrics.jsonl")));
 }
 
+TEST(HostileTorchCliTest, ServingMistakesAreOneLineErrors) {
+  ScratchDir dir;
+  const std::string ckpt = dir.file("c.ckpt");
+  write_file_atomic(ckpt, std::string("TJCKPT01") + std::string(40, '\0'));
+  expect_clean_error("serve --policy " + dir.file("missing.ckpt"), "missing.ckpt");
+  expect_clean_error("serve --policy " + ckpt, "c.ckpt");  // corrupt: verified on load
+  expect_clean_error("serve --policy " + ckpt + " --workers 0", "--workers");
+  expect_clean_error("serve --policy " + ckpt + " --tls-cert x.pem", "--tls-key");
+  expect_clean_error("serve --policy " + ckpt + " --token-file " + dir.file("none"), "none");
+  expect_clean_error("eval --task lift --fs 10", "give --policy");
+  expect_clean_error("eval --policy " + ckpt + " --server 127.0.0.1:1 --task lift --fs 10",
+                     "give --policy");
+  expect_clean_error("eval --server 127.0.0.1:1 --task lift --fs 10 --timeout 0.3",
+                     "127.0.0.1:1 GetInfo: UNAVAILABLE");
+  expect_clean_error("eval --server 127.0.0.1:1 --task lift --fs 10 --blend cubic", "cubic");
+  expect_clean_error("eval --server 127.0.0.1:1 --task lift --fs 10 --refill 0", "--refill");
+  expect_clean_error("eval --server 127.0.0.1:1 --task lift --fs 10 --trace " + ckpt,
+                     "c.ckpt");  // an output that is another kind of file is kept
+}
+
 }  // namespace
 }  // namespace trajcat

@@ -45,6 +45,9 @@ eval::ClosedLoopReport evaluate(EvalArgs& a) {
     return eval::evaluate_policy(policy, a.options);
   }
 #ifdef TRAJCAT_WITH_SERVE
+  TRAJCAT_CHECK(a.options.execute == 0,
+                "--execute applies to --policy; through --server the queue's --refill decides "
+                "when the next chunk is asked for");
   a.remote.client.address = a.server;
   if (!a.token_file.empty()) a.remote.client.token = serve::read_token_file(a.token_file);
   a.remote.blend = serve::parse_blend(a.blend);
