@@ -64,7 +64,7 @@ at::Tensor tensor_view(const py::handle& value, const std::string& what) {
 }
 
 /// A tensor as a numpy array that owns it (no copy).
-py::array_t<float> to_numpy(at::Tensor t) {
+py::array_t<float> tensor_to_numpy(const at::Tensor& t) {
   auto* owned = new at::Tensor(t.contiguous().to(at::kFloat));
   py::capsule free(owned, [](void* p) { delete static_cast<at::Tensor*>(p); });
   std::vector<py::ssize_t> shape(owned->sizes().begin(), owned->sizes().end());
@@ -74,7 +74,7 @@ py::array_t<float> to_numpy(at::Tensor t) {
 /// The result in the kind of the input: a torch.Tensor for a torch.Tensor, else numpy.
 py::object result(const at::Tensor& t, const py::handle& like) {
   if (is_torch_tensor(like)) return to_torch(t);
-  return to_numpy(t);
+  return tensor_to_numpy(t);
 }
 
 py::object encode(const CatTokenizer& cat, const py::handle& actions, double fs) {
@@ -106,12 +106,13 @@ py::array_t<float> decode_at(const CatTokenizer& cat, const py::handle& latents,
   const at::Tensor z = tensor_view(latents, "CatTokenizer.decode_at: latents");
   TRAJCAT_CHECK(z.dim() == 2, "CatTokenizer.decode_at: latents must be [K, D_z] (one chunk)");
   const std::vector<double> t = vector_of_double(times, "CatTokenizer.decode_at: times");
-  py::gil_scoped_release release;
-  c10::InferenceMode inference;
-  const data::Array2f out = cat.decode_at(z, t, fs);
-  return to_numpy(
-      at::from_blob(const_cast<float*>(out.values.data()), {out.rows, out.cols}, at::kFloat)
-          .clone());
+  data::Array2f out;
+  {
+    py::gil_scoped_release release;
+    c10::InferenceMode inference;
+    out = cat.decode_at(z, t, fs);
+  }
+  return to_numpy(out);  // numpy arrays are made with the GIL held
 }
 
 }  // namespace

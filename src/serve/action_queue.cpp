@@ -72,6 +72,11 @@ double ActionQueue::latency_estimate_s() const {
   return worst + o_.latency_margin_s;
 }
 
+void ActionQueue::note_round_trip(double seconds) {
+  round_trips_.push_back(seconds);
+  if (round_trips_.size() > kRoundTripsKept) round_trips_.pop_front();
+}
+
 void ActionQueue::work() {
   std::unique_lock<std::mutex> lock(mutex_);
   while (true) {
@@ -123,8 +128,7 @@ void ActionQueue::start(const policy::ObservationMap& obs, double now,
   requests_ = 0;
   const double t0 = steady_s();
   const TimedActions first = request_(query(obs, now, 0));
-  round_trips_.push_back(steady_s() - t0);
-  if (round_trips_.size() > kRoundTripsKept) round_trips_.pop_front();
+  note_round_trip(steady_s() - t0);
   merge(first);
 }
 
@@ -175,8 +179,7 @@ void ActionQueue::absorb(QueueStep& step, double now) {
     retry_after_ = now + o_.retry_s;
     return;
   }
-  round_trips_.push_back(done->round_trip_s);
-  if (round_trips_.size() > kRoundTripsKept) round_trips_.pop_front();
+  note_round_trip(done->round_trip_s);
   merge(done->actions);
 }
 

@@ -1,12 +1,11 @@
 #include "trajcat/serve/policy_client.h"
 
 #include <chrono>
-#include <fstream>
-#include <sstream>
 
 #include <grpcpp/grpcpp.h>
 
 #include "serve/proto_convert.h"
+#include "trajcat/core/atomic_file.h"
 #include "trajcat/core/error.h"
 #include "trajcat/serve/v1/policy.grpc.pb.h"
 
@@ -15,12 +14,8 @@ namespace {
 
 std::shared_ptr<grpc::ChannelCredentials> channel_credentials(const ClientOptions& o) {
   if (o.tls_ca.empty()) return grpc::InsecureChannelCredentials();
-  std::ifstream in(o.tls_ca, std::ios::binary);
-  TRAJCAT_CHECK(in.good(), "--tls-ca {}: cannot read the file", o.tls_ca);
-  std::ostringstream pem;
-  pem << in.rdbuf();
   grpc::SslCredentialsOptions ssl;
-  ssl.pem_root_certs = pem.str();
+  ssl.pem_root_certs = read_file(o.tls_ca);
   return grpc::SslCredentials(ssl);
 }
 

@@ -3,9 +3,7 @@
 #include <atomic>
 #include <chrono>
 #include <exception>
-#include <fstream>
 #include <optional>
-#include <sstream>
 
 #include <ATen/CPUGeneratorImpl.h>
 #include <grpcpp/grpcpp.h>
@@ -14,19 +12,12 @@
 
 #include "serve/inference_queue.h"
 #include "serve/proto_convert.h"
+#include "trajcat/core/atomic_file.h"
 #include "trajcat/core/error.h"
 #include "trajcat/serve/v1/policy.grpc.pb.h"
 
 namespace trajcat::serve {
 namespace {
-
-std::string read_text_file(const std::string& path, const char* what) {
-  std::ifstream in(path, std::ios::binary);
-  TRAJCAT_CHECK(in.good(), "{} {}: cannot read the file", what, path);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
 
 /// Equal strings, in time that does not depend on where they differ.
 bool same_secret(const std::string& a, const std::string& b) {
@@ -140,8 +131,7 @@ class Service final : public v1::PolicyService::Service {
 std::shared_ptr<grpc::ServerCredentials> server_credentials(const ServerOptions& o) {
   if (o.tls_cert.empty()) return grpc::InsecureServerCredentials();
   grpc::SslServerCredentialsOptions ssl;
-  ssl.pem_key_cert_pairs.push_back(
-      {read_text_file(o.tls_key, "--tls-key"), read_text_file(o.tls_cert, "--tls-cert")});
+  ssl.pem_key_cert_pairs.push_back({read_file(o.tls_key), read_file(o.tls_cert)});
   return grpc::SslServerCredentials(ssl);
 }
 

@@ -91,6 +91,7 @@ class ActionQueue {
   void work();
   ActQuery query(const policy::ObservationMap& obs, double now, int64_t first_step);
   void merge(const TimedActions& chunk);
+  void note_round_trip(double seconds);
   void absorb(QueueStep& step, double now);
   void maybe_request(const policy::ObservationMap& obs, double now, QueueStep& step);
 
