@@ -260,6 +260,13 @@ static fields::For<Self, CatTrainOptions> visit_fields(Self& o, Fields& f) {
 
 json CatTrainOptions::to_json_common() const { return fields::to_json(*this); }
 
+void use_default_rate_range(CatTrainOptions& o) {
+  o.fs_mix.clear();
+  o.fs_range_low = 8.0;
+  o.fs_range_high = 64.0;
+  o.fs_range_per_batch = true;
+}
+
 double cat_learning_rate(const CatTrainOptions& o, int64_t step) {
   // Warmup takes at most a fifth of the run, so the default 300 also suits short runs.
   return nn::warmup_cosine_lr(step, o.steps, std::min(o.warmup, o.steps / 5), o.lr, o.lr_min);

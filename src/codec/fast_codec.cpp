@@ -148,22 +148,38 @@ Code FastCodec::encode(const data::Array2f& chunk, double fs) const {
   return code;
 }
 
+std::vector<int32_t> FastCodec::symbols_of(const Code& code, int64_t n, int64_t& source,
+                                           bool& as_written) const {
+  const int64_t D = action_dim();
+  const int64_t longest = mean_tokens_.empty() ? n : std::max(n, mean_tokens_.rbegin()->first);
+  int64_t unknown = 0;
+  bool truncated = false;
+  std::vector<int32_t> symbols = bpe_.decode(code.tokens, longest * D + 1, &unknown, &truncated);
+  const int64_t k = static_cast<int64_t>(symbols.size());
+  as_written = unknown == 0 && !truncated && k > 0 && k % D == 0 && k / D <= longest &&
+               (k / D == n || mean_tokens_.count(k / D) > 0);
+  source = as_written ? k / D : n;
+  return symbols;
+}
+
+bool FastCodec::well_formed(const Code& code, double fs, int64_t n) const {
+  detail::check_fitted(kName, fitted(), "well_formed");
+  detail::check_rate(kName, fs);
+  detail::check_steps(kName, n);
+  int64_t source = 0;
+  bool as_written = false;
+  symbols_of(code, n, source, as_written);
+  return as_written;
+}
+
 data::Array2f FastCodec::decode(const Code& code, double fs, int64_t n) const {
   detail::check_fitted(kName, fitted(), "decode");
   detail::check_rate(kName, fs);
   detail::check_steps(kName, n);
   const int64_t D = action_dim();
-  const int64_t longest = mean_tokens_.empty() ? n : std::max(n, mean_tokens_.rbegin()->first);
-  int64_t unknown = 0;
-  bool truncated = false;
-  const std::vector<int32_t> symbols =
-      bpe_.decode(code.tokens, longest * D + 1, &unknown, &truncated);
-  const int64_t k = static_cast<int64_t>(symbols.size());
   int64_t source = n;
-  if (unknown == 0 && !truncated && k > 0 && k % D == 0 && k / D <= longest &&
-      (k / D == n || mean_tokens_.count(k / D) > 0)) {
-    source = k / D;
-  }
+  bool as_written = false;
+  const std::vector<int32_t> symbols = symbols_of(code, n, source, as_written);
   std::vector<double> coeffs(static_cast<size_t>(source * D), 0.0);
   const size_t used = std::min(coeffs.size(), symbols.size());
   for (size_t i = 0; i < used; ++i) {

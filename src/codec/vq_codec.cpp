@@ -292,6 +292,20 @@ data::Array2f VqCodec::decode(const Code& code, double fs, int64_t n) const {
   return actions;
 }
 
+bool VqCodec::well_formed(const Code& code, double fs, int64_t n) const {
+  TRAJCAT_CHECK(state_, "vq well_formed: the codec is not fitted (call fit() or load one)");
+  check_rate(fs, "decode");
+  TRAJCAT_CHECK(n >= 1, "vq decode: n must be >= 1, got {}", n);
+  if (!code.values.empty()) return false;
+  if (static_cast<int64_t>(code.tokens.size()) != options_.quantizers * options_.tokens) {
+    return false;
+  }
+  for (int32_t t : code.tokens) {
+    if (t < 0 || t >= options_.codebook_size) return false;
+  }
+  return true;
+}
+
 void VqCodec::save_state(CheckpointWriter& writer) const {
   TRAJCAT_CHECK(state_, "vq save: the codec is not fitted (call fit() first)");
   writer.put_json("vq.config", {{"format", "trajcat.vq"},

@@ -146,6 +146,7 @@ class InProcessActor : public EpisodeActor {
     return runner_.next(obs);
   }
   int64_t predictions() const override { return runner_.predictions(); }
+  int64_t undecodable() const override { return runner_.undecodable(); }
 
  private:
   policy::Policy& policy_;
@@ -186,6 +187,7 @@ ClosedLoopReport evaluate_actor(EpisodeActor& actor, const ClosedLoopOptions& o)
     EpisodeOutcome out;
     out.seed = o.seed + static_cast<uint64_t>(i);
     const int64_t predictions_before = actor.predictions();
+    const int64_t undecodable_before = actor.undecodable();
     sim::Observation obs = env.reset(out.seed);
     actor.start(out.seed, obs);
     ObjectTrack track{grasped_object(o.task)};
@@ -195,6 +197,7 @@ ClosedLoopReport evaluate_actor(EpisodeActor& actor, const ClosedLoopOptions& o)
     const std::string video_path = video.finish();
     if (!video_path.empty()) report.videos.push_back(video_path);
     out.predictions = actor.predictions() - predictions_before;
+    out.undecodable = actor.undecodable() - undecodable_before;
     if (out.success) {
       ++report.successes;
     } else {
@@ -215,6 +218,8 @@ ClosedLoopReport evaluate_actor(EpisodeActor& actor, const ClosedLoopOptions& o)
 
 json ClosedLoopReport::to_json() const {
   json episodes_json = json::array();
+  int64_t undecodable = 0;
+  for (const auto& e : outcomes) undecodable += e.undecodable;
   for (const auto& e : outcomes) {
     episodes_json.push_back({{"seed", e.seed},
                              {"success", e.success},
@@ -223,6 +228,7 @@ json ClosedLoopReport::to_json() const {
                              {"time_s", e.time_s},
                              {"predictions", e.predictions},
                              {"clipped", e.clipped},
+                             {"undecodable", e.undecodable},
                              {"error", e.error}});
   }
   return {{"task", task},
@@ -234,6 +240,7 @@ json ClosedLoopReport::to_json() const {
           {"mean_time_to_success_s",
            std::isfinite(mean_time_to_success_s) ? json(mean_time_to_success_s) : json(nullptr)},
           {"failures", failures},
+          {"undecodable_predictions", undecodable},
           {"videos", videos},
           {"wall_s", wall_s},
           {"runtime", runtime},
@@ -264,6 +271,7 @@ ClosedLoopReport ClosedLoopReport::from_json(const json& j) {
       o.time_s = e.at("time_s").get<double>();
       o.predictions = e.value("predictions", int64_t{0});
       o.clipped = e.value("clipped", int64_t{0});
+      o.undecodable = e.value("undecodable", int64_t{0});
       o.error = e.value("error", "");
       r.outcomes.push_back(o);
     }

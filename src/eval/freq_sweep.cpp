@@ -13,6 +13,7 @@
 #include <spdlog/spdlog.h>
 
 #include "trajcat/codec/cat_trainer.h"
+#include "trajcat/codec/codec_fit.h"
 #include "trajcat/core/atomic_file.h"
 #include "trajcat/core/checkpoint_file.h"
 #include "trajcat/core/error.h"
@@ -58,6 +59,8 @@ bool complete_demos(const std::string& path, int episodes) {
   }
 }
 
+/// The tokenizer: train-tokenizer's default recipe (rates drawn from 8–64 Hz, augmentation,
+/// schedule) on every demonstration file, with the sweep's preset, steps, batch and lr.
 codec::CatTrainOptions tokenizer_options(const FreqSweepOptions& o,
                                          const std::vector<std::string>& files,
                                          const std::string& path) {
@@ -65,12 +68,10 @@ codec::CatTrainOptions tokenizer_options(const FreqSweepOptions& o,
   co.data = files;
   co.out = path;
   co.preset = o.cat_preset;
-  co.config_overrides = {{"latent_norm", o.cat_latent_norm}};
+  codec::use_default_rate_range(co);
   co.steps = o.cat_steps;
   co.batch = o.cat_batch;
   co.lr = o.cat_lr;
-  co.lr_min = o.cat_lr / 10;
-  co.augment_shift = o.cat_augment_shift;
   co.seed = o.seed;
   co.threads = o.threads;
   co.quiet = o.quiet;
@@ -79,20 +80,20 @@ codec::CatTrainOptions tokenizer_options(const FreqSweepOptions& o,
 }
 
 policy::PolicyTrainOptions policy_options(const FreqSweepOptions& o, const SweepCell& cell,
-                                          const std::string& demo_file,
-                                          const std::string& tokenizer, const std::string& path,
-                                          bool one_thread) {
+                                          const std::string& demo_file, const SweepCodecs& codecs,
+                                          const std::string& path, bool one_thread) {
   policy::PolicyTrainOptions po;
   po.data = {demo_file};
   po.out = path;
   po.representation = cell.method;
-  if (cell.method == "cat") po.tokenizer = tokenizer;
+  if (cell.method == "cat") po.tokenizer = codecs.cat;
+  if (cell.method == "fast" || cell.method == "vq") po.codec = codecs.of(cell.method);
   po.preset = o.policy_preset;
   po.steps = o.policy_steps;
   po.batch = o.policy_batch;
   po.lr = o.policy_lr;
   po.lr_min = o.policy_lr / 10;
-  po.seed = o.seed;
+  po.seed = cell.train_seed;
   po.threads = one_thread ? 1 : o.threads;
   po.quiet = o.quiet || one_thread;
   po.checkpoint_every = std::max<int64_t>(1, std::min<int64_t>(500, o.policy_steps));
@@ -117,16 +118,19 @@ bool still_to_train(const std::string& path, int64_t steps, const std::string& c
 
 /// Trains the cell's policy unless a finished checkpoint is there; returns its path.
 std::string train_cell_policy(const FreqSweepOptions& o, const SweepDemos& demos,
-                              const std::string& tokenizer, const std::string& stem,
-                              SweepCell& cell, SweepLog& log, bool one_thread) {
+                              const SweepCodecs& codecs, const std::string& stem, SweepCell& cell,
+                              SweepLog& log, bool one_thread) {
   const std::string path = (fs::path(o.out) / "policies" / (stem + ".ckpt")).string();
   policy::PolicyTrainOptions po =
-      policy_options(o, cell, demos.at({cell.task, cell.fs}), tokenizer, path, one_thread);
+      policy_options(o, cell, demos.at({cell.task, cell.fs}), codecs, path, one_thread);
+  std::string representation_file;
+  if (cell.method == "cat") representation_file = " --tokenizer " + po.tokenizer;
+  if (!po.codec.empty()) representation_file = " --codec " + po.codec;
   const std::string cmd = fmt::format(
       "trajcat train-policy --data {} --repr {}{} --preset {} --steps {} --batch {} --lr "
       "{:g} --lr-min {:g} --seed {} --out {}",
-      po.data[0], cell.method, cell.method == "cat" ? " --tokenizer " + tokenizer : std::string(),
-      o.policy_preset, o.policy_steps, o.policy_batch, po.lr, po.lr_min, o.seed, path);
+      po.data[0], cell.method, representation_file, o.policy_preset, o.policy_steps, o.policy_batch,
+      po.lr, po.lr_min, po.seed, path);
   if (still_to_train(path, o.policy_steps, cmd, log, po.resume)) {
     cell.train_wall_s = policy::train_policy(po).wall_s;
   }
@@ -180,10 +184,14 @@ void FreqSweepOptions::validate() const {
   }
   TRAJCAT_CHECK(!methods.empty(), "freq-sweep: no methods");
   for (const auto& m : methods) {
-    TRAJCAT_CHECK(m == "cat" || m == "raw", "freq-sweep: method '{}' is not cat or raw", m);
+    TRAJCAT_CHECK(m == "cat" || m == "raw" || m == "fast" || m == "vq",
+                  "freq-sweep: method '{}' is not cat, raw, fast or vq", m);
   }
+  TRAJCAT_CHECK(vq_steps >= 0, "--vq-steps {}: expected ≥ 0", vq_steps);
   TRAJCAT_CHECK(demos >= 1, "--demos {}: expected at least 1", demos);
   TRAJCAT_CHECK(episodes >= 1, "--episodes {}: expected at least 1", episodes);
+  TRAJCAT_CHECK(train_seeds >= 1, "--train-seeds {}: expected at least 1", train_seeds);
+  TRAJCAT_CHECK(bootstrap >= 100, "--bootstrap {}: expected at least 100 resamples", bootstrap);
   TRAJCAT_CHECK(cat_steps >= 1 && policy_steps >= 1, "freq-sweep: steps must be ≥ 1");
   TRAJCAT_CHECK(cat_batch >= 1 && policy_batch >= 1, "freq-sweep: batch sizes must be ≥ 1");
   TRAJCAT_CHECK(jobs >= 1, "--jobs {}: expected at least 1", jobs);
@@ -195,14 +203,15 @@ json FreqSweepOptions::to_json() const {
           {"methods", methods},
           {"demos", demos},
           {"episodes", episodes},
+          {"train_seeds", train_seeds},
+          {"bootstrap", bootstrap},
           {"out", out},
           {"seed", seed},
           {"cat_preset", cat_preset},
           {"cat_steps", cat_steps},
           {"cat_batch", cat_batch},
           {"cat_lr", cat_lr},
-          {"cat_augment_shift", cat_augment_shift},
-          {"cat_latent_norm", cat_latent_norm},
+          {"vq_steps", vq_steps},
           {"policy_preset", policy_preset},
           {"policy_steps", policy_steps},
           {"policy_batch", policy_batch},
@@ -243,8 +252,8 @@ void check_sweep_settings(const FreqSweepOptions& o) {
   const json all = o.to_json();
   json settings = json::object();
   for (const char* key :
-       {"demos", "seed", "cat_preset", "cat_steps", "cat_batch", "cat_lr", "cat_augment_shift",
-        "cat_latent_norm", "policy_preset", "policy_steps", "policy_batch", "policy_lr"}) {
+       {"demos", "seed", "cat_preset", "cat_steps", "cat_batch", "cat_lr", "vq_steps",
+        "policy_preset", "policy_steps", "policy_batch", "policy_lr"}) {
     settings[key] = all.at(key);
   }
   const std::string path = (fs::path(o.out) / "settings.json").string();
@@ -259,8 +268,12 @@ void check_sweep_settings(const FreqSweepOptions& o) {
     fail("freq-sweep: '{}' cannot be read ({}); remove it to start over", path,
          describe_json_error(e));
   }
+  const json defaults = FreqSweepOptions().to_json();
   for (const auto& [key, value] : settings.items()) {
-    TRAJCAT_CHECK(recorded.is_object() && recorded.contains(key) && recorded[key] == value,
+    // A setting added after the sweep was started reads as its default.
+    const bool same = recorded.is_object() &&
+                      (recorded.contains(key) ? recorded[key] == value : defaults.at(key) == value);
+    TRAJCAT_CHECK(same,
                   "freq-sweep: '{}' holds a sweep made with {} {}, not {}; use another --out, "
                   "or remove it to start over",
                   o.out, key, recorded.is_object() ? recorded.value(key, json()).dump() : "?",
@@ -307,12 +320,52 @@ std::string train_sweep_tokenizer(const FreqSweepOptions& o, const SweepDemos& d
   const std::string path = (fs::path(o.out) / "cat.ckpt").string();
   codec::CatTrainOptions co = tokenizer_options(o, files, path);
   const std::string cmd = fmt::format(
-      "trajcat train-tokenizer --data {} --out {} --preset {} --set latent_norm={} --steps {} "
-      "--batch {} --lr {:g} --lr-min {:g} --augment-shift {:g} --seed {}",
-      fmt::join(files, " "), path, o.cat_preset, o.cat_latent_norm, o.cat_steps, o.cat_batch, co.lr,
-      co.lr_min, o.cat_augment_shift, o.seed);
+      "trajcat train-tokenizer --data {} --out {} --preset {} --steps {} --batch {} --lr {:g} "
+      "--seed {}",
+      fmt::join(files, " "), path, o.cat_preset, o.cat_steps, o.cat_batch, co.lr, o.seed);
   if (still_to_train(path, o.cat_steps, cmd, log, co.resume)) codec::train_cat(co);
   return path;
+}
+
+const std::string& SweepCodecs::of(const std::string& method) const {
+  static const std::string none;
+  if (method == "cat") return cat;
+  if (method == "fast") return fast;
+  if (method == "vq") return vq;
+  return none;
+}
+
+SweepCodecs fit_sweep_codecs(const FreqSweepOptions& o, const SweepDemos& demos, SweepCodecs codecs,
+                             SweepLog& log) {
+  std::vector<std::string> files;  // table order, as the tokenizer's
+  for (const auto& task : o.tasks) {
+    for (double fs : o.rates) files.push_back(demos.at({task, fs}));
+  }
+  for (const char* name : {"fast", "vq"}) {
+    if (std::find(o.methods.begin(), o.methods.end(), name) == o.methods.end()) continue;
+    const std::string path = (fs::path(o.out) / (std::string(name) + ".codec")).string();
+    (name == std::string("fast") ? codecs.fast : codecs.vq) = path;
+    codec::FitOptions fit;
+    fit.seed = o.seed;
+    fit.threads = o.threads;
+    fit.quiet = o.quiet;
+    if (name == std::string("vq")) fit.steps = o.vq_steps;
+    const std::string cmd = fmt::format(
+        "trajcat fit-codec --codec {} --data {}{} --seed {} --out {}", name, fmt::join(files, " "),
+        fit.steps > 0 ? fmt::format(" --steps {}", fit.steps) : "", o.seed, path);
+    if (fs::exists(path)) {
+      try {
+        codec::load_codec(path);
+        log.skip(cmd);
+        continue;
+      } catch (const Error&) {
+        // unreadable: fitted again below
+      }
+    }
+    log.run(cmd);
+    codec::fit_codec_on_files(name, nlohmann::json::object(), files, fit, 1.0, path);
+  }
+  return codecs;
 }
 
 std::vector<SweepCell> sweep_cells(const FreqSweepOptions& o) {
@@ -320,22 +373,25 @@ std::vector<SweepCell> sweep_cells(const FreqSweepOptions& o) {
   for (const auto& task : o.tasks) {
     for (double fs : o.rates) {
       for (const auto& method : o.methods) {
-        SweepCell cell;
-        cell.task = task;
-        cell.fs = fs;
-        cell.method = method;
-        cells.push_back(cell);
+        for (int k = 0; k < o.train_seeds; ++k) {
+          SweepCell cell;
+          cell.task = task;
+          cell.fs = fs;
+          cell.method = method;
+          cell.train_seed = o.seed + static_cast<uint64_t>(k);
+          cells.push_back(cell);
+        }
       }
     }
   }
   return cells;
 }
 
-void run_sweep_cell(const FreqSweepOptions& o, const SweepDemos& demos,
-                    const std::string& tokenizer, SweepCell& cell, SweepLog& log, bool one_thread) {
-  const std::string stem = fmt::format("{}-{}-{}", cell.task, rate_name(cell.fs), cell.method);
-  const std::string policy_path =
-      train_cell_policy(o, demos, tokenizer, stem, cell, log, one_thread);
+void run_sweep_cell(const FreqSweepOptions& o, const SweepDemos& demos, const SweepCodecs& codecs,
+                    SweepCell& cell, SweepLog& log, bool one_thread) {
+  const std::string stem =
+      fmt::format("{}-{}-{}-seed{}", cell.task, rate_name(cell.fs), cell.method, cell.train_seed);
+  const std::string policy_path = train_cell_policy(o, demos, codecs, stem, cell, log, one_thread);
   const ClosedLoopReport report = evaluate_cell(o, policy_path, stem, cell, log, one_thread);
   cell.evaluated = true;
   cell.successes = report.successes;
@@ -344,14 +400,18 @@ void run_sweep_cell(const FreqSweepOptions& o, const SweepDemos& demos,
   cell.ci_low = report.interval.low;
   cell.ci_high = report.interval.high;
   cell.mean_time_to_success_s = report.mean_time_to_success_s;
-  log.note(fmt::format("{} {:g} Hz {}: {}/{} = {:.1f}%", cell.task, cell.fs, cell.method,
-                       report.successes, report.episodes, 100 * report.success_rate));
+  cell.failures = report.failures;
+  cell.episode_success.clear();
+  for (const auto& e : report.outcomes) cell.episode_success.push_back(e.success ? 1 : 0);
+  log.note(fmt::format("{} {:g} Hz {} seed {}: {}/{} = {:.1f}%", cell.task, cell.fs, cell.method,
+                       cell.train_seed, report.successes, report.episodes,
+                       100 * report.success_rate));
 }
 
-void run_sweep_cells(const FreqSweepOptions& o, const SweepDemos& demos,
-                     const std::string& tokenizer, std::vector<SweepCell>& cells, SweepLog& log) {
+void run_sweep_cells(const FreqSweepOptions& o, const SweepDemos& demos, const SweepCodecs& codecs,
+                     std::vector<SweepCell>& cells, SweepLog& log) {
   if (o.jobs <= 1) {
-    for (auto& cell : cells) run_sweep_cell(o, demos, tokenizer, cell, log);
+    for (auto& cell : cells) run_sweep_cell(o, demos, codecs, cell, log);
     return;
   }
   at::set_num_threads(1);
@@ -363,11 +423,11 @@ void run_sweep_cells(const FreqSweepOptions& o, const SweepDemos& demos,
     workers.emplace_back([&] {
       for (size_t i = next++; i < cells.size(); i = next++) {
         try {
-          run_sweep_cell(o, demos, tokenizer, cells[i], log, /*one_thread=*/true);
+          run_sweep_cell(o, demos, codecs, cells[i], log, /*one_thread=*/true);
         } catch (const std::exception& e) {
           std::lock_guard<std::mutex> lock(errors_mutex);
-          errors.push_back(fmt::format("{} {:g} Hz {}: {}", cells[i].task, cells[i].fs,
-                                       cells[i].method, e.what()));
+          errors.push_back(fmt::format("{} {:g} Hz {} seed {}: {}", cells[i].task, cells[i].fs,
+                                       cells[i].method, cells[i].train_seed, e.what()));
         }
       }
     });
@@ -386,9 +446,11 @@ FreqSweepResult run_freq_sweep(const FreqSweepOptions& o) {
   log.record(fmt::format("# freq-sweep {}", o.to_json().dump()));
   check_sweep_settings(o);
   const SweepDemos demos = collect_sweep_demos(o, log);
-  const std::string tokenizer = train_sweep_tokenizer(o, demos, log);
+  SweepCodecs codecs;
+  codecs.cat = train_sweep_tokenizer(o, demos, log);
+  codecs = fit_sweep_codecs(o, demos, codecs, log);
   std::vector<SweepCell> cells = sweep_cells(o);
-  run_sweep_cells(o, demos, tokenizer, cells, log);
+  run_sweep_cells(o, demos, codecs, cells, log);
   FreqSweepResult result = write_sweep_report(o, cells);
   log.record(fmt::format("report: {} {} {}", result.table_path, result.csv_path, result.plot_path));
   return result;

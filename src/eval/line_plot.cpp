@@ -53,6 +53,11 @@ void check_arguments(const std::vector<Panel>& panels, int width, int height) {
       TRAJCAT_CHECK(s.x.size() == s.y.size(),
                     "line plot: panel {} ('{}') series '{}' has {} x values but {} y values", p,
                     panels[p].title, s.name, s.x.size(), s.y.size());
+      TRAJCAT_CHECK((s.low.empty() && s.high.empty()) ||
+                        (s.low.size() == s.x.size() && s.high.size() == s.x.size()),
+                    "line plot: panel {} ('{}') series '{}' has {} points but {} low and {} high "
+                    "error bounds (expected none or one per point)",
+                    p, panels[p].title, s.name, s.x.size(), s.low.size(), s.high.size());
     }
   }
 }
@@ -133,9 +138,17 @@ std::string data_blocks(const std::vector<Panel>& panels) {
       const Series& series = panels[p].series[s];
       out += fmt::format("$p{}s{} << EOD\n", p, s);
       for (size_t i = 0; i < series.x.size(); ++i) {
-        if (usable(series.x[i], panels[p].log_x) && usable(series.y[i], panels[p].log_y)) {
-          out += fmt::format("{:.17g} {:.17g}\n", series.x[i], series.y[i]);
+        if (!usable(series.x[i], panels[p].log_x) || !usable(series.y[i], panels[p].log_y)) {
+          continue;
         }
+        out += fmt::format("{:.17g} {:.17g}", series.x[i], series.y[i]);
+        if (!series.low.empty()) {
+          const bool bar =
+              usable(series.low[i], panels[p].log_y) && usable(series.high[i], panels[p].log_y);
+          out += fmt::format(" {:.17g} {:.17g}", bar ? series.low[i] : series.y[i],
+                             bar ? series.high[i] : series.y[i]);
+        }
+        out += "\n";
       }
       out += "EOD\n";
     }
@@ -170,9 +183,13 @@ std::string panel_commands(const Panel& panel, size_t p, int column_width,
     const Series& series = panel.series[s];
     if (s > 0) out += ", \\\n     ";
     // An empty data block is an error for gnuplot; NaN keeps the legend entry.
-    out += has_point(series, panel) ? fmt::format("$p{}s{} using 1:2", p, s) : std::string("NaN");
-    out += fmt::format(" with linespoints lt {0} pt {0} lw 1.5 ps 1.2 title {1}",
-                       style[series.name], quoted(series.name));
+    const bool bars = !series.low.empty() && has_point(series, panel);
+    out += has_point(series, panel)
+               ? fmt::format("$p{}s{} using {}", p, s, bars ? "1:2:3:4" : "1:2")
+               : std::string("NaN");
+    out +=
+        fmt::format(" with {0} lt {1} pt {1} lw 1.5 ps 1.2 title {2}",
+                    bars ? "yerrorlines" : "linespoints", style[series.name], quoted(series.name));
   }
   return out + "\n";
 }

@@ -77,11 +77,51 @@ at::Tensor Policy::sample_targets(const std::vector<const ObservationMap*>& obs,
       at::cat(noise, 0), c.flow.sample_steps);
 }
 
+at::Tensor Policy::generate_tokens(const ObservationMap& obs, double fs, const std::string& task,
+                                   at::Generator& generator) {
+  const PolicyConfig& c = loaded_.config;
+  std::vector<float> values = observation_vector(obs, c.obs);
+  loaded_.obs_normalizer.normalize(values.data(), 1);
+  const at::Tensor o = at::from_blob(values.data(), {1, c.obs_dim()}, at::kFloat).clone();
+  const at::Tensor t = at::tensor(std::vector<int64_t>{c.task_index(task)}, at::kLong);
+  const at::Tensor rate = at::tensor(std::vector<float>{static_cast<float>(fs)}, at::kFloat);
+  PolicyNet& model = loaded_.model;
+  std::vector<int64_t> stream = {model->start_token()};
+  while (static_cast<int64_t>(stream.size()) <= c.target_tokens) {
+    const at::Tensor input = at::tensor(stream, at::kLong).unsqueeze(0);
+    const at::Tensor logits = model->token_logits(o, t, rate, input)[0][-1];  // [V + 1]
+    const int64_t next = c.temperature > 0 ? at::multinomial(at::softmax(logits / c.temperature, 0),
+                                                             1, false, generator)
+                                                 .item<int64_t>()
+                                           : logits.argmax().item<int64_t>();
+    stream.push_back(next);
+    if (next == model->stop_token()) break;
+  }
+  std::vector<float> ids(stream.begin() + 1, stream.end());
+  return at::tensor(ids, at::kFloat).unsqueeze(1);
+}
+
+std::vector<at::Tensor> Policy::predict(const std::vector<const ObservationMap*>& obs,
+                                        const std::vector<double>& fs,
+                                        const std::vector<std::string>& tasks,
+                                        const std::vector<at::Generator*>& generators) {
+  std::vector<at::Tensor> out;
+  if (loaded_.config.autoregressive()) {
+    for (size_t q = 0; q < obs.size(); ++q) {
+      out.push_back(generate_tokens(*obs[q], fs[q], tasks[q], *generators[q]));
+    }
+    return out;
+  }
+  const at::Tensor x = sample_targets(obs, fs, tasks, generators);
+  for (int64_t b = 0; b < x.size(0); ++b) out.push_back(x[b]);
+  return out;
+}
+
 data::Array2f Policy::act(const ObservationMap& obs, double fs, const std::string& task) {
   // The result leaves as an array: InferenceMode (no autograd bookkeeping at all) is safe here.
   c10::InferenceMode inference;
   nn::InferenceThreads threads(product_flops(fs));
-  const at::Tensor x = sample_targets({&obs}, {fs}, {task}, {&generator_});
+  const std::vector<at::Tensor> x = predict({&obs}, {fs}, {task}, {&generator_});
   return loaded_.representation->decode(x[0], fs, steps_for(fs));
 }
 
@@ -100,7 +140,8 @@ data::Array2f Policy::act_at(const ObservationMap& obs, double fs, const std::ve
   check_times(times);
   c10::InferenceMode inference;
   nn::InferenceThreads threads(product_flops(fs));
-  const at::Tensor x = sample_targets({&obs}, {fs}, {task}, {generator ? generator : &generator_});
+  const std::vector<at::Tensor> x =
+      predict({&obs}, {fs}, {task}, {generator ? generator : &generator_});
   return loaded_.representation->decode_at(x[0], fs, steps_for(fs), times);
 }
 
@@ -128,11 +169,10 @@ std::vector<data::Array2f> Policy::act_at_batch(const std::vector<TimedQuery>& q
   c10::InferenceMode inference;
   // The batch's products are B times larger: InferenceThreads picks the threads for that.
   nn::InferenceThreads threads(flops);
-  const at::Tensor x = sample_targets(obs, rates, tasks, generators);
+  const std::vector<at::Tensor> x = predict(obs, rates, tasks, generators);
   for (size_t q = 0; q < queries.size(); ++q) {
     const double fs = queries[q].fs;
-    out.push_back(loaded_.representation->decode_at(x[static_cast<int64_t>(q)], fs, steps_for(fs),
-                                                    queries[q].times));
+    out.push_back(loaded_.representation->decode_at(x[q], fs, steps_for(fs), queries[q].times));
   }
   return out;
 }
@@ -141,21 +181,48 @@ RecedingHorizon::RecedingHorizon(Policy& policy, double fs, int64_t execute, std
     : policy_(policy), fs_(fs), task_(std::move(task)) {
   const int64_t n = policy_.steps_for(fs);
   execute_ = execute > 0 ? std::min(execute, n) : std::max<int64_t>(1, n / 2);
+  const nlohmann::json& training = policy_.training();
+  const nlohmann::json kinds = training.is_object() && training.contains("action_kinds")
+                                   ? training.at("action_kinds")
+                                   : nlohmann::json::array();
+  delta_dims_.assign(static_cast<size_t>(policy_.config().action_dim), false);
+  for (size_t d = 0; d < delta_dims_.size() && d < kinds.size(); ++d) {
+    delta_dims_[d] = kinds[d].is_string() && kinds[d].get<std::string>() == "delta";
+  }
 }
 
 void RecedingHorizon::reset() {
   chunk_ = {};
+  last_.clear();
   cursor_ = 0;
+}
+
+data::Array2f RecedingHorizon::hold_chunk() const {
+  const int64_t D = policy_.config().action_dim;
+  data::Array2f hold(execute_, D);
+  for (int64_t t = 0; t < execute_; ++t) {
+    for (int64_t d = 0; d < D; ++d) {
+      const size_t k = static_cast<size_t>(d);
+      hold.at(t, d) = delta_dims_[k] || last_.size() != delta_dims_.size() ? 0.0f : last_[k];
+    }
+  }
+  return hold;
 }
 
 std::vector<float> RecedingHorizon::next(const ObservationMap& obs) {
   if (chunk_.rows == 0 || cursor_ >= execute_) {
-    chunk_ = policy_.act(obs, fs_, task_);
+    try {
+      chunk_ = policy_.act(obs, fs_, task_);
+    } catch (const UndecodableTokens&) {
+      chunk_ = hold_chunk();
+      ++undecodable_;
+    }
     cursor_ = 0;
     ++predictions_;
   }
   const float* row = chunk_.row(cursor_++);
-  return {row, row + chunk_.cols};
+  last_.assign(row, row + chunk_.cols);
+  return last_;
 }
 
 }  // namespace trajcat::policy

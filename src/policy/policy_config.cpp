@@ -43,6 +43,8 @@ static fields::For<Self, PolicyConfig> visit_fields(Self& c, Fields& f) {
   f("layers", c.layers);
   f("ffn_mult", c.ffn_mult);
   f("flow", c.flow);
+  f("vocab_size", c.vocab_size);
+  f("temperature", c.temperature);
 }
 
 PolicyConfig PolicyConfig::preset(const std::string& name) {
@@ -64,8 +66,14 @@ PolicyConfig PolicyConfig::preset(const std::string& name) {
 }
 
 void PolicyConfig::validate() const {
-  TRAJCAT_CHECK(representation == "cat" || representation == "raw" || representation == "codec",
-                "policy: representation '{}' is not cat, raw or codec", representation);
+  TRAJCAT_CHECK(representation == "cat" || representation == "raw" || representation == "codec" ||
+                    autoregressive(),
+                "policy: representation '{}' is not cat, raw, codec, fast or vq", representation);
+  TRAJCAT_CHECK(!autoregressive() || (vocab_size >= 1 && target_dim == 1),
+                "policy: a {} policy needs a vocabulary (got {}) and one id per token (got {})",
+                representation, vocab_size, target_dim);
+  TRAJCAT_CHECK(std::isfinite(temperature) && temperature >= 0,
+                "policy: temperature {} must be finite and ≥ 0 (0 = greedy)", temperature);
   TRAJCAT_CHECK(!obs.empty(), "policy: no observation streams");
   for (const auto& s : obs) {
     TRAJCAT_CHECK(!s.name.empty() && s.dim >= 1, "policy: observation stream '{}' has dim {}",
@@ -105,8 +113,14 @@ json PolicyConfig::to_json() const { return fields::to_json(*this); }
 
 PolicyConfig PolicyConfig::from_json(const json& j) {
   PolicyConfig c;
-  // A policy checkpoint records every field: a missing one is a damaged file, not a default.
-  fields::read_json(c, j, "policy config", fields::UnknownKeys::kError,
+  // A policy checkpoint records every field: a missing one is a damaged file, not a default,
+  // except the token-head fields, which files from before the head do not have.
+  json with_head = j;
+  if (with_head.is_object()) {
+    if (!with_head.contains("vocab_size")) with_head["vocab_size"] = 0;
+    if (!with_head.contains("temperature")) with_head["temperature"] = 0.0;
+  }
+  fields::read_json(c, with_head, "policy config", fields::UnknownKeys::kError,
                     fields::MissingKeys::kError);
   c.validate();
   return c;

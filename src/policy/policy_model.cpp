@@ -21,10 +21,13 @@ PolicyNetImpl::PolicyNetImpl(const PolicyConfig& config) : config_(config) {
   }
   task_embedding_ = register_module(
       "task_embedding", torch::nn::Embedding(static_cast<int64_t>(config_.tasks.size()), d));
-  // τ in [0, 1]: periods from 4 down to 1/1000.
-  tau_embedding_ = register_module(
-      "tau_embedding", nn::SinusoidalEmbedding(
-                           nn::SinusoidalEmbeddingOptions(32, d).min_period(1e-3).max_period(4)));
+  const bool tokens = config_.autoregressive();
+  if (!tokens) {
+    // τ in [0, 1]: periods from 4 down to 1/1000.
+    tau_embedding_ = register_module(
+        "tau_embedding", nn::SinusoidalEmbedding(
+                             nn::SinusoidalEmbeddingOptions(32, d).min_period(1e-3).max_period(4)));
+  }
   // log(fs): rates 1–1000 Hz span log values 0–7.
   rate_embedding_ = register_module(
       "rate_embedding", nn::SinusoidalEmbedding(
@@ -38,14 +41,20 @@ PolicyNetImpl::PolicyNetImpl(const PolicyConfig& config) : config_(config) {
     index_embedding_ =
         register_module("index_embedding", torch::nn::Embedding(config_.target_tokens, d));
   }
-  target_projection_ =
-      register_module("target_projection", torch::nn::Linear(config_.target_dim, d));
+  if (tokens) {
+    token_embedding_ =
+        register_module("token_embedding", torch::nn::Embedding(config_.vocab_size + 2, d));
+  } else {
+    target_projection_ =
+        register_module("target_projection", torch::nn::Linear(config_.target_dim, d));
+  }
   transformer_ = register_module(
       "transformer",
       nn::Transformer(
           nn::TransformerOptions(d, config_.heads, config_.layers).ffn_mult(config_.ffn_mult)));
   output_norm_ = register_module("output_norm", nn::RMSNorm(d));
-  output_head_ = register_module("output_head", torch::nn::Linear(d, config_.target_dim));
+  output_head_ = register_module(
+      "output_head", torch::nn::Linear(d, tokens ? config_.vocab_size + 1 : config_.target_dim));
 }
 
 torch::Tensor PolicyNetImpl::forward(const torch::Tensor& obs, const torch::Tensor& task,
@@ -59,17 +68,13 @@ torch::Tensor PolicyNetImpl::forward(const torch::Tensor& obs, const torch::Tens
   return forward(condition(obs, task, fs, x_tau.size(1)), x_tau, tau);
 }
 
-PolicyConditioning PolicyNetImpl::condition(const torch::Tensor& obs, const torch::Tensor& task,
-                                            const torch::Tensor& fs, int64_t length) {
+torch::Tensor PolicyNetImpl::prefix_tokens(const torch::Tensor& obs, const torch::Tensor& task,
+                                           const torch::Tensor& fs) {
   const int64_t B = obs.dim() == 2 ? obs.size(0) : -1;
-  const int64_t L = length;
   TRAJCAT_CHECK(obs.dim() == 2 && obs.size(1) == config_.obs_dim(),
                 "policy: observation must be [B, {}], got {}", config_.obs_dim(),
                 obs.sizes().vec());
   TRAJCAT_CHECK(task.numel() == B && fs.numel() == B, "policy: task and fs need {} entries", B);
-  TRAJCAT_CHECK(L >= 1 && (config_.representation == "raw" || L == config_.target_tokens),
-                "policy: {} target tokens, the model predicts {}", L, config_.target_tokens);
-
   std::vector<torch::Tensor> tokens;
   int64_t offset = 0;
   for (size_t i = 0; i < obs_mlps_.size(); ++i) {
@@ -78,10 +83,22 @@ PolicyConditioning PolicyNetImpl::condition(const torch::Tensor& obs, const torc
     offset += k;
   }
   tokens.push_back(task_embedding_->forward(task.to(at::kLong)).unsqueeze(1));
+  return at::cat(tokens, 1);
+}
+
+PolicyConditioning PolicyNetImpl::condition(const torch::Tensor& obs, const torch::Tensor& task,
+                                            const torch::Tensor& fs, int64_t length) {
+  TRAJCAT_CHECK(!config_.autoregressive(),
+                "policy: a {} policy predicts tokens (token_logits), not a flow",
+                config_.representation);
+  const int64_t L = length;
+  TRAJCAT_CHECK(L >= 1 && (config_.representation == "raw" || L == config_.target_tokens),
+                "policy: {} target tokens, the model predicts {}", L, config_.target_tokens);
   PolicyConditioning c;
+  c.prefix = prefix_tokens(obs, task, fs);
+  const int64_t B = c.prefix.size(0);
   c.batch = B;
   c.length = L;
-  c.prefix = at::cat(tokens, 1);
   if (config_.representation == "raw") {
     const auto steps = at::arange(L, obs.options().dtype(at::kFloat)).unsqueeze(0);  // [1, L]
     const auto times = steps / fs.to(at::kFloat).reshape({B, 1});  // [B, L] seconds
@@ -91,6 +108,31 @@ PolicyConditioning PolicyNetImpl::condition(const torch::Tensor& obs, const torc
   }
   c.rate = rate_embedding_->forward(at::log(fs.to(at::kFloat))).unsqueeze(1);
   return c;
+}
+
+torch::Tensor PolicyNetImpl::token_logits(const torch::Tensor& obs, const torch::Tensor& task,
+                                          const torch::Tensor& fs, const torch::Tensor& tokens) {
+  TRAJCAT_CHECK(config_.autoregressive(), "policy: a {} policy has no token head",
+                config_.representation);
+  const torch::Tensor prefix = prefix_tokens(obs, task, fs);
+  const int64_t B = prefix.size(0), P = prefix.size(1);
+  TRAJCAT_CHECK(tokens.dim() == 2 && tokens.size(0) == B && tokens.size(1) >= 1 &&
+                    tokens.size(1) <= config_.target_tokens,
+                "policy: tokens must be [{}, 1..{}], got {}", B, config_.target_tokens,
+                tokens.sizes().vec());
+  const int64_t T = tokens.size(1);
+  const torch::Tensor ids = tokens.to(at::kLong);
+  TRAJCAT_CHECK(ids.min().item<int64_t>() >= 0 && ids.max().item<int64_t>() <= start_token(),
+                "policy: token ids must be in [0, {}]", start_token());
+  const torch::Tensor stream =
+      token_embedding_->forward(ids) + index_embedding_->weight.narrow(0, 0, T).unsqueeze(0);
+  const torch::Tensor rate = rate_embedding_->forward(at::log(fs.to(at::kFloat))).unsqueeze(1);
+  // Causal on the stream; the prefix sees itself only, every stream token sees the prefix.
+  torch::Tensor mask = at::ones({P + T, P + T}, at::kBool).tril();
+  mask.narrow(0, 0, P).narrow(1, 0, P).fill_(true);
+  const torch::Tensor x =
+      transformer_->forward(at::cat({prefix, stream}, 1) + rate, mask.unsqueeze(0));
+  return nn::linear(output_head_, output_norm_->forward(x.narrow(1, P, T)));
 }
 
 torch::Tensor PolicyNetImpl::forward(const PolicyConditioning& c, const torch::Tensor& x_tau,

@@ -120,6 +120,9 @@ std::unique_ptr<TargetRepresentation> make_representation(const PolicyTrainOptio
     return make_cat_representation(o.tokenizer, sampler, 256, window_targets);
   }
   if (!o.quiet) spdlog::info("encoding {} windows with '{}'", sampler.size(), o.codec);
+  if (o.representation == "fast" || o.representation == "vq") {
+    return make_token_representation(o.representation, o.codec, sampler, window_targets);
+  }
   return make_codec_representation(o.codec, sampler, window_targets);
 }
 
@@ -135,6 +138,8 @@ PolicyConfig policy_config(const PolicyTrainOptions& o, const Demonstrations& d,
   config.target_dim = representation.token_dim();
   config.target_tokens = representation.tokens(d.rates.back(), o.window_s);
   config.flow.sample_steps = o.sample_steps;
+  config.vocab_size = representation.vocabulary();
+  config.temperature = o.temperature;
   config.validate();
   return config;
 }
@@ -214,13 +219,36 @@ at::Tensor flow_loss(const PolicyTrainOptions& o, const PolicyConfig& config, Po
   return ((v - u).pow(2) * weight).sum() / denominator.to(at::kFloat).clamp_min(1);
 }
 
+/// The next-token loss of a fast / vq batch: cross-entropy of every position through the first
+/// stop token (teacher forcing: the input is the start token, then the true stream).
+at::Tensor token_loss(PolicyNet& model, const PolicyBatch& b, nn::Distributed& dist) {
+  const at::Tensor ids = b.targets.values.squeeze(2).round().to(at::kLong);  // [B, L]
+  const int64_t rows = ids.size(0), L = ids.size(1);
+  const at::Tensor start = at::full({rows, 1}, model->start_token(), at::kLong);
+  const at::Tensor input = at::cat({start, ids.narrow(1, 0, L - 1)}, 1);
+  const at::Tensor logits = model->token_logits(b.obs, b.task, b.fs, input);  // [B, L, V + 1]
+  const at::Tensor stop = ids.eq(model->stop_token()).to(at::kLong);
+  const at::Tensor weight = (stop.cumsum(1) - stop).eq(0).to(at::kFloat);  // through first stop
+  const at::Tensor nll = -at::log_softmax(logits, 2).gather(2, ids.unsqueeze(2)).squeeze(2);
+  at::Tensor denominator = weight.sum();  // global when sharded
+  if (dist.active()) denominator = at::scalar_tensor(dist.sum(denominator.item<double>()));
+  return (nll * weight).sum() / denominator.to(at::kFloat).clamp_min(1);
+}
+
 }  // namespace
 
 void PolicyTrainOptions::validate() const {
   TRAJCAT_CHECK(!data.empty(), "no demonstrations given (--data PATH...)");
   TRAJCAT_CHECK(!out.empty(), "no output checkpoint given (--out)");
-  TRAJCAT_CHECK(representation == "raw" || representation == "cat" || representation == "codec",
-                "--repr '{}': expected raw, cat or codec", representation);
+  const bool tokens = representation == "fast" || representation == "vq";
+  TRAJCAT_CHECK(
+      representation == "raw" || representation == "cat" || representation == "codec" || tokens,
+      "--repr '{}': expected raw, cat, codec, fast or vq", representation);
+  TRAJCAT_CHECK(!tokens || !codec.empty(),
+                "--repr {} needs --codec FILE.codec (a fitted {} codec, e.g. from bench-codecs)",
+                representation, representation);
+  TRAJCAT_CHECK(std::isfinite(temperature) && temperature >= 0,
+                "--temperature {}: must be finite and ≥ 0 (0 = greedy)", temperature);
   TRAJCAT_CHECK(representation != "cat" || !tokenizer.empty(),
                 "--repr cat needs --tokenizer CAT.ckpt");
   TRAJCAT_CHECK(representation != "codec" || !codec.empty(),
@@ -255,6 +283,7 @@ static fields::For<Self, PolicyTrainOptions> visit_fields(Self& o, Fields& f) {
   f("episodes", o.episodes);
   f("window_s", o.window_s);
   f("sample_steps", o.sample_steps);
+  f("temperature", o.temperature);
   nn::visit_common_training_fields(o, f);
 }
 
@@ -279,7 +308,9 @@ json policy_step(const PolicyTrainOptions& o, const Trainee& t, nn::Distributed&
   nn::set_learning_rate(t.optimizer, lr);
   const PolicyBatch batch =
       next_batch(o, t.demos, t.representation, t.window_targets, t.config.obs_dim(), dist);
-  const at::Tensor loss = flow_loss(o, t.config, t.model, batch, step, dist);
+  const at::Tensor loss = t.config.autoregressive()
+                              ? token_loss(t.model, batch, dist)
+                              : flow_loss(o, t.config, t.model, batch, step, dist);
   nn::clear_gradients(t.optimizer);
   loss.backward();
   std::vector<double> loss_sum{loss.item<double>()};

@@ -7,6 +7,7 @@
 #include <fmt/ranges.h>
 #include <torch/utils.h>
 
+#include "token_representation.h"
 #include "trajcat/codec/action_codec.h"
 #include "trajcat/codec/cat_checkpoint.h"
 #include "trajcat/codec/cat_tokenizer.h"
@@ -355,7 +356,8 @@ std::unique_ptr<TargetRepresentation> make_codec_representation(const std::strin
   std::unique_ptr<codec::ActionCodec> codec = codec::load_codec(codec_path);
   TRAJCAT_CHECK(!codec->discrete(),
                 "'{}' is the discrete codec '{}': a flow-matching policy needs a continuous code "
-                "(dct, bspline, raw, cat); discrete codes need an autoregressive head",
+                "(dct, bspline, raw, cat); discrete codes are --repr fast or --repr vq (an "
+                "autoregressive head)",
                 codec_path, codec->label());
   const int64_t D = windows.dataset().action_dim();
   TRAJCAT_CHECK(codec->action_dim() == D,
@@ -380,6 +382,7 @@ std::unique_ptr<TargetRepresentation> load_representation(const CheckpointReader
   if (name == "raw") {
     return std::make_unique<RawRepresentation>(data::Normalizer::from_json(r.at("normalizer")));
   }
+  if (name == "fast" || name == "vq") return load_token_representation(reader);
   if (name == "codec") {
     std::unique_ptr<codec::ActionCodec> codec = codec::load_codec(
         CheckpointReader::from_bytes(reader.blob("codec"), reader.path() + " (embedded codec)"));

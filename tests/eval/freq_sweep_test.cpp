@@ -35,20 +35,30 @@ TEST(FreqSweep, TinyEndToEndAndResume) {
   o.policy_batch = 8;
   o.threads = 1;
   o.quiet = true;
+  o.train_seeds = 2;
   FreqSweepResult r = run_freq_sweep(o);
-  ASSERT_EQ(r.cells.size(), 4u);
+  ASSERT_EQ(r.cells.size(), 8u);
+  // Two seeds per (task, rate, method): two policies trained differently, one summary row.
+  EXPECT_NE(read_file((fs::path(o.out) / "policies/lift-10hz-raw-seed0.ckpt").string()),
+            read_file((fs::path(o.out) / "policies/lift-10hz-raw-seed1.ckpt").string()));
+  ASSERT_EQ(r.statistics.cells.size(), 4u);
+  EXPECT_EQ(r.statistics.cells[0].seeds, 2);
+  EXPECT_EQ(r.statistics.cells[0].episodes, 4);
   for (const char* f :
        {"table.md", "results.csv", "success.png", "sweep.json", "commands.log", "cat.ckpt",
-        "demos/lift-10hz.hdf5", "demos/lift-25hz.hdf5", "policies/lift-25hz-cat.ckpt",
-        "policies/lift-10hz-raw.ckpt", "eval/lift-25hz-raw.json"}) {
+        "demos/lift-10hz.hdf5", "demos/lift-25hz.hdf5", "policies/lift-25hz-cat-seed0.ckpt",
+        "policies/lift-10hz-raw-seed0.ckpt", "eval/lift-25hz-raw-seed0.json", "summary.csv"}) {
     EXPECT_TRUE(fs::exists(fs::path(o.out) / f)) << f;
   }
   const std::string table = read_file(r.table_path);
   EXPECT_NE(table.find("| lift |"), std::string::npos);
   EXPECT_NE(table.find("Avg.(Frequency)"), std::string::npos);
   EXPECT_NE(table.find("25 Hz cat"), std::string::npos);
-  const auto report = ClosedLoopReport::from_json(
-      nlohmann::json::parse(read_file((fs::path(o.out) / "eval/lift-10hz-cat.json").string())));
+  EXPECT_NE(table.find("| H1 | lift |"), std::string::npos) << table;
+  EXPECT_NE(table.find("| H2 | lift |"), std::string::npos) << table;
+  EXPECT_NE(table.find("bootstrap interval"), std::string::npos) << table;
+  const auto report = ClosedLoopReport::from_json(nlohmann::json::parse(
+      read_file((fs::path(o.out) / "eval/lift-10hz-cat-seed0.json").string())));
   EXPECT_EQ(report.episodes, 2);
   EXPECT_EQ(static_cast<int64_t>(report.outcomes.size()), 2);
 
@@ -61,9 +71,9 @@ TEST(FreqSweep, TinyEndToEndAndResume) {
   EXPECT_EQ(read_file(rp.csv_path), read_file(r.csv_path));
 
   // Rerun: every stage is skipped, the report is the same.
-  const auto before = fs::last_write_time(fs::path(o.out) / "policies/lift-10hz-raw.ckpt");
+  const auto before = fs::last_write_time(fs::path(o.out) / "policies/lift-10hz-raw-seed0.ckpt");
   FreqSweepResult again = run_freq_sweep(o);
-  EXPECT_EQ(fs::last_write_time(fs::path(o.out) / "policies/lift-10hz-raw.ckpt"), before);
+  EXPECT_EQ(fs::last_write_time(fs::path(o.out) / "policies/lift-10hz-raw-seed0.ckpt"), before);
   EXPECT_EQ(read_file(again.table_path), table);
   const std::string log = read_file(r.log_path);
   EXPECT_NE(log.find("skip (done): trajcat train-policy"), std::string::npos);
@@ -74,19 +84,53 @@ TEST(FreqSweep, TinyEndToEndAndResume) {
   longer.policy_steps = 40;
   const std::string e = testing::error_of([&] { run_freq_sweep(longer); });
   EXPECT_NE(e.find("holds a sweep made with policy_steps 20, not 40"), std::string::npos) << e;
-  EXPECT_EQ(fs::last_write_time(fs::path(o.out) / "policies/lift-10hz-raw.ckpt"), before);
+  EXPECT_EQ(fs::last_write_time(fs::path(o.out) / "policies/lift-10hz-raw-seed0.ckpt"), before);
+}
+
+TEST(FreqSweep, DiscreteCodecMethods) {
+  testing::ScratchDir dir;
+  FreqSweepOptions o;
+  o.tasks = {"lift"};
+  o.rates = {10};
+  o.methods = {"fast", "vq", "raw"};
+  o.demos = 3;
+  o.episodes = 2;
+  o.out = dir.file("sweep");
+  o.vq_steps = 20;
+  o.policy_preset = "tiny";
+  o.policy_steps = 20;
+  o.policy_batch = 8;
+  o.threads = 1;
+  o.quiet = true;
+  FreqSweepResult r = run_freq_sweep(o);
+  ASSERT_EQ(r.cells.size(), 3u);
+  for (const char* f : {"fast.codec", "vq.codec", "policies/lift-10hz-fast-seed0.ckpt",
+                        "policies/lift-10hz-vq-seed0.ckpt", "eval/lift-10hz-vq-seed0.json"}) {
+    EXPECT_TRUE(fs::exists(fs::path(o.out) / f)) << f;
+  }
+  EXPECT_FALSE(fs::exists(fs::path(o.out) / "cat.ckpt"));  // no cat method, no tokenizer
+  const auto report = nlohmann::json::parse(
+      read_file((fs::path(o.out) / "eval/lift-10hz-fast-seed0.json").string()));
+  EXPECT_TRUE(report.contains("undecodable_predictions"));
+  const std::string log = read_file(r.log_path);
+  EXPECT_NE(log.find("trajcat fit-codec --codec vq"), std::string::npos) << log;
+  EXPECT_NE(log.find("--repr fast --codec"), std::string::npos) << log;
+  EXPECT_NE(read_file(r.table_path).find("10 Hz vq"), std::string::npos);
+  // A rerun keeps the fitted codecs.
+  const auto before = fs::last_write_time(fs::path(o.out) / "vq.codec");
+  run_freq_sweep(o);
+  EXPECT_EQ(fs::last_write_time(fs::path(o.out) / "vq.codec"), before);
 }
 
 TEST(FreqSweep, TableShape) {
-  std::vector<SweepCell> cells;
+  std::vector<CellSummary> cells;
   for (double fs : {10.0, 50.0}) {
     for (const char* m : {"cat", "raw"}) {
-      SweepCell c;
+      CellSummary c;
       c.task = "lift";
       c.fs = fs;
       c.method = m;
-      c.evaluated = true;
-      c.success_rate = (m == std::string("cat") ? 0.8 : 0.6) + (fs > 20 ? 0.1 : 0.0);
+      c.mean = (m == std::string("cat") ? 0.8 : 0.6) + (fs > 20 ? 0.1 : 0.0);
       cells.push_back(c);
     }
   }
@@ -120,15 +164,17 @@ TEST(FreqSweep, StagesComposeWithoutTheDriver) {
     cells[i].episodes = 4;
     cells[i].successes = static_cast<int64_t>(i % 5);
     cells[i].success_rate = static_cast<double>(i % 5) / 4.0;
+    for (int e = 0; e < 4; ++e) cells[i].episode_success.push_back(e < cells[i].successes);
   }
   FreqSweepResult r = write_sweep_report(o, cells);
   const std::string csv = read_file(r.csv_path);
-  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 9) << csv;
-  EXPECT_NE(csv.find("lift,10,raw,1,4,0.2500"), std::string::npos) << csv;
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 8) << csv;  // header + evaluated
+  EXPECT_NE(csv.find("lift,10,raw,0,1,4,0.2500"), std::string::npos) << csv;
   EXPECT_NE(read_file(r.table_path).find("| stack |"), std::string::npos);
   EXPECT_NE(read_file(r.table_path).find(" – |"), std::string::npos);
   const auto j = nlohmann::json::parse(read_file((fs::path(o.out) / "sweep.json").string()));
-  EXPECT_EQ(j["cells"].size(), 8u);
+  EXPECT_EQ(j["cells"].size(), 7u);  // the one not evaluated is left out
+  EXPECT_EQ(j["summary"].size(), 7u);
   EXPECT_TRUE(fs::exists(r.plot_path));
 
   // The log marks skipped stages.

@@ -100,6 +100,29 @@ TEST(LinePlotTest, RejectsMismatchedSizesAndNoPanels) {
   EXPECT_THROW(write_line_plot_png(dir.file("missing/dir.png"), two_panels(), ""), Error);
 }
 
+TEST(LinePlotTest, ErrorBars) {
+  ScratchDir dir;
+  Panel p{"lift", "control rate (Hz)", "success (%)", true, false, {}};
+  Series s{"cat", {10, 25, 50}, {60, 70, 40}};
+  s.low = {50, std::numeric_limits<double>::quiet_NaN(), 30};
+  s.high = {70, 80, 50};
+  p.series.push_back(s);
+  p.series.push_back({"raw", {10, 50}, {55, 45}});
+  const std::string script = line_plot_script("x.png", {p}, "", 640, 480);
+  EXPECT_NE(script.find("10 60 50 70\n"), std::string::npos) << script;
+  EXPECT_NE(script.find("25 70 70 70\n"), std::string::npos) << script;  // no bar: NaN bound
+  EXPECT_NE(script.find("using 1:2:3:4 with yerrorlines"), std::string::npos) << script;
+  EXPECT_NE(script.find("using 1:2 with linespoints"), std::string::npos) << script;
+  write_line_plot_png(dir.file("bars.png"), {p});
+  EXPECT_TRUE(fs::exists(dir.file("bars.png")));
+
+  p.series[0].high.pop_back();
+  const std::string e = testing::error_of([&] { line_plot_script("x.png", {p}, "", 640, 480); });
+  EXPECT_NE(e.find("series 'cat' has 3 points but 3 low and 2 high error bounds"),
+            std::string::npos)
+      << e;
+}
+
 TEST(LinePlotTest, EscapesQuotesInNames) {
   EXPECT_EQ(gnuplot_quote("it's"), "'it''s'");
   EXPECT_EQ(gnuplot_quote("a\"b\\c`date`"), "'a\"b\\c`date`'");

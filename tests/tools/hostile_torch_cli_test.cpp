@@ -73,6 +73,31 @@ TEST(HostileTorchCliTest, EvaluationNeverWritesOverTheCheckpoint) {
   EXPECT_EQ(read_file(ckpt), before);
 }
 
+TEST(HostileTorchCliTest, FitCodecAndTokenPolicyMistakes) {
+  ScratchDir dir;
+  const std::string x = make_dataset(dir);
+  const std::string before = read_file(x);
+  const std::string out = dir.file("f.codec");
+  expect_clean_error("fit-codec --codec fast --data " + x + " --out " + x, "is the input");
+  expect_clean_error("fit-codec --codec nope --data " + x + " --out " + out,
+                     "unknown codec 'nope'");
+  expect_clean_error("fit-codec --codec fast --data " + dir.file("missing.hdf5") + " --out " + out,
+                     "missing.hdf5");
+  expect_clean_error("fit-codec --codec fast --set vocab --data " + x + " --out " + out,
+                     "expected key=value");
+  expect_clean_error("fit-codec --codec fast --set colour=3 --data " + x + " --out " + out,
+                     "colour");
+  EXPECT_FALSE(fs::exists(out));
+  auto fitted = run_command(trajcat("fit-codec --codec dct --data " + x + " --out " + out));
+  ASSERT_EQ(fitted.exit_code, 0) << fitted.output;
+  expect_clean_error("train-policy --data " + x + " --repr fast --out " + dir.file("p.ckpt"),
+                     "--repr fast needs --codec");
+  expect_clean_error("train-policy --data " + x + " --repr fast --codec " + out +
+                         " --temperature -1 --out " + dir.file("p.ckpt"),
+                     "--temperature");
+  EXPECT_EQ(read_file(x), before);
+}
+
 TEST(HostileTorchCliTest, ImpossibleSizesAreRefusedBeforeAnyWork) {
   ScratchDir dir;
   const std::string x = make_dataset(dir);

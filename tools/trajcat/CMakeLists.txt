@@ -3,6 +3,7 @@ file(GLOB trajcat_cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cp
 set(trajcat_torch_commands ${CMAKE_CURRENT_SOURCE_DIR}/train_tokenizer_command.cpp
                            ${CMAKE_CURRENT_SOURCE_DIR}/tokenizer_commands.cpp
                            ${CMAKE_CURRENT_SOURCE_DIR}/bench_codecs_command.cpp
+                           ${CMAKE_CURRENT_SOURCE_DIR}/fit_codec_command.cpp
                            ${CMAKE_CURRENT_SOURCE_DIR}/train_policy_command.cpp
                            ${CMAKE_CURRENT_SOURCE_DIR}/eval_command.cpp
                            ${CMAKE_CURRENT_SOURCE_DIR}/experiment_command.cpp

@@ -15,6 +15,8 @@ void add_train_tokenizer_command(CLI::App& app);
 /// info, encode, decode, eval-recon.
 void add_tokenizer_commands(CLI::App& app);
 void add_bench_codecs_command(CLI::App& app);
+/// fit-codec: one codec fitted on datasets and saved (for train-policy --codec).
+void add_fit_codec_command(CLI::App& app);
 void add_train_policy_command(CLI::App& app);
 /// eval (in process, or through a policy server with --server).
 void add_eval_command(CLI::App& app);

@@ -92,6 +92,15 @@ void run(EvalArgs& a) {
       100 * r.interval.high, r.mean_time_to_success_s, failures.empty() ? " none" : failures,
       r.wall_s);
   print_runtime(r.runtime);
+  int64_t undecodable = 0, predictions = 0;
+  for (const auto& e : r.outcomes) {
+    undecodable += e.undecodable;
+    predictions += e.predictions;
+  }
+  if (undecodable > 0) {
+    fmt::print("  {} of {} predictions did not decode (held the last action instead)\n",
+               undecodable, predictions);
+  }
   for (const auto& v : r.videos) fmt::print("  video: {}\n", v);
   if (!a.json.empty()) {
     nlohmann::json j = r.to_json();

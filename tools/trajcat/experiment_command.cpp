@@ -31,15 +31,24 @@ void add_experiment_command(CLI::App& app) {
   cmd->add_option("--fs", *rates, "control rates in Hz, comma-separated")
       ->capture_default_str()
       ->check(rate_list());
-  cmd->add_option("--methods", *methods, "representations: cat, raw")
+  cmd->add_option("--methods", *methods,
+                  "representations: cat, raw (flow matching), fast, vq (autoregressive head)")
       ->capture_default_str()
       ->check(name_list());
   cmd->add_option("--demos", o->demos, "demonstrations per task and rate")
       ->capture_default_str()
       ->check(count(1, 1000000));
-  cmd->add_option("--episodes", o->episodes, "evaluation episodes per cell")
+  cmd->add_option("--episodes", o->episodes,
+                  "evaluation episodes per policy (the same scenes for every policy)")
       ->capture_default_str()
       ->check(count(1, 1000000));
+  cmd->add_option("--train-seeds", o->train_seeds,
+                  "policies per task, rate and method (training seeds seed, seed+1, ...)")
+      ->capture_default_str()
+      ->check(count(1, 1000));
+  cmd->add_option("--bootstrap", o->bootstrap, "bootstrap resamples for the report's intervals")
+      ->capture_default_str()
+      ->check(count(100, 10000000));
   cmd->add_option("--out", o->out, "output directory (rerun to resume)")->required();
   cmd->add_option("--seed", o->seed, "seed for demos, training and evaluation")
       ->capture_default_str();
@@ -51,6 +60,9 @@ void add_experiment_command(CLI::App& app) {
       ->capture_default_str()
       ->check(count(1, 1000000));
   cmd->add_option("--cat-lr", o->cat_lr, "tokenizer peak learning rate")->capture_default_str();
+  cmd->add_option("--vq-steps", o->vq_steps, "steps of the shared VQ codec (0 = its default)")
+      ->capture_default_str()
+      ->check(count(0));
   cmd->add_option("--policy-preset", o->policy_preset, "policy preset: tiny | small | base")
       ->capture_default_str();
   cmd->add_option("--policy-steps", o->policy_steps, "steps per policy")
@@ -73,8 +85,12 @@ void add_experiment_command(CLI::App& app) {
     o->rates = parse_number_list(*rates, "--fs");
     o->methods = parse_string_list(*methods);
     eval::FreqSweepResult r = eval::run_freq_sweep(*o);
-    fmt::print("freq-sweep: {} cells → {}, {}, {} (commands: {})\n", r.cells.size(), r.table_path,
-               r.csv_path, r.plot_path, r.log_path);
+    fmt::print("freq-sweep: {} policies → {}, {}, {}, {} (commands: {})\n", r.cells.size(),
+               r.table_path, r.csv_path, r.summary_path, r.plot_path, r.log_path);
+    for (const auto& t : r.statistics.tests) {
+      fmt::print("{} {}: {:+.1f} points ({:+.1f} to {:+.1f}): {}\n", t.hypothesis, t.task,
+                 100 * t.estimate, 100 * t.ci.low, 100 * t.ci.high, t.verdict);
+    }
   });
 }
 

@@ -38,4 +38,16 @@ std::vector<std::string> parse_string_list(const std::string& text) {
   return out;
 }
 
+nlohmann::json parse_overrides(const std::vector<std::string>& sets) {
+  nlohmann::json out = nlohmann::json::object();
+  for (const std::string& s : sets) {
+    size_t eq = s.find('=');
+    TRAJCAT_CHECK(eq != std::string::npos && eq > 0, "--set '{}': expected key=value", s);
+    std::string key = s.substr(0, eq), value = s.substr(eq + 1);
+    nlohmann::json parsed = nlohmann::json::parse(value, nullptr, /*allow_exceptions=*/false);
+    out[key] = parsed.is_discarded() ? nlohmann::json(value) : parsed;
+  }
+  return out;
+}
+
 }  // namespace trajcat::cli

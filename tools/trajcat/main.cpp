@@ -51,6 +51,7 @@ int main(int argc, char** argv) {
   trajcat::cli::add_train_tokenizer_command(app);
   trajcat::cli::add_tokenizer_commands(app);
   trajcat::cli::add_bench_codecs_command(app);
+  trajcat::cli::add_fit_codec_command(app);
   trajcat::cli::add_train_policy_command(app);
   trajcat::cli::add_eval_command(app);
   trajcat::cli::add_experiment_command(app);

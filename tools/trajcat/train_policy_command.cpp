@@ -9,8 +9,8 @@
 #include "distributed_flags.h"
 #include "flag_checks.h"
 #include "list_flags.h"
-#include "trajcat/nn/distributed.h"
 #include "training_checks.h"
+#include "trajcat/nn/distributed.h"
 #include "trajcat/policy/policy_trainer.h"
 
 namespace trajcat::cli {
@@ -21,15 +21,23 @@ void add_train_policy_command(CLI::App& app) {
   auto overwrite = std::make_shared<bool>(false);
   auto dist = std::make_shared<DistributedFlags>();
   CLI::App* cmd = app.add_subcommand(
-      "train-policy", "Train a flow-matching policy on CAT latents or raw action chunks");
+      "train-policy",
+      "Train a policy: flow matching on CAT latents, raw chunks or a continuous codec, or an "
+      "autoregressive head on FAST / VQ tokens");
   cmd->add_option("--data", o->data, "demonstration files (e.g. trajcat sim collect output)")
       ->required();
   cmd->add_option("--out", o->out, "checkpoint to write (atomic, checksummed)")
       ->capture_default_str();
-  cmd->add_option("--repr", o->representation, "cat | raw | codec")->capture_default_str();
+  cmd->add_option("--repr", o->representation, "cat | raw | codec | fast | vq")
+      ->capture_default_str();
   cmd->add_option("--tokenizer", o->tokenizer, "CAT checkpoint (with --repr cat)");
   cmd->add_option("--codec", o->codec,
-                  "fitted continuous codec file, e.g. from bench-codecs (with --repr codec)");
+                  "fitted codec file, e.g. from bench-codecs: continuous with --repr codec, a "
+                  "fast / vq codec with --repr fast / vq");
+  cmd->add_option("--temperature", o->temperature,
+                  "fast / vq decoding: 0 = greedy, > 0 = sampled at this temperature")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 100.0));
   cmd->add_option("--preset", o->preset, "tiny | small | base")->capture_default_str();
   cmd->add_option("--obs", *obs,
                   "observation streams, comma-separated (default: every stream but states, "

@@ -33,22 +33,6 @@ struct TrainTokenizerArgs {
   bool native_rates = false;
 };
 
-/// The default rates when no rate flag is given: the measured recipe (docs/tokenizer.md).
-constexpr double kDefaultRangeLow = 8.0, kDefaultRangeHigh = 64.0;
-
-/// "--set key=value": value parsed as JSON when it parses (numbers, true/false), else a string.
-nlohmann::json parse_overrides(const std::vector<std::string>& sets) {
-  nlohmann::json out = nlohmann::json::object();
-  for (const std::string& s : sets) {
-    size_t eq = s.find('=');
-    TRAJCAT_CHECK(eq != std::string::npos && eq > 0, "--set '{}': expected key=value", s);
-    std::string key = s.substr(0, eq), value = s.substr(eq + 1);
-    nlohmann::json parsed = nlohmann::json::parse(value, nullptr, /*allow_exceptions=*/false);
-    out[key] = parsed.is_discarded() ? nlohmann::json(value) : parsed;
-  }
-  return out;
-}
-
 /// The trainer options from the parsed flags: rates (the default range when none is given),
 /// validation rates and config overrides.
 void resolve_options(TrainTokenizerArgs& a) {
@@ -62,11 +46,7 @@ void resolve_options(TrainTokenizerArgs& a) {
   }
   TRAJCAT_CHECK(!a.native_rates || (a.fs_mix.empty() && a.fs_range.empty()),
                 "--native-rates excludes --fs-mix and --fs-range");
-  if (!a.native_rates && a.fs_mix.empty() && a.fs_range.empty()) {
-    o.fs_range_low = kDefaultRangeLow;
-    o.fs_range_high = kDefaultRangeHigh;
-    o.fs_range_per_batch = true;
-  }
+  if (!a.native_rates && a.fs_mix.empty() && a.fs_range.empty()) codec::use_default_rate_range(o);
   if (!a.val_fs.empty()) o.val_fs = parse_number_list(a.val_fs, "--val-fs");
   o.config_overrides = parse_overrides(a.sets);
   if (a.k >= 0) o.config_overrides["num_latents"] = a.k;

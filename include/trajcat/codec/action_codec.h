@@ -83,6 +83,16 @@ class ActionCodec {
   /// Variable-length codecs (FAST) return the mean over the chunks seen by fit().
   virtual double code_size(double fs, int64_t n) const = 0;
   virtual bool discrete() const = 0;
+  /// Discrete codecs: the number of distinct token ids (ids are 0 .. vocabulary() − 1);
+  /// continuous codecs: 0.
+  virtual int64_t vocabulary() const { return 0; }
+  /// Discrete codecs: whether decode(code, fs, n) reads `code` as written, without repairing
+  /// it (a stream a policy predicted may be truncated, over-long or hold unknown ids; decode
+  /// still returns actions for it, but they are not what any chunk encodes to). Continuous
+  /// codecs: true.
+  virtual bool well_formed(const Code& /*code*/, double /*fs*/, int64_t /*n*/) const {
+    return true;
+  }
 
   /// Writes the codec (name, options, fitted state) atomically as a checksummed checkpoint.
   void save(const std::string& path) const;

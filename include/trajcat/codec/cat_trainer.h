@@ -117,6 +117,11 @@ struct CatTrainResult {
   std::string metrics_path;
 };
 
+/// The rates train-tokenizer trains at when no rate option is given (the measured recipe,
+/// docs/tokenizer.md): windows resampled to a rate drawn log-uniformly from 8–64 Hz, one rate
+/// per batch. Sets fs_range_low/high and fs_range_per_batch; clears fs_mix.
+void use_default_rate_range(CatTrainOptions& options);
+
 /// The learning rate at `step` (0-based): linear warmup from lr/w to lr over w = min(warmup,
 /// steps / 5) steps, then cosine from lr to lr_min at `steps`.
 double cat_learning_rate(const CatTrainOptions& options, int64_t step);

@@ -27,6 +27,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -59,6 +60,10 @@ class FastCodec final : public ActionCodec {
   data::Array2f decode(const Code& code, double fs, int64_t n) const override;
   double code_size(double fs, int64_t n) const override;
   bool discrete() const override { return true; }
+  /// The BPE's vocabulary (after fit()).
+  int64_t vocabulary() const override { return bpe_.vocab_size(); }
+  /// No unknown id, expands to a whole number of steps N' that is n or a length seen in fit().
+  bool well_formed(const Code& code, double fs, int64_t n) const override;
 
   double scale() const { return scale_; }
   int64_t min_token() const { return min_token_; }
@@ -77,6 +82,10 @@ class FastCodec final : public ActionCodec {
   Bpe bpe_;
   std::map<int64_t, double> mean_tokens_;
   data::Normalizer normalizer_;
+
+  /// The symbols of `code` and the step count they are read as (see the file comment).
+  std::vector<int32_t> symbols_of(const Code& code, int64_t n, int64_t& source,
+                                  bool& as_written) const;
 };
 
 }  // namespace trajcat::codec

@@ -84,6 +84,10 @@ class VqCodec final : public ActionCodec {
     return static_cast<double>(options_.quantizers * options_.tokens);
   }
   bool discrete() const override { return true; }
+  /// codebook_size: every level's ids share 0 .. codebook_size − 1.
+  int64_t vocabulary() const override { return options_.codebook_size; }
+  /// Exactly quantizers · tokens ids, each in [0, codebook_size).
+  bool well_formed(const Code& code, double fs, int64_t n) const override;
 
   const VqCodecOptions& vq_options() const { return options_; }
   /// Summary of the last fit (steps, batch, final losses, wall seconds, codebook perplexity per

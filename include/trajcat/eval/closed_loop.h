@@ -47,8 +47,9 @@ struct EpisodeOutcome {
   int64_t steps = 0;
   double time_s = 0;  ///< simulated seconds until success or the end
   int64_t predictions = 0;
-  int64_t clipped = 0;  ///< action components clipped to [-1, 1]
-  std::string error;    ///< the simulator's message for sim_error
+  int64_t clipped = 0;      ///< action components clipped to [-1, 1]
+  int64_t undecodable = 0;  ///< token policies: predictions that did not decode (held instead)
+  std::string error;        ///< the simulator's message for sim_error
 };
 
 struct ClosedLoopReport {
@@ -81,6 +82,8 @@ class EpisodeActor {
   virtual std::vector<float> act(const sim::Observation& obs, int64_t step) = 0;
   /// Predictions made so far (all episodes).
   virtual int64_t predictions() const = 0;
+  /// Of those, predictions that did not decode and were replaced by holding (token policies).
+  virtual int64_t undecodable() const { return 0; }
 };
 
 /// Episodes seed, seed + 1, ... of options.task driven by `actor`.

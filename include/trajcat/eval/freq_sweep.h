@@ -1,9 +1,11 @@
 #pragma once
 /// The frequency experiment (`trajcat experiment freq-sweep`), the paper's RoboTwin protocol on
 /// trajcat's suite (hypotheses H1/H2): for every task and control rate, collect expert
-/// demonstrations; train ONE CAT tokenizer on the union of every task and rate; for every task
-/// and rate train one policy per method ("cat": CAT latents, "raw": normalized action chunks)
-/// with the same backbone, steps, batch and seed; evaluate each at its rate in closed loop; and
+/// demonstrations; train ONE CAT tokenizer on the union of every task and rate (and fit one
+/// FAST / VQ codec the same way when those methods run); for every task and rate train one
+/// policy per method and training seed ("cat": CAT latents, "raw": normalized action chunks,
+/// both by flow matching; "fast" / "vq": the discrete codec's tokens by the autoregressive
+/// head) with the same backbone, steps and batch; evaluate each at its rate in closed loop; and
 /// write a table shaped like the paper's Table 3 (task × rate × method, averages per rate and
 /// per task), a CSV, a PNG plot of success against rate, and a log of every stage as the
 /// equivalent trajcat command.
@@ -11,9 +13,14 @@
 /// Layout of `out`:
 ///   demos/<task>-<fs>hz.hdf5          expert demonstrations (seeds seed, seed+1, ...)
 ///   cat.ckpt                          the shared tokenizer (+ cat.metrics.jsonl)
-///   policies/<task>-<fs>hz-<method>.ckpt (+ .metrics.jsonl)
-///   eval/<task>-<fs>hz-<method>.json  closed-loop reports (seeds 10000 + seed, ...)
-///   table.md, results.csv, success.png, sweep.json, commands.log
+///   fast.codec, vq.codec              the shared discrete codecs (methods fast, vq)
+///   policies/<task>-<fs>hz-<method>-seed<k>.ckpt (+ .metrics.jsonl), k = seed, seed + 1, ...
+///   eval/<task>-<fs>hz-<method>-seed<k>.json  closed-loop reports; every policy is evaluated on
+///                                     the same episode seeds 10000 + seed, 10000 + seed + 1, ...
+///   table.md, results.csv (one row per seed), summary.csv (mean over seeds, bootstrap
+///   interval), success.png, sweep.json, commands.log
+/// Training seeds change the policy's initialization, batches and noise; the demonstrations
+/// and the tokenizer are the same for every seed (made with `seed`).
 /// It resumes: a stage whose output exists and is complete is skipped (a partly trained
 /// checkpoint is resumed); the report is rebuilt from whatever evaluations exist.
 #include <cstdint>
@@ -27,23 +34,28 @@
 
 #include <nlohmann/json.hpp>
 
+#include "trajcat/eval/sweep_statistics.h"
+
 namespace trajcat::eval {
 
 struct FreqSweepOptions {
   std::vector<std::string> tasks = {"lift", "stack", "peg-insert"};
   std::vector<double> rates = {10, 16.7, 25, 50};
   std::vector<std::string> methods = {"cat", "raw"};
-  int demos = 50;     ///< demonstrations per task and rate
-  int episodes = 50;  ///< evaluation episodes per cell
+  int demos = 50;        ///< demonstrations per task and rate
+  int episodes = 50;     ///< evaluation episodes per policy
+  int train_seeds = 1;   ///< policies per (task, rate, method), training seeds seed, seed + 1, ...
+  int bootstrap = 2000;  ///< bootstrap resamples of the report's intervals (sweep_statistics.h)
   std::string out;
   uint64_t seed = 0;
-  // The shared tokenizer.
+  // The shared tokenizer: train-tokenizer's default recipe with this preset and budget.
   std::string cat_preset = "small";
-  int64_t cat_steps = 3000;
-  int64_t cat_batch = 32;
+  int64_t cat_steps = 10000;
+  int64_t cat_batch = 64;
   double cat_lr = 1e-3;
-  double cat_augment_shift = 0.5;
-  std::string cat_latent_norm = "none";
+  /// The shared VQ codec's optimizer steps (0 = the codec's default); FAST and VQ otherwise
+  /// use their default options.
+  int64_t vq_steps = 0;
   // Every policy (identical for every method).
   std::string policy_preset = "small";
   int64_t policy_steps = 2000;
@@ -59,10 +71,12 @@ struct FreqSweepOptions {
   nlohmann::json to_json() const;
 };
 
+/// One policy: a (task, rate, method) and its training seed.
 struct SweepCell {
   std::string task;
   double fs = 0;
   std::string method;
+  uint64_t train_seed = 0;
   bool evaluated = false;
   int64_t successes = 0;
   int64_t episodes = 0;
@@ -70,11 +84,14 @@ struct SweepCell {
   double ci_low = 0, ci_high = 0;
   double mean_time_to_success_s = 0;  ///< NaN when no success
   double train_wall_s = 0;  ///< policy training time (0 when resumed from a finished file)
+  std::vector<uint8_t> episode_success;     ///< 1/0 per evaluation episode, in seed order
+  std::map<std::string, int64_t> failures;  ///< failure type → episodes
 };
 
 struct FreqSweepResult {
   std::vector<SweepCell> cells;
-  std::string table_path, csv_path, plot_path, log_path;
+  SweepStatistics statistics;
+  std::string table_path, csv_path, summary_path, plot_path, log_path;
 };
 
 /// The whole experiment: the five stages below in order (validate, demos, tokenizer, cells,
@@ -109,6 +126,13 @@ class SweepLog {
 /// Demonstration file of every (task, rate).
 using SweepDemos = std::map<std::pair<std::string, double>, std::string>;
 
+/// The shared representation files of the methods that need one ("" where not run).
+struct SweepCodecs {
+  std::string cat, fast, vq;
+  /// The file of `method` ("" for raw).
+  const std::string& of(const std::string& method) const;
+};
+
 /// Stage 0: what every cell of out/ was made with. The first run writes out/settings.json
 /// (demos, seed and every tokenizer and policy budget); a later run into the same out/ must
 /// have the same ones, or it would reuse cells made with other settings under its own labels:
@@ -126,7 +150,13 @@ SweepDemos collect_sweep_demos(const FreqSweepOptions& options, SweepLog& log);
 std::string train_sweep_tokenizer(const FreqSweepOptions& options, const SweepDemos& demos,
                                   SweepLog& log);
 
-/// One (task, rate, method) cell for every combination, in table order, not yet run.
+/// Stage 2b: the FAST and VQ codecs shared by every "fast" / "vq" cell, out/fast.codec and
+/// out/vq.codec, fitted on every demonstration file (kept when a readable one is there).
+/// Returns `codecs` with their paths set for the methods that run.
+SweepCodecs fit_sweep_codecs(const FreqSweepOptions& options, const SweepDemos& demos,
+                             SweepCodecs codecs, SweepLog& log);
+
+/// One cell for every (task, rate, method, training seed), in table order, not yet run.
 std::vector<SweepCell> sweep_cells(const FreqSweepOptions& options);
 
 /// Stages 3 and 4 for one cell: its policy trained on the demonstrations of its task and rate
@@ -134,23 +164,26 @@ std::vector<SweepCell> sweep_cells(const FreqSweepOptions& options);
 /// with `episodes` episodes on disk is reused). Fills the cell's results. With `one_thread`
 /// the training runs on one libtorch thread and prints nothing (cells run side by side).
 void run_sweep_cell(const FreqSweepOptions& options, const SweepDemos& demos,
-                    const std::string& tokenizer, SweepCell& cell, SweepLog& log,
+                    const SweepCodecs& codecs, SweepCell& cell, SweepLog& log,
                     bool one_thread = false);
 
 /// run_sweep_cell on every cell, on `jobs` threads (one libtorch thread each) when jobs > 1;
 /// results do not depend on jobs. Throws trajcat::Error naming every cell that failed.
 void run_sweep_cells(const FreqSweepOptions& options, const SweepDemos& demos,
-                     const std::string& tokenizer, std::vector<SweepCell>& cells, SweepLog& log);
+                     const SweepCodecs& codecs, std::vector<SweepCell>& cells, SweepLog& log);
 
-/// Stage 5: table.md (sweep_table_markdown under a line stating the budget), results.csv,
-/// sweep.json (options and cells) and success.png (success against rate, averaged over tasks,
-/// then one panel per task) under out, each written atomically.
+/// Stage 5: under out, each written atomically: table.md (a line stating the budget,
+/// sweep_table_markdown of the seed means, the intervals, H1 and H2, failures and time to
+/// success), results.csv (one row per policy), summary.csv (one row per task, rate and method),
+/// sweep.json (options, cells, summary, hypotheses) and success.png (mean success against rate
+/// with its interval, averaged over tasks, then one panel per task).
 FreqSweepResult write_sweep_report(const FreqSweepOptions& options,
                                    const std::vector<SweepCell>& cells);
 
 /// The Table-3-shaped markdown: one row per task, two columns (methods) per rate, then
-/// the per-task average; a last row of per-rate averages. Success in %, best of a pair bold.
-std::string sweep_table_markdown(const std::vector<SweepCell>& cells,
+/// the per-task average; a last row of per-rate averages. Success in % (the mean over training
+/// seeds), best of a pair bold.
+std::string sweep_table_markdown(const std::vector<CellSummary>& cells,
                                  const std::vector<std::string>& tasks,
                                  const std::vector<double>& rates,
                                  const std::vector<std::string>& methods);

@@ -20,10 +20,15 @@
 
 namespace trajcat::eval {
 
-/// One curve: points (x[i], y[i]), drawn in the given order (sort x yourself for a line).
+/// One curve: points (x[i], y[i]), drawn in the given order (sort x yourself for a line),
+/// with a vertical error bar from low[i] to high[i] at each point when low and high are given
+/// (both empty = no bars). A point whose bounds are not finite (or not positive on a log y axis)
+/// is drawn without a bar.
 struct Series {
   std::string name;  ///< legend entry
   std::vector<double> x, y;
+  std::vector<double> low = {};  ///< error bars: empty, or one bound per point (with high)
+  std::vector<double> high = {};
 };
 
 /// One set of axes.
@@ -40,9 +45,9 @@ struct Panel {
 /// one colour and marker in every panel.
 /// Non-finite points are skipped (and non-positive ones on log axes); a series with no point left
 /// keeps its legend entry. Throws trajcat::Error when there is no panel, a series' x and y sizes
-/// differ (panel and series named), width or height is below 64, the target's directory does
-/// not exist, gnuplot is not installed (install gnuplot-nox), or gnuplot fails (its stderr is in
-/// the message).
+/// differ or its low/high bounds are neither empty nor one per point (panel and series named),
+/// width or height is below 64, the target's directory does not exist, gnuplot is not installed
+/// (install gnuplot-nox), or gnuplot fails (its stderr is in the message).
 void write_line_plot_png(const std::string& path, const std::vector<Panel>& panels,
                          const std::string& title = "", int width = 1200, int height = 800);
 

@@ -9,7 +9,11 @@
 ///
 /// act() standardizes the observation, draws noise from the policy's own seeded generator,
 /// integrates the flow with Euler steps and decodes the result at the control rate, in the
-/// action units of the training data. Errors (missing or NaN observation stream, unknown task,
+/// action units of the training data. Token policies (fast, vq) instead generate the codec's
+/// tokens one at a time (greedy, or sampled at the config's temperature from the generator)
+/// until the stop token or the longest stream, and decode them; a stream that is no chunk's
+/// code throws UndecodableTokens (target_representation.h), which RecedingHorizon answers by
+/// holding the last action. Errors (missing or NaN observation stream, unknown task,
 /// impossible rate) are trajcat::Error naming what was wrong.
 #include <cstdint>
 #include <string>
@@ -62,6 +66,16 @@ class Policy {
   int64_t steps_for(double fs) const;
 
  private:
+  /// The predicted targets of every query: [L, D_t] each (flow: one batched sample; tokens:
+  /// generated one query at a time, L varying).
+  std::vector<at::Tensor> predict(const std::vector<const ObservationMap*>& obs,
+                                  const std::vector<double>& fs,
+                                  const std::vector<std::string>& tasks,
+                                  const std::vector<at::Generator*>& generators);
+  /// A token policy's stream for one query: [T, 1] ids, ending with the stop token when the
+  /// head produced one within target_tokens.
+  at::Tensor generate_tokens(const ObservationMap& obs, double fs, const std::string& task,
+                             at::Generator& generator);
   /// One flow-matching sample of the targets [B, L, D_t] per query, query b at rate fs[b]
   /// (all with the same target_tokens).
   at::Tensor sample_targets(const std::vector<const ObservationMap*>& obs,
@@ -76,7 +90,10 @@ class Policy {
 };
 
 /// Receding-horizon execution: predict a chunk, execute its first `execute` actions (default
-/// ⌊N/2⌋, at least 1), then predict again from the observation at that moment.
+/// ⌊N/2⌋, at least 1), then predict again from the observation at that moment. When a token
+/// policy's prediction does not decode (UndecodableTokens), the next `execute` steps hold the
+/// last action instead — delta dimensions (the training data's action_kinds) 0, the others
+/// their last value (0 before the first action) — and the failure is counted.
 class RecedingHorizon {
  public:
   RecedingHorizon(Policy& policy, double fs, int64_t execute = 0, std::string task = "");
@@ -86,15 +103,23 @@ class RecedingHorizon {
   void reset();
   int64_t execute_steps() const { return execute_; }
   int64_t predictions() const { return predictions_; }
+  /// Predictions that did not decode and were replaced by holding (all episodes).
+  int64_t undecodable() const { return undecodable_; }
 
  private:
+  /// execute_ rows of the hold action (see the class comment).
+  data::Array2f hold_chunk() const;
+
   Policy& policy_;
   double fs_;
   int64_t execute_;
   std::string task_;
+  std::vector<bool> delta_dims_;  ///< per action dimension: "delta" in action_kinds
   data::Array2f chunk_;
+  std::vector<float> last_;  ///< the last action returned this episode
   int64_t cursor_ = 0;
   int64_t predictions_ = 0;
+  int64_t undecodable_ = 0;
 };
 
 }  // namespace trajcat::policy

@@ -20,16 +20,25 @@ struct ObsStream {
 
 struct PolicyConfig {
   /// What the policy predicts: "cat" (the K×D_z latents of a frozen CAT tokenizer), "raw" (the
-  /// normalized N×D action chunk) or "codec" (the R×C code of a continuous ActionCodec).
+  /// normalized N×D action chunk), "codec" (the R×C code of a continuous ActionCodec) — by flow
+  /// matching — or "fast" / "vq" (the token stream of a discrete codec, by an autoregressive
+  /// head: next-token prediction, a stop token, greedy or sampled decoding).
   std::string representation = "raw";
   std::vector<ObsStream> obs;      ///< streams, in token order (one token each)
   std::vector<std::string> tasks;  ///< task names (index = task embedding id)
   int64_t action_dim = 0;          ///< D
-  int64_t target_tokens = 0;       ///< K (cat) or N at the training rate (raw)
-  int64_t target_dim = 0;          ///< D_z (cat) or D (raw)
-  double window_s = 1.0;           ///< real-time window of one predicted chunk (s)
-  std::vector<double> rates;       ///< control rates seen in training (Hz)
-  int64_t d_model = 128;           ///< backbone width; divisible by heads
+  int64_t target_tokens = 0;       ///< K (cat), N at the training rate (raw), or for fast / vq the
+                                   ///< longest token stream with its stop token
+  int64_t target_dim = 0;          ///< D_z (cat), D (raw), 1 (fast / vq: one token id per position)
+  /// fast / vq: the codec's token ids 0 .. vocab_size − 1 (the head adds a stop and a start
+  /// token); 0 for flow-matching policies. Checkpoints from before it read 0.
+  int64_t vocab_size = 0;
+  /// fast / vq decoding: 0 = greedy (the most likely token), > 0 = sampled from the softmax at
+  /// this temperature with the policy's generator. Checkpoints from before it read 0.
+  double temperature = 0.0;
+  double window_s = 1.0;      ///< real-time window of one predicted chunk (s)
+  std::vector<double> rates;  ///< control rates seen in training (Hz)
+  int64_t d_model = 128;      ///< backbone width; divisible by heads
   int64_t heads = 4;
   int64_t layers = 4;
   int64_t ffn_mult = 4;
@@ -41,6 +50,8 @@ struct PolicyConfig {
   /// Throws trajcat::Error naming the field on impossible values.
   void validate() const;
   int64_t obs_dim() const;  ///< sum of the streams' dims
+  /// True for "fast" and "vq": an autoregressive token head instead of flow matching.
+  bool autoregressive() const { return representation == "fast" || representation == "vq"; }
   /// Index of `task` in tasks; "" with a single task gives 0. Throws trajcat::Error otherwise.
   int64_t task_index(const std::string& task) const;
   nlohmann::json to_json() const;

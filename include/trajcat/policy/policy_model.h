@@ -6,6 +6,13 @@
 /// the continuous time t / fs of step t (sinusoidal features → MLP, so any rate works), for
 /// "cat" a learned embedding of the latent index. A pre-norm transformer with full attention,
 /// then RMSNorm → Linear(d → D_t) on the target tokens gives the velocity.
+///
+/// "fast" and "vq" policies use the same observation, task and rate tokens and the same
+/// transformer as an autoregressive head instead: [prefix | start token | stream so far], each
+/// stream token an embedding of its id plus a learned position embedding, a causal mask on the
+/// stream (the prefix attends to itself), and RMSNorm → Linear(d → V + 1) logits over the next
+/// token (the codec's V ids and the stop token). Ids: codec tokens 0 .. V − 1, stop = V,
+/// start = V + 1.
 #include <vector>
 
 #include <torch/nn/module.h>
@@ -50,16 +57,29 @@ class PolicyNetImpl : public torch::nn::Module {
   torch::Tensor forward(const PolicyConditioning& conditioning, const torch::Tensor& x_tau,
                         const torch::Tensor& tau);
 
+  /// fast / vq: next-token logits. tokens [B, T] int64, the start token then the stream so far
+  /// (1 ≤ T ≤ target_tokens); obs, task and fs as forward → logits [B, T, V + 1], row i the
+  /// distribution of the token after input i. Throws trajcat::Error for a flow policy.
+  torch::Tensor token_logits(const torch::Tensor& obs, const torch::Tensor& task,
+                             const torch::Tensor& fs, const torch::Tensor& tokens);
+  int64_t stop_token() const { return config_.vocab_size; }
+  int64_t start_token() const { return config_.vocab_size + 1; }
+
   const PolicyConfig& config() const { return config_; }
 
  private:
+  /// The observation and task tokens [B, streams + 1, d] (checks obs, task and fs).
+  torch::Tensor prefix_tokens(const torch::Tensor& obs, const torch::Tensor& task,
+                              const torch::Tensor& fs);
+
   PolicyConfig config_;
   std::vector<torch::nn::Sequential> obs_mlps_;
   torch::nn::Embedding task_embedding_{nullptr};
   nn::SinusoidalEmbedding tau_embedding_{nullptr};
   nn::SinusoidalEmbedding rate_embedding_{nullptr};
   nn::SinusoidalEmbedding time_embedding_{nullptr};  ///< raw: t / fs seconds
-  torch::nn::Embedding index_embedding_{nullptr};    ///< cat: latent index
+  torch::nn::Embedding index_embedding_{nullptr};    ///< cat: latent index; fast/vq: position
+  torch::nn::Embedding token_embedding_{nullptr};    ///< fast/vq: token id
   torch::nn::Linear target_projection_{nullptr};
   nn::Transformer transformer_{nullptr};
   nn::RMSNorm output_norm_{nullptr};

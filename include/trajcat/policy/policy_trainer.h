@@ -30,9 +30,10 @@ namespace trajcat::policy {
 struct PolicyTrainOptions {
   std::vector<std::string> data;  ///< demonstration files
   std::string out = "policy.ckpt";
-  std::string representation = "raw";  ///< "raw", "cat" or "codec"
+  std::string representation = "raw";  ///< "raw", "cat", "codec", "fast" or "vq"
   std::string tokenizer;               ///< CAT checkpoint (representation "cat")
-  std::string codec;  ///< continuous codec file (representation "codec"; ActionCodec::save)
+  /// Codec file (ActionCodec::save): continuous for "codec", a fitted fast / vq codec for those.
+  std::string codec;
   std::string preset = "small";
   std::vector<std::string> obs;  ///< observation streams (empty = default_obs_streams)
   std::string episodes;          ///< selection, e.g. "0-39" ("" = all)
@@ -45,6 +46,7 @@ struct PolicyTrainOptions {
   double weight_decay = 1e-4;
   double grad_clip = 1.0;
   int64_t sample_steps = 10;  ///< Euler steps at inference (stored in the config)
+  double temperature = 0.0;   ///< fast / vq decoding: 0 = greedy, > 0 = sampled (in the config)
   uint64_t seed = 0;
   int threads = 0;  ///< 0 = all cores
   bool resume = false;

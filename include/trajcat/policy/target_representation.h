@@ -9,8 +9,12 @@
 ///   rate. The tokenizer checkpoint travels inside the policy checkpoint.
 /// - "codec": the code of any fitted continuous ActionCodec (codec/action_codec.h: dct,
 ///   bspline, raw, ...), an R×C array per chunk, standardized per value like "cat"; the codec
-///   file travels inside the policy checkpoint. Discrete codecs (fast, vq) need an
-///   autoregressive head and are refused.
+///   file travels inside the policy checkpoint.
+/// - "fast" / "vq": the token stream of a fitted discrete codec, for the autoregressive head
+///   (policy_model.h): L = the longest training stream + 1 positions of one id each (the
+///   stream, then the stop token, then stop tokens as padding), not standardized. decode()
+///   reads the ids up to the first stop token and throws UndecodableTokens when there is none
+///   or the codec would have to repair the stream (ActionCodec::well_formed).
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -19,6 +23,7 @@
 #include <ATen/core/Tensor.h>
 #include <nlohmann/json.hpp>
 
+#include "trajcat/core/error.h"
 #include "trajcat/data/array.h"
 #include "trajcat/data/chunk_sampler.h"
 #include "trajcat/data/normalizer.h"
@@ -33,6 +38,14 @@ class CatTokenizer;
 
 namespace trajcat::policy {
 
+/// A predicted token stream that is no chunk's code (no stop token, unknown ids, a length the
+/// codec does not read as written): the caller decides what to execute instead (RecedingHorizon
+/// holds the last action).
+class UndecodableTokens : public Error {
+ public:
+  using Error::Error;
+};
+
 struct Targets {
   at::Tensor values;  ///< [B, L, D_t] float32
   at::Tensor mask;    ///< [B, L] float32: 1 = carries loss
@@ -45,6 +58,8 @@ class TargetRepresentation {
   /// L at control rate fs with window window_s.
   virtual int64_t tokens(double fs, double window_s) const = 0;
   virtual int64_t token_dim() const = 0;
+  /// fast / vq: the codec's token ids (0 .. vocabulary() − 1); 0 for continuous targets.
+  virtual int64_t vocabulary() const { return 0; }
   /// Training targets of a batch of chunks (actions in data units).
   virtual Targets encode(const data::ChunkBatch& batch) const = 0;
   /// targets [L, D_t] → actions [n, D] in data units at rate fs.
@@ -78,6 +93,15 @@ std::unique_ptr<TargetRepresentation> make_cat_representation(const std::string&
 /// for a discrete codec or another action dimension.
 std::unique_ptr<TargetRepresentation> make_codec_representation(
     const std::string& codec_path, const data::ChunkSampler& windows,
+    at::Tensor* window_targets = nullptr);
+
+/// A fitted discrete codec's token streams for an autoregressive policy: `name` ("fast" or
+/// "vq") must be the codec's. Encodes every window of `windows`; the longest stream sets the
+/// positions. With `window_targets`, also returns every window's targets [W, L, 1] (ids as
+/// floats) in window order. Throws trajcat::Error for a continuous codec, another codec than
+/// `name` or another action dimension.
+std::unique_ptr<TargetRepresentation> make_token_representation(
+    const std::string& name, const std::string& codec_path, const data::ChunkSampler& windows,
     at::Tensor* window_targets = nullptr);
 
 /// Reads the representation saved in a policy checkpoint.
