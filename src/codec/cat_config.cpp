@@ -14,7 +14,8 @@ using Json = nlohmann::json;
 namespace {
 
 constexpr fields::Choice<PosEncoding> kPosEncodings[] = {{PosEncoding::kFrope, "frope"},
-                                                         {PosEncoding::kLearned, "learned"}};
+                                                         {PosEncoding::kLearned, "learned"},
+                                                         {PosEncoding::kNone, "none"}};
 constexpr fields::Choice<DecoderMask> kDecoderMasks[] = {{DecoderMask::kCausal, "causal"},
                                                          {DecoderMask::kFull, "full"}};
 constexpr fields::Choice<LatentNorm> kLatentNorms[] = {{LatentNorm::kRms, "rms"},

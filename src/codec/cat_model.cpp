@@ -262,7 +262,7 @@ torch::Tensor CatModelImpl::decode_tokens(const torch::Tensor& latents,
   if (config_.pos_encoding == PosEncoding::kLearned) {
     at::Tensor steps = (seconds * rate.unsqueeze(1)).round().to(at::kLong);
     queries = queries + learned_positions(decoder_positions_, steps);
-  } else {
+  } else if (config_.pos_encoding == PosEncoding::kFrope) {
     rotary = action_rotary(config_, seconds);
   }
   at::Tensor tokens = at::cat({lat, queries}, 1);

@@ -69,6 +69,7 @@ codec::CatTrainOptions tokenizer_options(const FreqSweepOptions& o,
   co.out = path;
   co.preset = o.cat_preset;
   codec::use_default_rate_range(co);
+  co.config_overrides = o.cat_overrides;
   co.steps = o.cat_steps;
   co.batch = o.cat_batch;
   co.lr = o.cat_lr;
@@ -98,22 +99,6 @@ policy::PolicyTrainOptions policy_options(const FreqSweepOptions& o, const Sweep
   po.quiet = o.quiet || one_thread;
   po.checkpoint_every = std::max<int64_t>(1, std::min<int64_t>(500, o.policy_steps));
   return po;
-}
-
-/// Whether the run that `cmd` describes still has to train: false (and `cmd` logged as
-/// skipped) when the checkpoint at `path` has reached `steps`; else `cmd` is logged as run,
-/// with --resume and `resume` set when a partial checkpoint is there.
-bool still_to_train(const std::string& path, int64_t steps, const std::string& cmd, SweepLog& log,
-                    bool& resume) {
-  const int64_t step = checkpoint_step(path);
-  if (step >= steps) {
-    log.skip(cmd);
-    return false;
-  }
-  resume = step >= 0;
-  log.record(cmd + (resume ? " --resume" : ""));
-  log.note(cmd);
-  return true;
 }
 
 /// Trains the cell's policy unless a finished checkpoint is there; returns its path.
@@ -175,6 +160,19 @@ ClosedLoopReport evaluate_cell(const FreqSweepOptions& o, const std::string& pol
 
 }  // namespace
 
+bool still_to_train(const std::string& path, int64_t steps, const std::string& cmd, SweepLog& log,
+                    bool& resume) {
+  const int64_t step = checkpoint_step(path);
+  if (step >= steps) {
+    log.skip(cmd);
+    return false;
+  }
+  resume = step >= 0;
+  log.record(cmd + (resume ? " --resume" : ""));
+  log.note(cmd);
+  return true;
+}
+
 void FreqSweepOptions::validate() const {
   TRAJCAT_CHECK(!out.empty(), "freq-sweep: no output directory (--out)");
   TRAJCAT_CHECK(!tasks.empty(), "freq-sweep: no tasks (--tasks)");
@@ -211,6 +209,7 @@ json FreqSweepOptions::to_json() const {
           {"cat_steps", cat_steps},
           {"cat_batch", cat_batch},
           {"cat_lr", cat_lr},
+          {"cat_overrides", cat_overrides},
           {"vq_steps", vq_steps},
           {"policy_preset", policy_preset},
           {"policy_steps", policy_steps},
@@ -252,8 +251,8 @@ void check_sweep_settings(const FreqSweepOptions& o) {
   const json all = o.to_json();
   json settings = json::object();
   for (const char* key :
-       {"demos", "seed", "cat_preset", "cat_steps", "cat_batch", "cat_lr", "vq_steps",
-        "policy_preset", "policy_steps", "policy_batch", "policy_lr"}) {
+       {"demos", "seed", "cat_preset", "cat_steps", "cat_batch", "cat_lr", "cat_overrides",
+        "vq_steps", "policy_preset", "policy_steps", "policy_batch", "policy_lr"}) {
     settings[key] = all.at(key);
   }
   const std::string path = (fs::path(o.out) / "settings.json").string();
@@ -319,10 +318,15 @@ std::string train_sweep_tokenizer(const FreqSweepOptions& o, const SweepDemos& d
   }
   const std::string path = (fs::path(o.out) / "cat.ckpt").string();
   codec::CatTrainOptions co = tokenizer_options(o, files, path);
+  std::string sets;
+  for (const auto& [key, value] : o.cat_overrides.items()) {
+    sets += fmt::format(" --set {}={}", key,
+                        value.is_string() ? value.get<std::string>() : value.dump());
+  }
   const std::string cmd = fmt::format(
-      "trajcat train-tokenizer --data {} --out {} --preset {} --steps {} --batch {} --lr {:g} "
+      "trajcat train-tokenizer --data {} --out {} --preset {}{} --steps {} --batch {} --lr {:g} "
       "--seed {}",
-      fmt::join(files, " "), path, o.cat_preset, o.cat_steps, o.cat_batch, co.lr, o.seed);
+      fmt::join(files, " "), path, o.cat_preset, sets, o.cat_steps, o.cat_batch, co.lr, o.seed);
   if (still_to_train(path, o.cat_steps, cmd, log, co.resume)) codec::train_cat(co);
   return path;
 }

@@ -1,6 +1,7 @@
 // trajcat experiment freq-sweep: the frequency experiment (eval/freq_sweep.h) — demonstrations
-// at every rate, one shared CAT, a cat and a raw policy per task and rate, closed-loop
-// evaluation, Table-3-shaped report.
+// at every rate, one shared CAT, policies per task, rate, method and seed, closed-loop
+// evaluation, Table-3-shaped report. trajcat experiment ablate: the tokenizer ablations
+// (eval/ablation.h).
 
 #include <memory>
 
@@ -10,13 +11,13 @@
 #include "flag_checks.h"
 #include "list_flags.h"
 #include "trajcat/core/output_guard.h"
+#include "trajcat/eval/ablation.h"
 #include "trajcat/eval/freq_sweep.h"
 
 namespace trajcat::cli {
+namespace {
 
-void add_experiment_command(CLI::App& app) {
-  CLI::App* experiment = app.add_subcommand("experiment", "Run an experiment end to end");
-  experiment->require_subcommand(1);
+void add_freq_sweep(CLI::App* experiment) {
   auto o = std::make_shared<eval::FreqSweepOptions>();
   auto tasks = std::make_shared<std::string>("lift,stack,peg-insert");
   auto rates = std::make_shared<std::string>("10,16.7,25,50");
@@ -92,6 +93,94 @@ void add_experiment_command(CLI::App& app) {
                  100 * t.estimate, 100 * t.ci.low, 100 * t.ci.high, t.verdict);
     }
   });
+}
+
+/// The measuring flags of ablate: real data for reconstruction, tasks for the closed loop.
+void add_ablate_measures(CLI::App* cmd, eval::AblationOptions& o, std::string& recon_rates,
+                         std::string& tasks, std::string& rates) {
+  cmd->add_option("--recon-data", o.recon_data, "real datasets for reconstruction (e.g. G1)");
+  cmd->add_option("--recon-train-episodes", o.recon_train_episodes, "their training episodes")
+      ->capture_default_str()
+      ->check(episode_list());
+  cmd->add_option("--recon-test-episodes", o.recon_test_episodes, "their held-out episodes")
+      ->capture_default_str()
+      ->check(episode_list());
+  cmd->add_option("--recon-fs", recon_rates, "rates the held-out episodes are measured at")
+      ->capture_default_str()
+      ->check(rate_list());
+  cmd->add_option("--recon-input-fs", o.recon_input_fs, "rate of files that record none");
+  cmd->add_option("--tasks", tasks, "simulated tasks for the closed loop (\"\" = none)")
+      ->capture_default_str();
+  cmd->add_option("--fs", rates, "control rates of the closed loop")
+      ->capture_default_str()
+      ->check(rate_list());
+  cmd->add_option("--demos", o.demos, "demonstrations per task and rate")
+      ->capture_default_str()
+      ->check(count(1, 1000000));
+  cmd->add_option("--episodes", o.episodes, "evaluation episodes per policy")
+      ->capture_default_str()
+      ->check(count(1, 1000000));
+  cmd->add_option("--train-seeds", o.train_seeds, "policies per task, rate and variant")
+      ->capture_default_str()
+      ->check(count(1, 1000));
+}
+
+void add_ablate(CLI::App* experiment) {
+  auto o = std::make_shared<eval::AblationOptions>();
+  auto studies = std::make_shared<std::string>("pos,k,lambda,mask");
+  auto recon_rates = std::make_shared<std::string>("10,30,60,75");
+  auto tasks = std::make_shared<std::string>("lift,stack");
+  auto rates = std::make_shared<std::string>("10,50");
+  CLI::App* cmd = experiment->add_subcommand(
+      "ablate",
+      "The paper's tokenizer ablations (positional encoding, K, lambda, decoder mask): held-out "
+      "reconstruction and closed-loop success per variant (resumable)");
+  cmd->add_option("--studies", *studies, "pos, k, lambda, mask, comma-separated")
+      ->capture_default_str()
+      ->check(name_list());
+  cmd->add_option("--out", o->out, "output directory (rerun to resume)")->required();
+  add_ablate_measures(cmd, *o, *recon_rates, *tasks, *rates);
+  cmd->add_option("--seed", o->seed, "seed of demos, training and evaluation")
+      ->capture_default_str();
+  cmd->add_option("--cat-preset", o->cat_preset, "tokenizer preset")->capture_default_str();
+  cmd->add_option("--cat-steps", o->cat_steps, "steps per tokenizer")
+      ->capture_default_str()
+      ->check(count());
+  cmd->add_option("--cat-batch", o->cat_batch, "tokenizer batch")
+      ->capture_default_str()
+      ->check(count(1, 1000000));
+  cmd->add_option("--policy-preset", o->policy_preset, "policy preset")->capture_default_str();
+  cmd->add_option("--policy-steps", o->policy_steps, "steps per policy")
+      ->capture_default_str()
+      ->check(count());
+  cmd->add_option("--policy-batch", o->policy_batch, "batch per policy")
+      ->capture_default_str()
+      ->check(count(1, 1000000));
+  cmd->add_option("--threads", o->threads, "CPU threads (0 or default: all cores)")
+      ->check(threads());
+  cmd->add_option("--jobs", o->jobs, "policies trained and evaluated at once, one thread each")
+      ->capture_default_str()
+      ->check(count(1, kMaxThreads));
+  cmd->add_flag("--quiet", o->quiet, "no progress output");
+  cmd->callback([o, studies, recon_rates, tasks, rates] {
+    check_output_directory("--out", o->out, o->recon_data);
+    o->studies = parse_string_list(*studies);
+    o->recon_rates = parse_number_list(*recon_rates, "--recon-fs");
+    o->tasks = parse_string_list(*tasks);
+    o->rates = parse_number_list(*rates, "--fs");
+    const eval::AblationResult r = eval::run_ablation(*o);
+    fmt::print("ablate: {} variants → {}, {}, {}\n", r.rows.size(), r.table_path, r.csv_path,
+               r.plot_path);
+  });
+}
+
+}  // namespace
+
+void add_experiment_command(CLI::App& app) {
+  CLI::App* experiment = app.add_subcommand("experiment", "Run an experiment end to end");
+  experiment->require_subcommand(1);
+  add_freq_sweep(experiment);
+  add_ablate(experiment);
 }
 
 }  // namespace trajcat::cli

@@ -14,6 +14,8 @@ namespace trajcat::codec {
 enum class PosEncoding {
   kFrope,    ///< F-RoPE: rotary embedding at (t / fs) · time_scale on action tokens
   kLearned,  ///< absolute embeddings indexed by the step t (no frequency information)
+  kNone,     ///< no position on the action tokens or queries (ablation): the decoder's queries
+             ///< keep only the query time embedding, the encoder sees an unordered set
 };
 /// Attention among the decoder's action queries.
 enum class DecoderMask {

@@ -53,6 +53,9 @@ struct FreqSweepOptions {
   int64_t cat_steps = 10000;
   int64_t cat_batch = 64;
   double cat_lr = 1e-3;
+  /// CatConfig fields set on the tokenizer over the recipe, e.g. {"num_latents": 2}
+  /// (`experiment ablate`); empty = none.
+  nlohmann::json cat_overrides = nlohmann::json::object();
   /// The shared VQ codec's optimizer steps (0 = the codec's default); FAST and VQ otherwise
   /// use their default options.
   int64_t vq_steps = 0;
@@ -132,6 +135,12 @@ struct SweepCodecs {
   /// The file of `method` ("" for raw).
   const std::string& of(const std::string& method) const;
 };
+
+/// Whether the training run that `command` describes still has to run: false (and the command
+/// logged as skipped) when the checkpoint at `path` has reached `steps`; else it is logged as
+/// run, with --resume and `resume` set when a partial checkpoint is there.
+bool still_to_train(const std::string& path, int64_t steps, const std::string& command,
+                    SweepLog& log, bool& resume);
 
 /// Stage 0: what every cell of out/ was made with. The first run writes out/settings.json
 /// (demos, seed and every tokenizer and policy budget); a later run into the same out/ must

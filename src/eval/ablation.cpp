@@ -1,0 +1,253 @@
+#include "trajcat/eval/ablation.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include "trajcat/codec/cat_tokenizer.h"
+#include "trajcat/codec/cat_trainer.h"
+#include "trajcat/codec/recon_eval.h"
+#include "trajcat/core/atomic_file.h"
+#include "trajcat/core/error.h"
+#include "trajcat/data/dataset_io.h"
+#include "trajcat/data/resample.h"
+#include "trajcat/eval/freq_sweep.h"
+
+namespace trajcat::eval {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+AblationVariant variant(const std::string& study, const std::string& name, const std::string& label,
+                        json overrides) {
+  return {study, name, label, std::move(overrides), false};
+}
+
+/// " --set key=value" for every override.
+std::string set_flags(const json& overrides) {
+  std::string s;
+  for (const auto& [key, value] : overrides.items()) {
+    s += fmt::format(" --set {}={}", key,
+                     value.is_string() ? value.get<std::string>() : value.dump());
+  }
+  return s;
+}
+
+/// The reconstruction tokenizer of `v`, trained on the training episodes of recon_data.
+std::string train_recon_tokenizer(const AblationOptions& o, const AblationVariant& v,
+                                  const std::string& dir, SweepLog& log) {
+  codec::CatTrainOptions co;
+  co.data = o.recon_data;
+  co.out = (fs::path(dir) / "cat.ckpt").string();
+  co.preset = o.cat_preset;
+  codec::use_default_rate_range(co);
+  co.config_overrides = v.overrides;
+  co.episodes = o.recon_train_episodes;
+  co.input_fs = o.recon_input_fs;
+  co.steps = o.cat_steps;
+  co.batch = o.cat_batch;
+  co.seed = o.seed;
+  co.threads = o.threads;
+  co.quiet = o.quiet;
+  co.checkpoint_every = std::max<int64_t>(1, std::min<int64_t>(500, o.cat_steps));
+  const std::string cmd = fmt::format(
+      "trajcat train-tokenizer --data {} --episodes {} --preset {}{} --steps {} --batch {} "
+      "--seed {} --out {}",
+      fmt::join(o.recon_data, " "), o.recon_train_episodes, o.cat_preset, set_flags(v.overrides),
+      o.cat_steps, o.cat_batch, o.seed, co.out);
+  if (still_to_train(co.out, o.cat_steps, cmd, log, co.resume)) codec::train_cat(co);
+  return co.out;
+}
+
+/// Held-out NMSE against the recorded actions at every recon rate (recon.json, reused when
+/// it holds every rate).
+std::vector<std::pair<double, double>> reconstruction_stage(const AblationOptions& o,
+                                                            const AblationVariant& v,
+                                                            SweepLog& log) {
+  const std::string dir = (fs::path(o.out) / "recon" / v.name).string();
+  fs::create_directories(dir);
+  const std::string path = (fs::path(dir) / "recon.json").string();
+  const std::string ckpt = train_recon_tokenizer(o, v, dir, log);
+  const std::string cmd = fmt::format(
+      "trajcat eval-recon --ckpt {} --data {} --episodes {} --fs {} --json {}", ckpt,
+      fmt::join(o.recon_data, " "), o.recon_test_episodes, fmt::join(o.recon_rates, ","), path);
+  std::vector<std::pair<double, double>> out;
+  if (fs::exists(path)) {
+    try {
+      for (const auto& r : json::parse(read_file(path)).at("results")) {
+        out.emplace_back(r.at("fs").get<double>(), r.at("nmse").get<double>());
+      }
+      if (out.size() == o.recon_rates.size()) {
+        log.skip(cmd);
+        return out;
+      }
+    } catch (const std::exception&) {
+      // unreadable: measured again
+    }
+    out.clear();
+  }
+  log.run(cmd);
+  codec::CatTokenizer cat = codec::CatTokenizer::load(ckpt);
+  data::Dataset test;
+  for (const auto& file : o.recon_data) {
+    data::LoadOptions lo;
+    lo.load_observations = false;
+    lo.episodes = data::EpisodeSelection::parse(o.recon_test_episodes);
+    lo.fs = o.recon_input_fs;
+    for (auto& e : data::load_dataset(file, lo).episodes) test.episodes.push_back(std::move(e));
+  }
+  data::ChunkSpec spec;
+  json results = json::array();
+  for (double fs : o.recon_rates) {
+    const codec::ReconMetrics m = codec::evaluate_reconstruction(
+        cat.model(), cat.normalizer(), data::resample(test, fs), spec, /*stride=*/1);
+    out.emplace_back(fs, m.nmse);
+    results.push_back(m.to_json());
+  }
+  write_file_atomic(path,
+                    json{{"tokenizer", ckpt}, {"variant", v.name}, {"results", results}}.dump(2));
+  return out;
+}
+
+/// Hard links to the shared demonstrations in a variant's sweep directory (so every sweep
+/// trains on the same files without collecting them again).
+void link_demos(const SweepDemos& shared, const std::string& sweep_dir) {
+  fs::create_directories(fs::path(sweep_dir) / "demos");
+  for (const auto& [key, file] : shared) {
+    const fs::path target = fs::path(sweep_dir) / "demos" / fs::path(file).filename();
+    if (fs::exists(target)) continue;
+    std::error_code ec;
+    fs::create_hard_link(file, target, ec);
+    if (ec) fs::copy_file(file, target);
+  }
+}
+
+FreqSweepOptions sweep_options(const AblationOptions& o, const AblationVariant& v) {
+  FreqSweepOptions so;
+  so.tasks = o.tasks;
+  so.rates = o.rates;
+  so.methods = {"cat"};
+  so.demos = o.demos;
+  so.episodes = o.episodes;
+  so.train_seeds = o.train_seeds;
+  so.out = (fs::path(o.out) / "sweeps" / v.name).string();
+  so.seed = o.seed;
+  so.cat_preset = o.cat_preset;
+  so.cat_steps = o.cat_steps;
+  so.cat_batch = o.cat_batch;
+  so.cat_overrides = v.overrides;
+  so.policy_preset = o.policy_preset;
+  so.policy_steps = o.policy_steps;
+  so.policy_batch = o.policy_batch;
+  so.threads = o.threads;
+  so.jobs = o.jobs;
+  so.quiet = o.quiet;
+  return so;
+}
+
+}  // namespace
+
+std::vector<AblationVariant> ablation_variants(const std::vector<std::string>& studies) {
+  AblationVariant reference =
+      variant("reference", "reference", "F-RoPE, K = 4, λ = 0.1, causal", json::object());
+  reference.reference = true;
+  std::vector<AblationVariant> out = {reference};
+  for (const auto& study : studies) {
+    if (study == "pos") {
+      out.push_back(
+          variant("pos", "pos-learned", "learned positions", {{"pos_encoding", "learned"}}));
+      out.push_back(variant("pos", "pos-none", "no positions", {{"pos_encoding", "none"}}));
+    } else if (study == "k") {
+      for (int k : {1, 2, 8}) {
+        out.push_back(
+            variant("k", fmt::format("k{}", k), fmt::format("K = {}", k), {{"num_latents", k}}));
+      }
+    } else if (study == "lambda") {
+      for (double l : {0.0, 0.01, 1.0}) {
+        out.push_back(variant("lambda", fmt::format("lambda{:g}", l), fmt::format("λ = {:g}", l),
+                              {{"lambda", l}}));
+      }
+    } else if (study == "mask") {
+      out.push_back(
+          variant("mask", "mask-full", "full decoder attention", {{"decoder_mask", "full"}}));
+    } else {
+      fail("experiment ablate: unknown study '{}' (valid: pos, k, lambda, mask)", study);
+    }
+  }
+  return out;
+}
+
+void AblationOptions::validate() const {
+  TRAJCAT_CHECK(!out.empty(), "experiment ablate: no output directory (--out)");
+  TRAJCAT_CHECK(!studies.empty(), "experiment ablate: no studies (--studies)");
+  ablation_variants(studies);  // names the unknown study
+  TRAJCAT_CHECK(!recon_data.empty() || !tasks.empty(),
+                "experiment ablate: nothing to measure (no --recon-data and no --tasks)");
+  for (double fs : recon_rates) {
+    TRAJCAT_CHECK(std::isfinite(fs) && fs > 0, "--recon-fs: impossible rate {} Hz", fs);
+  }
+  TRAJCAT_CHECK(recon_data.empty() || !recon_rates.empty(), "--recon-fs: no rates");
+  if (!tasks.empty()) sweep_options(*this, ablation_variants({}).front()).validate();
+  TRAJCAT_CHECK(cat_steps >= 1 && cat_batch >= 1, "experiment ablate: tokenizer budget < 1");
+}
+
+json AblationOptions::to_json() const {
+  return {{"studies", studies},
+          {"out", out},
+          {"seed", seed},
+          {"recon_data", recon_data},
+          {"recon_train_episodes", recon_train_episodes},
+          {"recon_test_episodes", recon_test_episodes},
+          {"recon_rates", recon_rates},
+          {"tasks", tasks},
+          {"rates", rates},
+          {"demos", demos},
+          {"episodes", episodes},
+          {"train_seeds", train_seeds},
+          {"cat_preset", cat_preset},
+          {"cat_steps", cat_steps},
+          {"cat_batch", cat_batch},
+          {"policy_preset", policy_preset},
+          {"policy_steps", policy_steps},
+          {"policy_batch", policy_batch},
+          {"jobs", jobs}};
+}
+
+AblationResult run_ablation(const AblationOptions& o) {
+  o.validate();
+  fs::create_directories(o.out);
+  SweepLog log((fs::path(o.out) / "commands.log").string(), o.quiet);
+  log.record(fmt::format("# experiment ablate {}", o.to_json().dump()));
+  SweepDemos shared;
+  if (!o.tasks.empty()) {
+    FreqSweepOptions demos = sweep_options(o, ablation_variants({}).front());
+    demos.out = o.out;  // out/demos, shared by every variant's sweep
+    fs::create_directories(fs::path(o.out) / "demos");
+    shared = collect_sweep_demos(demos, log);
+  }
+  std::vector<AblationRow> rows;
+  for (const AblationVariant& v : ablation_variants(o.studies)) {
+    AblationRow row;
+    row.variant = v;
+    if (!o.recon_data.empty()) row.recon = reconstruction_stage(o, v, log);
+    if (!o.tasks.empty()) {
+      const FreqSweepOptions so = sweep_options(o, v);
+      link_demos(shared, so.out);
+      log.run(
+          fmt::format("trajcat experiment freq-sweep --tasks {} --fs {} --methods cat --out {}"
+                      " (variant {}; its own commands.log has every stage)",
+                      fmt::join(o.tasks, ","), fmt::join(o.rates, ","), so.out, v.name));
+      row.success = run_freq_sweep(so).statistics.cells;
+    }
+    rows.push_back(std::move(row));
+  }
+  AblationResult result = write_ablation_report(o, rows);
+  log.record(fmt::format("report: {} {} {}", result.table_path, result.csv_path, result.plot_path));
+  return result;
+}
+
+}  // namespace trajcat::eval
