@@ -56,17 +56,11 @@ PolicyTrainOptions tiny(const testing::ScratchDir& dir, const std::string& name)
 }
 
 std::vector<double> losses(const std::string& metrics) {
-  std::vector<double> out;
-  std::ifstream in(metrics);
-  std::string line;
-  while (std::getline(in, line)) out.push_back(nlohmann::json::parse(line)["loss"].get<double>());
-  return out;
+  return testing::jsonl_numbers(metrics, "loss");
 }
 
 double mean(const std::vector<double>& v, size_t from, size_t to) {
-  double s = 0;
-  for (size_t i = from; i < to; ++i) s += v[i];
-  return s / static_cast<double>(to - from);
+  return testing::mean_of(v, from, to);
 }
 
 TEST(PolicyTraining, RawLossFalls) {

@@ -7,10 +7,27 @@
 #include <atomic>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
 
 namespace fs = std::filesystem;
 
 namespace trajcat::testing {
+
+std::vector<double> jsonl_numbers(const std::string& path, const std::string& key) {
+  std::vector<double> out;
+  std::ifstream in(path);
+  std::string line;
+  while (std::getline(in, line)) out.push_back(nlohmann::json::parse(line).at(key).get<double>());
+  return out;
+}
+
+double mean_of(const std::vector<double>& v, size_t from, size_t to) {
+  double s = 0;
+  for (size_t i = from; i < to; ++i) s += v[i];
+  return s / static_cast<double>(to - from);
+}
 
 std::string shared_data_dir() {
   fs::path p = fs::path(TRAJCAT_SOURCE_DIR).parent_path() / "shared" / "data";

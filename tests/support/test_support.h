@@ -5,10 +5,16 @@
 #include <gtest/gtest.h>
 
 #include <string>
+#include <vector>
 
 #include "trajcat/core/error.h"
 
 namespace trajcat::testing {
+
+/// The number `key` of every line of a JSON-lines file (a training run's metrics), in order.
+std::vector<double> jsonl_numbers(const std::string& path, const std::string& key);
+/// The mean of v[from, to).
+double mean_of(const std::vector<double>& v, size_t from, size_t to);
 
 /// ../shared/data beside the project root, or "" when it is absent.
 std::string shared_data_dir();

@@ -17,6 +17,49 @@
 namespace trajcat::cli {
 namespace {
 
+/// The flags both experiments take: seed, the budget of every tokenizer and every policy,
+/// threads, jobs and quiet.
+struct SharedFlags {
+  uint64_t& seed;
+  std::string& cat_preset;
+  int64_t& cat_steps;
+  int64_t& cat_batch;
+  std::string& policy_preset;
+  int64_t& policy_steps;
+  int64_t& policy_batch;
+  int& threads;
+  int& jobs;
+  bool& quiet;
+};
+
+void add_shared_flags(CLI::App* cmd, const SharedFlags& f) {
+  cmd->add_option("--seed", f.seed, "seed for demos, training and evaluation")
+      ->capture_default_str();
+  cmd->add_option("--cat-preset", f.cat_preset, "tokenizer preset")->capture_default_str();
+  cmd->add_option("--cat-steps", f.cat_steps, "steps per tokenizer")
+      ->capture_default_str()
+      ->check(count());
+  cmd->add_option("--cat-batch", f.cat_batch, "tokenizer batch")
+      ->capture_default_str()
+      ->check(count(1, 1000000));
+  cmd->add_option("--policy-preset", f.policy_preset, "policy preset: tiny | small | base")
+      ->capture_default_str();
+  cmd->add_option("--policy-steps", f.policy_steps, "steps per policy")
+      ->capture_default_str()
+      ->check(count());
+  cmd->add_option("--policy-batch", f.policy_batch, "batch per policy")
+      ->capture_default_str()
+      ->check(count(1, 1000000));
+  cmd->add_option("--threads", f.threads, "CPU threads (0 or default: all cores)")
+      ->check(threads());
+  cmd->add_option("--jobs", f.jobs,
+                  "policies trained and evaluated at once, one thread each (results do not "
+                  "change)")
+      ->capture_default_str()
+      ->check(count(1, kMaxThreads));
+  cmd->add_flag("--quiet", f.quiet, "no progress output");
+}
+
 void add_freq_sweep(CLI::App* experiment) {
   auto o = std::make_shared<eval::FreqSweepOptions>();
   auto tasks = std::make_shared<std::string>("lift,stack,peg-insert");
@@ -51,35 +94,13 @@ void add_freq_sweep(CLI::App* experiment) {
       ->capture_default_str()
       ->check(count(100, 10000000));
   cmd->add_option("--out", o->out, "output directory (rerun to resume)")->required();
-  cmd->add_option("--seed", o->seed, "seed for demos, training and evaluation")
-      ->capture_default_str();
-  cmd->add_option("--cat-preset", o->cat_preset, "tokenizer preset")->capture_default_str();
-  cmd->add_option("--cat-steps", o->cat_steps, "tokenizer steps")
-      ->capture_default_str()
-      ->check(count());
-  cmd->add_option("--cat-batch", o->cat_batch, "tokenizer batch")
-      ->capture_default_str()
-      ->check(count(1, 1000000));
+  add_shared_flags(cmd, {o->seed, o->cat_preset, o->cat_steps, o->cat_batch, o->policy_preset,
+                         o->policy_steps, o->policy_batch, o->threads, o->jobs, o->quiet});
   cmd->add_option("--cat-lr", o->cat_lr, "tokenizer peak learning rate")->capture_default_str();
   cmd->add_option("--vq-steps", o->vq_steps, "steps of the shared VQ codec (0 = its default)")
       ->capture_default_str()
       ->check(count(0));
-  cmd->add_option("--policy-preset", o->policy_preset, "policy preset: tiny | small | base")
-      ->capture_default_str();
-  cmd->add_option("--policy-steps", o->policy_steps, "steps per policy")
-      ->capture_default_str()
-      ->check(count());
-  cmd->add_option("--policy-batch", o->policy_batch, "batch per policy")
-      ->capture_default_str()
-      ->check(count(1, 1000000));
   cmd->add_option("--policy-lr", o->policy_lr, "policy peak learning rate")->capture_default_str();
-  cmd->add_option("--threads", o->threads, "CPU threads (0 or default: all cores)")
-      ->check(threads());
-  cmd->add_option("--jobs", o->jobs,
-                  "cells trained and evaluated at once, one thread each (results do not change)")
-      ->capture_default_str()
-      ->check(count(1, kMaxThreads));
-  cmd->add_flag("--quiet", o->quiet, "no progress output");
   cmd->callback([o, tasks, rates, methods] {
     check_output_directory("--out", o->out, {});
     o->tasks = parse_string_list(*tasks);
@@ -140,28 +161,8 @@ void add_ablate(CLI::App* experiment) {
       ->check(name_list());
   cmd->add_option("--out", o->out, "output directory (rerun to resume)")->required();
   add_ablate_measures(cmd, *o, *recon_rates, *tasks, *rates);
-  cmd->add_option("--seed", o->seed, "seed of demos, training and evaluation")
-      ->capture_default_str();
-  cmd->add_option("--cat-preset", o->cat_preset, "tokenizer preset")->capture_default_str();
-  cmd->add_option("--cat-steps", o->cat_steps, "steps per tokenizer")
-      ->capture_default_str()
-      ->check(count());
-  cmd->add_option("--cat-batch", o->cat_batch, "tokenizer batch")
-      ->capture_default_str()
-      ->check(count(1, 1000000));
-  cmd->add_option("--policy-preset", o->policy_preset, "policy preset")->capture_default_str();
-  cmd->add_option("--policy-steps", o->policy_steps, "steps per policy")
-      ->capture_default_str()
-      ->check(count());
-  cmd->add_option("--policy-batch", o->policy_batch, "batch per policy")
-      ->capture_default_str()
-      ->check(count(1, 1000000));
-  cmd->add_option("--threads", o->threads, "CPU threads (0 or default: all cores)")
-      ->check(threads());
-  cmd->add_option("--jobs", o->jobs, "policies trained and evaluated at once, one thread each")
-      ->capture_default_str()
-      ->check(count(1, kMaxThreads));
-  cmd->add_flag("--quiet", o->quiet, "no progress output");
+  add_shared_flags(cmd, {o->seed, o->cat_preset, o->cat_steps, o->cat_batch, o->policy_preset,
+                         o->policy_steps, o->policy_batch, o->threads, o->jobs, o->quiet});
   cmd->callback([o, studies, recon_rates, tasks, rates] {
     check_output_directory("--out", o->out, o->recon_data);
     o->studies = parse_string_list(*studies);
