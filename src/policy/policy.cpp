@@ -23,6 +23,13 @@ Policy::Policy(LoadedPolicy loaded, uint64_t seed)
 
 void Policy::reseed(uint64_t seed) { generator_ = at::detail::createCPUGenerator(seed); }
 
+void Policy::set_constrained_decoding(bool on) {
+  TRAJCAT_CHECK(loaded_.config.autoregressive(),
+                "constrained decoding applies to fast and vq policies, not to a {} policy",
+                loaded_.config.representation);
+  loaded_.config.constrained_decoding = on;
+}
+
 int64_t Policy::steps_for(double fs) const {
   TRAJCAT_CHECK(std::isfinite(fs) && fs > 0, "policy: impossible control rate {} Hz", fs);
   const int64_t n = std::llround(fs * loaded_.config.window_s);
@@ -89,7 +96,11 @@ at::Tensor Policy::generate_tokens(const ObservationMap& obs, double fs, const s
   std::vector<int64_t> stream = {model->start_token()};
   while (static_cast<int64_t>(stream.size()) <= c.target_tokens) {
     const at::Tensor input = at::tensor(stream, at::kLong).unsqueeze(0);
-    const at::Tensor logits = model->token_logits(o, t, rate, input)[0][-1];  // [V + 1]
+    at::Tensor logits = model->token_logits(o, t, rate, input)[0][-1].clone();  // [V + 1]
+    if (c.constrained_decoding) {
+      loaded_.representation->mask_next_token({stream.begin() + 1, stream.end()}, fs, steps_for(fs),
+                                              logits);
+    }
     const int64_t next = c.temperature > 0 ? at::multinomial(at::softmax(logits / c.temperature, 0),
                                                              1, false, generator)
                                                  .item<int64_t>()

@@ -45,6 +45,7 @@ static fields::For<Self, PolicyConfig> visit_fields(Self& c, Fields& f) {
   f("flow", c.flow);
   f("vocab_size", c.vocab_size);
   f("temperature", c.temperature);
+  f("constrained_decoding", c.constrained_decoding);
 }
 
 PolicyConfig PolicyConfig::preset(const std::string& name) {
@@ -119,6 +120,7 @@ PolicyConfig PolicyConfig::from_json(const json& j) {
   if (with_head.is_object()) {
     if (!with_head.contains("vocab_size")) with_head["vocab_size"] = 0;
     if (!with_head.contains("temperature")) with_head["temperature"] = 0.0;
+    if (!with_head.contains("constrained_decoding")) with_head["constrained_decoding"] = false;
   }
   fields::read_json(c, with_head, "policy config", fields::UnknownKeys::kError,
                     fields::MissingKeys::kError);

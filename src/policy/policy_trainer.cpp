@@ -140,6 +140,7 @@ PolicyConfig policy_config(const PolicyTrainOptions& o, const Demonstrations& d,
   config.flow.sample_steps = o.sample_steps;
   config.vocab_size = representation.vocabulary();
   config.temperature = o.temperature;
+  config.constrained_decoding = o.constrained_decoding;
   config.validate();
   return config;
 }
@@ -284,6 +285,7 @@ static fields::For<Self, PolicyTrainOptions> visit_fields(Self& o, Fields& f) {
   f("window_s", o.window_s);
   f("sample_steps", o.sample_steps);
   f("temperature", o.temperature);
+  f("constrained_decoding", o.constrained_decoding);
   nn::visit_common_training_fields(o, f);
 }
 

@@ -1,6 +1,7 @@
 #include "token_representation.h"
 
 #include <algorithm>
+#include <limits>
 
 #include <ATen/ATen.h>
 #include <fmt/ranges.h>
@@ -20,7 +21,12 @@ class TokenRepresentation : public TargetRepresentation {
  public:
   TokenRepresentation(std::string bytes, std::unique_ptr<codec::ActionCodec> codec,
                       int64_t max_tokens)
-      : bytes_(std::move(bytes)), codec_(std::move(codec)), max_tokens_(max_tokens) {}
+      : bytes_(std::move(bytes)), codec_(std::move(codec)), max_tokens_(max_tokens) {
+    for (int32_t id = 0; id < codec_->vocabulary(); ++id) {
+      symbols_.push_back(codec_->token_symbols(id));
+      longest_ = std::max(longest_, symbols_.back());
+    }
+  }
 
   std::string name() const override { return codec_->name(); }
   int64_t tokens(double, double) const override { return max_tokens_ + 1; }
@@ -88,6 +94,26 @@ class TokenRepresentation : public TargetRepresentation {
     return codec_->decode(code, fs, n);
   }
 
+  void mask_next_token(const std::vector<int64_t>& stream, double fs, int64_t n,
+                       at::Tensor& logits) const override {
+    const int64_t V = vocabulary();
+    int64_t done = 0;
+    for (int64_t id : stream) done += id >= 0 && id < V ? symbols_[static_cast<size_t>(id)] : 0;
+    const int64_t target = codec_->code_symbols(fs, n);
+    // Codec tokens that may still follow the next one (the stop token needs no position of
+    // the stream's max_tokens).
+    const int64_t left = max_tokens_ - static_cast<int64_t>(stream.size()) - 1;
+    at::Tensor allowed = at::zeros({V + 1}, at::kBool);
+    bool* a = allowed.data_ptr<bool>();
+    for (int64_t id = 0; left >= 0 && id < V; ++id) {
+      const int64_t k = symbols_[static_cast<size_t>(id)];
+      a[id] = k > 0 && done + k <= target && target - done - k <= left * longest_;
+    }
+    a[V] = done == target;
+    if (!allowed.any().item<bool>()) return;
+    logits.masked_fill_(allowed.logical_not(), -std::numeric_limits<float>::infinity());
+  }
+
   void save(CheckpointWriter& writer) const override {
     writer.put_json("representation", {{"name", codec_->name()},
                                        {"codec", codec_->name()},
@@ -100,6 +126,8 @@ class TokenRepresentation : public TargetRepresentation {
   std::string bytes_;
   std::unique_ptr<codec::ActionCodec> codec_;
   int64_t max_tokens_;
+  std::vector<int64_t> symbols_;  ///< code symbols per token id
+  int64_t longest_ = 0;           ///< the most symbols one token stands for
 };
 
 std::unique_ptr<codec::ActionCodec> checked_codec(std::unique_ptr<codec::ActionCodec> codec,

@@ -231,6 +231,30 @@ TEST(TokenPolicy, UndecodablePredictionsAreHeldAndCounted) {
   EXPECT_GT(report.to_json()["undecodable_predictions"].get<int64_t>(), 0);
 }
 
+TEST(TokenPolicy, ConstrainedDecodingNeverFailsToDecode) {
+  testing::ScratchDir dir;
+  for (const char* repr : {"fast", "vq"}) {
+    PolicyTrainOptions o = tiny(dir, repr);
+    o.steps = 2;  // untrained: unconstrained greedy streams are rarely well formed
+    o.constrained_decoding = true;
+    train_policy(o);
+    Policy policy = Policy::load(o.out, 0);
+    EXPECT_TRUE(policy.config().constrained_decoding);
+    sim::Env env("lift", {});
+    // FAST streams grow with the rate: a policy trained at 10 Hz has positions for 10 Hz
+    // chunks only; VQ codes have one size at every rate.
+    const std::vector<double> rates =
+        std::string(repr) == "fast" ? std::vector<double>{10.0} : std::vector<double>{10.0, 25.0};
+    for (uint64_t seed = 0; seed < 4; ++seed) {
+      for (double fs : rates) {
+        data::Array2f chunk;
+        EXPECT_NO_THROW(chunk = policy.act(env.reset(seed), fs)) << repr << " " << fs;
+        EXPECT_EQ(chunk.rows, static_cast<int64_t>(fs)) << repr;
+      }
+    }
+  }
+}
+
 TEST(TokenPolicy, Refusals) {
   testing::ScratchDir dir;
   PolicyTrainOptions o = tiny(dir, "fast");

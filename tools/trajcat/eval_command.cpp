@@ -33,6 +33,7 @@ struct EvalArgs {
   std::string json;
   int threads = 1;
   bool overwrite = false;
+  bool constrained_decoding = false;
   SimFlags sim;
 };
 
@@ -42,6 +43,7 @@ eval::ClosedLoopReport evaluate(EvalArgs& a) {
   if (!a.policy.empty()) {
     at::set_num_threads(resolve_threads(a.threads));
     policy::Policy policy = policy::Policy::load(a.policy, a.options.seed);
+    if (a.constrained_decoding) policy.set_constrained_decoding(true);
     return eval::evaluate_policy(policy, a.options);
   }
 #ifdef TRAJCAT_WITH_SERVE
@@ -162,6 +164,9 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--threads", a->threads, "CPU threads for the policy (0: all cores)")
       ->capture_default_str()
       ->check(threads());
+  cmd->add_flag("--constrained-decoding", a->constrained_decoding,
+                "fast / vq policies: generate only well-formed token streams (as if trained "
+                "with --constrained-decoding)");
   add_overwrite_flag(*cmd, a->overwrite);
   cmd->add_flag("--quiet", o.quiet, "no progress output");
   a->sim.add_to(*cmd);

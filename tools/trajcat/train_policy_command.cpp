@@ -38,6 +38,8 @@ void add_train_policy_command(CLI::App& app) {
                   "fast / vq decoding: 0 = greedy, > 0 = sampled at this temperature")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 100.0));
+  cmd->add_flag("--constrained-decoding", o->constrained_decoding,
+                "fast / vq: generate only well-formed token streams (never undecodable)");
   cmd->add_option("--preset", o->preset, "tiny | small | base")->capture_default_str();
   cmd->add_option("--obs", *obs,
                   "observation streams, comma-separated (default: every stream but states, "

@@ -93,6 +93,12 @@ class ActionCodec {
   virtual bool well_formed(const Code& /*code*/, double /*fs*/, int64_t /*n*/) const {
     return true;
   }
+  /// Discrete codecs: the code symbols token `id` stands for (FAST: its BPE expansion, VQ: 1;
+  /// 0 for an unknown id), and the symbols of a well-formed code of an n-step chunk at fs
+  /// (FAST: n · D, VQ: quantizers · tokens). What constrained decoding counts. Continuous
+  /// codecs: 0.
+  virtual int64_t token_symbols(int32_t /*id*/) const { return 0; }
+  virtual int64_t code_symbols(double /*fs*/, int64_t /*n*/) const { return 0; }
 
   /// Writes the codec (name, options, fitted state) atomically as a checksummed checkpoint.
   void save(const std::string& path) const;

@@ -64,6 +64,8 @@ class FastCodec final : public ActionCodec {
   int64_t vocabulary() const override { return bpe_.vocab_size(); }
   /// No unknown id, expands to a whole number of steps N' that is n or a length seen in fit().
   bool well_formed(const Code& code, double fs, int64_t n) const override;
+  int64_t token_symbols(int32_t id) const override { return bpe_.token_length(id); }
+  int64_t code_symbols(double, int64_t n) const override { return n * action_dim(); }
 
   double scale() const { return scale_; }
   int64_t min_token() const { return min_token_; }

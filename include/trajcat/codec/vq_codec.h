@@ -88,6 +88,12 @@ class VqCodec final : public ActionCodec {
   int64_t vocabulary() const override { return options_.codebook_size; }
   /// Exactly quantizers · tokens ids, each in [0, codebook_size).
   bool well_formed(const Code& code, double fs, int64_t n) const override;
+  int64_t token_symbols(int32_t id) const override {
+    return id >= 0 && id < options_.codebook_size ? 1 : 0;
+  }
+  int64_t code_symbols(double, int64_t) const override {
+    return options_.quantizers * options_.tokens;
+  }
 
   const VqCodecOptions& vq_options() const { return options_; }
   /// Summary of the last fit (steps, batch, final losses, wall seconds, codebook perplexity per

@@ -60,6 +60,9 @@ class Policy {
   int64_t target_tokens(double fs) const;
   /// Restarts the noise generator (episodes are reproducible per seed).
   void reseed(uint64_t seed);
+  /// fast / vq: switches constrained decoding (PolicyConfig::constrained_decoding) on or off
+  /// for this runtime; the checkpoint is unchanged. Throws trajcat::Error for a flow policy.
+  void set_constrained_decoding(bool on);
 
   const PolicyConfig& config() const { return loaded_.config; }
   const nlohmann::json& training() const { return loaded_.training; }

@@ -36,6 +36,10 @@ struct PolicyConfig {
   /// fast / vq decoding: 0 = greedy (the most likely token), > 0 = sampled from the softmax at
   /// this temperature with the policy's generator. Checkpoints from before it read 0.
   double temperature = 0.0;
+  /// fast / vq decoding constrained to well-formed streams (TargetRepresentation::
+  /// mask_next_token): no undecodable prediction, at the price of steering the head. Off by
+  /// default (π0-FAST decodes unconstrained). Checkpoints from before it read false.
+  bool constrained_decoding = false;
   double window_s = 1.0;      ///< real-time window of one predicted chunk (s)
   std::vector<double> rates;  ///< control rates seen in training (Hz)
   int64_t d_model = 128;      ///< backbone width; divisible by heads

@@ -47,6 +47,7 @@ struct PolicyTrainOptions {
   double grad_clip = 1.0;
   int64_t sample_steps = 10;  ///< Euler steps at inference (stored in the config)
   double temperature = 0.0;   ///< fast / vq decoding: 0 = greedy, > 0 = sampled (in the config)
+  bool constrained_decoding = false;  ///< fast / vq: only well-formed streams (in the config)
   uint64_t seed = 0;
   int threads = 0;  ///< 0 = all cores
   bool resume = false;

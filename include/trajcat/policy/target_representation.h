@@ -60,6 +60,12 @@ class TargetRepresentation {
   virtual int64_t token_dim() const = 0;
   /// fast / vq: the codec's token ids (0 .. vocabulary() − 1); 0 for continuous targets.
   virtual int64_t vocabulary() const { return 0; }
+  /// fast / vq constrained decoding: sets to −inf the logits [vocabulary() + 1] of every next
+  /// token that cannot lead to a well-formed code of an n-step chunk at fs after `stream` (a
+  /// codec token that would overshoot its symbols, the stop token before they are complete).
+  /// Leaves the logits as they are when nothing would remain. No-op for continuous targets.
+  virtual void mask_next_token(const std::vector<int64_t>& /*stream*/, double /*fs*/, int64_t /*n*/,
+                               at::Tensor& /*logits*/) const {}
   /// Training targets of a batch of chunks (actions in data units).
   virtual Targets encode(const data::ChunkBatch& batch) const = 0;
   /// targets [L, D_t] → actions [n, D] in data units at rate fs.
