@@ -104,18 +104,27 @@ void InferenceQueue::answer(policy::Policy& policy, std::vector<Job>& jobs) {
     }
     queries.push_back(std::move(t));
   }
-  try {
-    std::vector<data::Array2f> actions = policy.act_at_batch(queries);
-    const double done = now_s();
-    for (size_t i = 0; i < jobs.size(); ++i) {
-      TimedActions out;
-      out.actions = std::move(actions[i]);
-      out.times_s = jobs[i].query.times_s;
-      out.server_ms = 1000 * (done - jobs[i].queued_at);
-      jobs[i].answer.set_value(std::move(out));
+  // Token policies (fast, vq) generate one query at a time anyway: answering each alone keeps
+  // an undecodable prediction the error of its own query.
+  const size_t group = policy.config().autoregressive() ? 1 : jobs.size();
+  for (size_t first = 0; first < jobs.size(); first += group) {
+    const std::vector<policy::Policy::TimedQuery> part(queries.begin() + first,
+                                                       queries.begin() + first + group);
+    try {
+      std::vector<data::Array2f> actions = policy.act_at_batch(part);
+      const double done = now_s();
+      for (size_t i = 0; i < group; ++i) {
+        Job& job = jobs[first + i];
+        TimedActions out;
+        out.actions = std::move(actions[i]);
+        out.times_s = job.query.times_s;
+        out.server_ms = 1000 * (done - job.queued_at);
+        job.answer.set_value(std::move(out));
+      }
+    } catch (...) {
+      for (size_t i = 0; i < group; ++i)
+        jobs[first + i].answer.set_exception(std::current_exception());
     }
-  } catch (...) {
-    for (Job& job : jobs) job.answer.set_exception(std::current_exception());
   }
 }
 
