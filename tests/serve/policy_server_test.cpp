@@ -17,6 +17,7 @@
 #include <thread>
 
 #include "serve/serve_fixture.h"
+#include "trajcat/codec/codec_fit.h"
 #include "trajcat/policy/policy.h"
 #include "trajcat/serve/action_queue.h"
 #include "trajcat/serve/policy_client.h"
@@ -123,6 +124,67 @@ TEST(PolicyServer, InfoDescribesThePolicy) {
   EXPECT_FALSE(info.observation_streams.empty());
   EXPECT_EQ(info.action_kinds.size(), 7u);
   EXPECT_EQ(info.latency.count, 0u);
+}
+
+/// A FAST policy on the fixture's demonstrations, 2 steps (its streams rarely decode unless
+/// constrained), sampled at a high temperature.
+std::string untrained_fast_policy(bool constrained) {
+  const std::filesystem::path dir = std::filesystem::path(tiny_policy()).parent_path();
+  const std::string demos = (dir / "lift-10hz.hdf5").string();
+  const std::string codec = (dir / "fast.codec").string();
+  if (!std::filesystem::exists(codec)) {
+    codec::fit_codec_on_files("fast", nlohmann::json::object(), {demos}, {}, 1.0, codec);
+  }
+  policy::PolicyTrainOptions o;
+  o.data = {demos};
+  o.out = (dir / (constrained ? "fast-constrained.ckpt" : "fast.ckpt")).string();
+  o.representation = "fast";
+  o.codec = codec;
+  o.preset = "tiny";
+  o.steps = 2;
+  o.batch = 8;
+  o.temperature = 20;
+  o.constrained_decoding = constrained;
+  o.threads = 1;
+  o.quiet = true;
+  policy::train_policy(o);
+  return o.out;
+}
+
+TEST(PolicyServer, TokenPolicyErrorsStayWithTheirQuery) {
+  for (bool constrained : {false, true}) {
+    ServerOptions o = options();
+    o.policy = untrained_fast_policy(constrained);
+    o.max_batch = 4;
+    PolicyServer server(o);
+    const policy::PolicyConfig config = policy::Policy::load(o.policy).config();
+    std::vector<grpc::Status> statuses(8);
+    std::vector<std::thread> clients;
+    for (size_t i = 0; i < statuses.size(); ++i) {
+      clients.emplace_back([&, i] {
+        auto s = stub(address(server));
+        v1::ActRequest r = request(config);
+        r.set_seed(100 + i);
+        statuses[i] = call_act(*s, r);
+      });
+    }
+    for (auto& c : clients) c.join();
+    int failed = 0;
+    for (const auto& st : statuses) {
+      if (st.ok()) continue;
+      ++failed;
+      EXPECT_EQ(st.error_code(), grpc::StatusCode::INTERNAL) << st.error_message();
+      EXPECT_NE(st.error_message().find("fast decode"), std::string::npos) << st.error_message();
+    }
+    if (constrained) {
+      EXPECT_EQ(failed, 0);
+    } else {
+      EXPECT_GT(failed, 0);  // random streams do not decode: each call gets its own error
+    }
+    // The server answers on.
+    PolicyClient client({address(server), "", "", 5.0});
+    EXPECT_EQ(client.info().representation, "fast");
+  }
 }
 
 TEST(PolicyServer, ActionsEqualTheInProcessPolicy) {
