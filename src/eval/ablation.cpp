@@ -27,33 +27,36 @@ AblationVariant variant(const std::string& study, const std::string& name, const
   return {study, name, label, std::move(overrides), false};
 }
 
-/// " --set key=value" for every override.
-std::string set_flags(const json& overrides) {
-  std::string s;
-  for (const auto& [key, value] : overrides.items()) {
-    s += fmt::format(" --set {}={}", key,
-                     value.is_string() ? value.get<std::string>() : value.dump());
-  }
-  return s;
+FreqSweepOptions sweep_options(const AblationOptions& o, const AblationVariant& v) {
+  FreqSweepOptions so;
+  so.tasks = o.tasks;
+  so.rates = o.rates;
+  so.methods = {"cat"};
+  so.demos = o.demos;
+  so.episodes = o.episodes;
+  so.train_seeds = o.train_seeds;
+  so.out = (fs::path(o.out) / "sweeps" / v.name).string();
+  so.seed = o.seed;
+  so.cat_preset = o.cat_preset;
+  so.cat_steps = o.cat_steps;
+  so.cat_batch = o.cat_batch;
+  so.cat_overrides = v.overrides;
+  so.policy_preset = o.policy_preset;
+  so.policy_steps = o.policy_steps;
+  so.policy_batch = o.policy_batch;
+  so.threads = o.threads;
+  so.jobs = o.jobs;
+  so.quiet = o.quiet;
+  return so;
 }
 
 /// The reconstruction tokenizer of `v`, trained on the training episodes of recon_data.
 std::string train_recon_tokenizer(const AblationOptions& o, const AblationVariant& v,
                                   const std::string& dir, SweepLog& log) {
-  codec::CatTrainOptions co;
-  co.data = o.recon_data;
-  co.out = (fs::path(dir) / "cat.ckpt").string();
-  co.preset = o.cat_preset;
-  codec::use_default_rate_range(co);
-  co.config_overrides = v.overrides;
+  codec::CatTrainOptions co = sweep_tokenizer_options(sweep_options(o, v), o.recon_data,
+                                                      (fs::path(dir) / "cat.ckpt").string());
   co.episodes = o.recon_train_episodes;
   co.input_fs = o.recon_input_fs;
-  co.steps = o.cat_steps;
-  co.batch = o.cat_batch;
-  co.seed = o.seed;
-  co.threads = o.threads;
-  co.quiet = o.quiet;
-  co.checkpoint_every = std::max<int64_t>(1, std::min<int64_t>(500, o.cat_steps));
   const std::string cmd = fmt::format(
       "trajcat train-tokenizer --data {} --episodes {} --preset {}{} --steps {} --batch {} "
       "--seed {} --out {}",
@@ -124,29 +127,6 @@ void link_demos(const SweepDemos& shared, const std::string& sweep_dir) {
     fs::create_hard_link(file, target, ec);
     if (ec) fs::copy_file(file, target);
   }
-}
-
-FreqSweepOptions sweep_options(const AblationOptions& o, const AblationVariant& v) {
-  FreqSweepOptions so;
-  so.tasks = o.tasks;
-  so.rates = o.rates;
-  so.methods = {"cat"};
-  so.demos = o.demos;
-  so.episodes = o.episodes;
-  so.train_seeds = o.train_seeds;
-  so.out = (fs::path(o.out) / "sweeps" / v.name).string();
-  so.seed = o.seed;
-  so.cat_preset = o.cat_preset;
-  so.cat_steps = o.cat_steps;
-  so.cat_batch = o.cat_batch;
-  so.cat_overrides = v.overrides;
-  so.policy_preset = o.policy_preset;
-  so.policy_steps = o.policy_steps;
-  so.policy_batch = o.policy_batch;
-  so.threads = o.threads;
-  so.jobs = o.jobs;
-  so.quiet = o.quiet;
-  return so;
 }
 
 }  // namespace

@@ -59,27 +59,6 @@ bool complete_demos(const std::string& path, int episodes) {
   }
 }
 
-/// The tokenizer: train-tokenizer's default recipe (rates drawn from 8–64 Hz, augmentation,
-/// schedule) on every demonstration file, with the sweep's preset, steps, batch and lr.
-codec::CatTrainOptions tokenizer_options(const FreqSweepOptions& o,
-                                         const std::vector<std::string>& files,
-                                         const std::string& path) {
-  codec::CatTrainOptions co;
-  co.data = files;
-  co.out = path;
-  co.preset = o.cat_preset;
-  codec::use_default_rate_range(co);
-  co.config_overrides = o.cat_overrides;
-  co.steps = o.cat_steps;
-  co.batch = o.cat_batch;
-  co.lr = o.cat_lr;
-  co.seed = o.seed;
-  co.threads = o.threads;
-  co.quiet = o.quiet;
-  co.checkpoint_every = std::max<int64_t>(1, std::min<int64_t>(500, o.cat_steps));
-  return co;
-}
-
 policy::PolicyTrainOptions policy_options(const FreqSweepOptions& o, const SweepCell& cell,
                                           const std::string& demo_file, const SweepCodecs& codecs,
                                           const std::string& path, bool one_thread) {
@@ -171,6 +150,34 @@ bool still_to_train(const std::string& path, int64_t steps, const std::string& c
   log.record(cmd + (resume ? " --resume" : ""));
   log.note(cmd);
   return true;
+}
+
+codec::CatTrainOptions sweep_tokenizer_options(const FreqSweepOptions& o,
+                                               const std::vector<std::string>& files,
+                                               const std::string& path) {
+  codec::CatTrainOptions co;
+  co.data = files;
+  co.out = path;
+  co.preset = o.cat_preset;
+  codec::use_default_rate_range(co);
+  co.config_overrides = o.cat_overrides;
+  co.steps = o.cat_steps;
+  co.batch = o.cat_batch;
+  co.lr = o.cat_lr;
+  co.seed = o.seed;
+  co.threads = o.threads;
+  co.quiet = o.quiet;
+  co.checkpoint_every = std::max<int64_t>(1, std::min<int64_t>(500, o.cat_steps));
+  return co;
+}
+
+std::string set_flags(const nlohmann::json& overrides) {
+  std::string s;
+  for (const auto& [key, value] : overrides.items()) {
+    s += fmt::format(" --set {}={}", key,
+                     value.is_string() ? value.get<std::string>() : value.dump());
+  }
+  return s;
 }
 
 void FreqSweepOptions::validate() const {
@@ -317,16 +324,12 @@ std::string train_sweep_tokenizer(const FreqSweepOptions& o, const SweepDemos& d
     for (double fs : o.rates) files.push_back(demos.at({task, fs}));
   }
   const std::string path = (fs::path(o.out) / "cat.ckpt").string();
-  codec::CatTrainOptions co = tokenizer_options(o, files, path);
-  std::string sets;
-  for (const auto& [key, value] : o.cat_overrides.items()) {
-    sets += fmt::format(" --set {}={}", key,
-                        value.is_string() ? value.get<std::string>() : value.dump());
-  }
+  codec::CatTrainOptions co = sweep_tokenizer_options(o, files, path);
   const std::string cmd = fmt::format(
       "trajcat train-tokenizer --data {} --out {} --preset {}{} --steps {} --batch {} --lr {:g} "
       "--seed {}",
-      fmt::join(files, " "), path, o.cat_preset, sets, o.cat_steps, o.cat_batch, co.lr, o.seed);
+      fmt::join(files, " "), path, o.cat_preset, set_flags(o.cat_overrides), o.cat_steps,
+      o.cat_batch, co.lr, o.seed);
   if (still_to_train(path, o.cat_steps, cmd, log, co.resume)) codec::train_cat(co);
   return path;
 }

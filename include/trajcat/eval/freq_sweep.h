@@ -36,6 +36,10 @@
 
 #include "trajcat/eval/sweep_statistics.h"
 
+namespace trajcat::codec {
+struct CatTrainOptions;  // codec/cat_trainer.h
+}
+
 namespace trajcat::eval {
 
 struct FreqSweepOptions {
@@ -141,6 +145,16 @@ struct SweepCodecs {
 /// run, with --resume and `resume` set when a partial checkpoint is there.
 bool still_to_train(const std::string& path, int64_t steps, const std::string& command,
                     SweepLog& log, bool& resume);
+
+/// The shared tokenizer's training options: train-tokenizer's default recipe (rates drawn from
+/// 8–64 Hz, augmentation, schedule) on `files`, with the sweep's preset, steps, batch, lr, seed
+/// and config overrides, written to `path`.
+codec::CatTrainOptions sweep_tokenizer_options(const FreqSweepOptions& options,
+                                               const std::vector<std::string>& files,
+                                               const std::string& path);
+
+/// " --set key=value" for every config override (values as train-tokenizer's --set reads them).
+std::string set_flags(const nlohmann::json& overrides);
 
 /// Stage 0: what every cell of out/ was made with. The first run writes out/settings.json
 /// (demos, seed and every tokenizer and policy budget); a later run into the same out/ must
