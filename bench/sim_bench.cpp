@@ -1,6 +1,6 @@
 // Simulation throughput per task: raw physics steps/s (mj_step at a state mid-demonstration,
 // with contacts) and environment steps/s (controller + observation + success check) while the
-// scripted expert drives the robot, at 10 and 50 Hz.
+// scripted expert drives the robot, at 10 and 50 Hz; camera frames/s per resolution.
 //
 //   build/bench/trajcat_sim_bench --benchmark_counters_tabular=true
 
@@ -11,6 +11,7 @@
 
 #include "trajcat/sim/env.h"
 #include "trajcat/sim/expert.h"
+#include "trajcat/sim/renderer.h"
 
 namespace {
 
@@ -87,6 +88,34 @@ void BM_EnvStep(benchmark::State& state) {
   state.counters["realtime_x"] = benchmark::Counter(steps / fs, benchmark::Counter::kIsRate);
 }
 
+/// Camera frames/s (OSMesa software rendering, one thread) of one camera at a square
+/// resolution on a lift state mid-demonstration, at three render qualities: 0 the scene's own
+/// (4096² shadow map, 4× multisampling: videos), 1 RenderQuality::observation() (what
+/// Env::camera_images() uses), 2 no shadows and no multisampling. frames/s counts images: two
+/// cameras per step halve the steps/s a collection or a pixel policy gets.
+void BM_CameraFrame(benchmark::State& state) {
+  const std::string camera = state.range(0) == 0 ? "agentview" : "eye_in_hand";
+  const int size = static_cast<int>(state.range(1));
+  const trajcat::sim::RenderQuality qualities[] = {
+      {}, trajcat::sim::RenderQuality::observation(), {0, 0, false}};
+  const char* names[] = {"scene", "observation", "no shadows"};
+  Env env("lift");
+  env.set_state(state_after(env, 2.0));
+  trajcat::sim::OffscreenRenderer renderer(env.model(), size, size, qualities[state.range(2)]);
+  for (auto _ : state) benchmark::DoNotOptimize(renderer.render(env.data(), camera));
+  state.SetLabel(camera + " " + std::to_string(size) + "px, " + names[state.range(2)]);
+  state.counters["frames/s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+
+void camera_args(benchmark::internal::Benchmark* b) {
+  for (int quality : {0, 1, 2}) {
+    for (int camera : {0, 1}) {
+      for (int size : {64, 84, 96, 128, 256}) b->Args({camera, size, quality});
+    }
+  }
+}
+
 void task_args(benchmark::internal::Benchmark* b) {
   for (int i = 0; i < static_cast<int>(tasks().size()); ++i) b->Arg(i);
 }
@@ -99,6 +128,11 @@ void task_rate_args(benchmark::internal::Benchmark* b) {
 
 BENCHMARK(BM_PhysicsStep)->Apply(task_args)->MinTime(1.0)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_EnvStep)->Apply(task_rate_args)->MinTime(2.0)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_CameraFrame)
+    ->Apply(camera_args)
+    ->MinTime(1.0)
+    ->UseRealTime()
+    ->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

@@ -8,7 +8,7 @@
 namespace trajcat::data {
 namespace {
 
-constexpr char kMagic[8] = {'T', 'C', 'D', 'S', '2', 0, 0, 0};
+constexpr char kMagic[8] = {'T', 'C', 'D', 'S', '3', 0, 0, 0};
 
 class Writer {
  public:
@@ -32,6 +32,14 @@ class Writer {
     i64(m.cols);
     u64(m.values.size());
     out_.append(reinterpret_cast<const char*>(m.values.data()), m.values.size() * sizeof(float));
+  }
+  void image(const ImageStream& m) {
+    i64(m.frames);
+    i64(m.height);
+    i64(m.width);
+    i64(m.channels);
+    u64(m.pixels.size());
+    out_.append(reinterpret_cast<const char*>(m.pixels.data()), m.pixels.size());
   }
   void raw(const char* p, size_t n) { out_.append(p, n); }
   std::string take() { return std::move(out_); }
@@ -92,6 +100,26 @@ class Reader {
     pos_ += n * sizeof(float);
     return m;
   }
+  ImageStream image(const char* field) {
+    ImageStream m;
+    m.frames = i64();
+    m.height = i64();
+    m.width = i64();
+    m.channels = i64();
+    const uint64_t n = count(1, field);
+    TRAJCAT_CHECK(m.frames >= 0 && m.height >= 0 && m.width >= 0 && m.channels >= 0 &&
+                      m.height < (1 << 20) && m.width < (1 << 20) && m.channels < 16 &&
+                      (m.frame_bytes() == 0 ? n == 0
+                                            : n % static_cast<uint64_t>(m.frame_bytes()) == 0 &&
+                                                  n / static_cast<uint64_t>(m.frame_bytes()) ==
+                                                      static_cast<uint64_t>(m.frames)),
+                  "{}: corrupt dataset message: {} has shape {} but holds {} bytes", what_, field,
+                  shape_text(m), n);
+    m.pixels.resize(n);
+    if (n > 0) std::memcpy(m.pixels.data(), bytes_.data() + pos_, n);
+    pos_ += n;
+    return m;
+  }
   unsigned char byte() {
     need(1, "a byte");
     return static_cast<unsigned char>(bytes_[pos_++]);
@@ -141,6 +169,11 @@ void encode_episode(Writer& w, const Episode& e) {
   }
   w.u64(e.timestamps.size());
   for (double t : e.timestamps) w.f64(t);
+  w.u64(e.images.size());
+  for (const auto& [name, m] : e.images) {
+    w.str(name);
+    w.image(m);
+  }
 }
 
 Episode decode_episode(Reader& r) {
@@ -174,6 +207,13 @@ Episode decode_episode(Reader& r) {
   const uint64_t stamps = r.count(8, "timestamps");
   e.timestamps.reserve(stamps);
   for (uint64_t i = 0; i < stamps; ++i) e.timestamps.push_back(r.f64());
+  const uint64_t cameras = r.count(48, "image streams");
+  for (uint64_t i = 0; i < cameras; ++i) {
+    std::string name = r.str("image stream name");
+    ImageStream m = r.image("image stream");
+    TRAJCAT_CHECK(e.images.emplace(std::move(name), std::move(m)).second,
+                  "{}: corrupt dataset message: a repeated image stream", r.what());
+  }
   return e;
 }
 
@@ -195,8 +235,8 @@ Dataset decode_dataset(std::string_view bytes, const std::string& what) {
   Dataset ds;
   ds.format = r.str("format");
   ds.source = r.str("source");
-  // An episode takes at least 96 bytes (fixed fields and empty lengths).
-  const uint64_t episodes = r.count(96, "episode");
+  // An episode takes at least 104 bytes (fixed fields and empty lengths).
+  const uint64_t episodes = r.count(104, "episode");
   ds.episodes.reserve(episodes);
   for (uint64_t i = 0; i < episodes; ++i) ds.episodes.push_back(decode_episode(r));
   TRAJCAT_CHECK(r.remaining() == 0, "{}: corrupt dataset message: {} trailing bytes", what,

@@ -71,6 +71,12 @@ void Episode::validate(bool require_rate, bool check_finite) const {
     TRAJCAT_CHECK(stream.values.size() == static_cast<size_t>(stream.rows * stream.cols),
                   "{}: observation '{}' buffer size mismatch", where(), name);
   }
+  for (const auto& [name, stream] : images) {
+    check_image_stream(stream, where(), name);
+    TRAJCAT_CHECK(stream.frames == actions.rows,
+                  "{}: image stream '{}' has {} frames, actions have {}", where(), name,
+                  stream.frames, actions.rows);
+  }
   if (!timestamps.empty()) check_timestamps(timestamps, actions.rows, where());
   if (!check_finite) return;
   for (int64_t t = 0; t < actions.rows; ++t) {
@@ -125,6 +131,9 @@ Episode slice_frames(const Episode& episode, int64_t begin, int64_t end) {
   out.actions = detail::slice_rows(episode.actions, begin, end);
   for (const auto& [name, stream] : episode.observations) {
     out.observations[name] = detail::slice_rows(stream, begin, end);
+  }
+  for (const auto& [name, stream] : episode.images) {
+    out.images[name] = slice_frames(stream, begin, end);
   }
   if (!episode.timestamps.empty()) {
     out.timestamps.assign(episode.timestamps.begin() + begin, episode.timestamps.begin() + end);

@@ -291,14 +291,16 @@ std::vector<T> read_numeric(hid_t dataset, hid_t memory_type) {
   return values;
 }
 
-/// Creates `name` with file type `file_type` and the given shape and writes `values` into it.
+/// Creates `name` with file type `file_type` and the given shape and writes `values` into it;
+/// `creation` is the dataset creation property list (chunking, filters) or H5P_DEFAULT.
 void write_numeric(hid_t location, const std::string& name, const std::vector<int64_t>& shape,
-                   hid_t file_type, hid_t memory_type, const void* values) {
+                   hid_t file_type, hid_t memory_type, const void* values,
+                   hid_t creation = H5P_DEFAULT) {
   std::vector<hsize_t> dims(shape.begin(), shape.end());
   Dataspace space(check(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr),
                         location, name, "cannot create a dataspace"));
   Dataset dataset(check(H5Dcreate2(location, name.c_str(), file_type, space.get(), H5P_DEFAULT,
-                                   H5P_DEFAULT, H5P_DEFAULT),
+                                   creation, H5P_DEFAULT),
                         location, name, "cannot create dataset"));
   if (element_count(space.get(), location, name) > 0) {
     check(H5Dwrite(dataset.get(), memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, values), location,
@@ -315,6 +317,34 @@ std::vector<float> read_floats(hid_t dataset) {
 void write_floats(hid_t location, const std::string& name, const std::vector<int64_t>& shape,
                   const float* values) {
   write_numeric(location, name, shape, H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, values);
+}
+
+bool is_uint8(hid_t dataset) {
+  Datatype type(check(H5Dget_type(dataset), dataset, "", "cannot read the datatype"));
+  return H5Tget_class(type.get()) == H5T_INTEGER && H5Tget_size(type.get()) == 1 &&
+         H5Tget_sign(type.get()) == H5T_SGN_NONE;
+}
+
+std::vector<uint8_t> read_bytes(hid_t dataset) {
+  return read_numeric<uint8_t>(dataset, H5T_NATIVE_UINT8);
+}
+
+void write_compressed_bytes(hid_t location, const std::string& name,
+                            const std::vector<int64_t>& shape, const uint8_t* values) {
+  PropertyList creation(
+      check(H5Pcreate(H5P_DATASET_CREATE), location, name, "cannot create a property list"));
+  std::vector<hsize_t> chunk(shape.begin(), shape.end());
+  bool empty = false;
+  for (hsize_t& c : chunk) empty = empty || c == 0;
+  if (!chunk.empty() && !empty) {
+    chunk[0] = 1;  // one frame per chunk: a reader of frame t decompresses frame t only
+    check(H5Pset_chunk(creation.get(), static_cast<int>(chunk.size()), chunk.data()), location,
+          name, "cannot set the chunk shape");
+    if (H5Zfilter_avail(H5Z_FILTER_DEFLATE) > 0) {
+      check(H5Pset_deflate(creation.get(), 4), location, name, "cannot set gzip compression");
+    }
+  }
+  write_numeric(location, name, shape, H5T_STD_U8LE, H5T_NATIVE_UINT8, values, creation.get());
 }
 
 std::vector<double> read_doubles(hid_t dataset) {

@@ -99,6 +99,15 @@ std::vector<int64_t> dataset_shape(hid_t dataset);
 bool is_numeric(hid_t dataset);
 /// Reads a whole integer or floating-point dataset converted to float32 (row-major).
 std::vector<float> read_floats(hid_t dataset);
+/// True when the dataset holds unsigned 8-bit integers (camera images).
+bool is_uint8(hid_t dataset);
+/// Reads a whole integer dataset converted to uint8 (row-major).
+std::vector<uint8_t> read_bytes(hid_t dataset);
+/// Writes a uint8 dataset of the given shape, chunked one row of the first dimension per chunk
+/// (a frame) and gzip-compressed where the HDF5 library has the filter, as robomimic stores
+/// images.
+void write_compressed_bytes(hid_t location, const std::string& name,
+                            const std::vector<int64_t>& shape, const uint8_t* values);
 /// Reads a whole integer or floating-point dataset converted to float64 (row-major), e.g.
 /// timestamps, which float32 cannot hold at millisecond resolution over long logs.
 std::vector<double> read_doubles(hid_t dataset);

@@ -46,6 +46,16 @@ std::vector<GridPos> timestamp_grid(const std::vector<double>& times, int64_t M,
 }
 
 /// Linear interpolation of column c of a [T, k] array at `pos` (clamped to the last row).
+/// The source frame nearest each grid position (images are picked, never blended).
+std::vector<int64_t> nearest_frames(const std::vector<GridPos>& grid, int64_t frames) {
+  std::vector<int64_t> index(grid.size());
+  for (size_t k = 0; k < grid.size(); ++k) {
+    const int64_t i = grid[k].index + (grid[k].frac >= 0.5 ? 1 : 0);
+    index[k] = std::min(i, frames - 1);
+  }
+  return index;
+}
+
 double lerp_at(const Array2f& a, int64_t c, GridPos pos) {
   if (pos.index >= a.rows - 1) return a.at(a.rows - 1, c);
   double lo = a.at(pos.index, c);
@@ -149,6 +159,8 @@ Episode resample(const Episode& episode, double target_fs) {
   for (auto& [name, stream] : out.observations) {
     stream = resample_linear(episode.observations.at(name), grid);
   }
+  for (auto& [name, stream] : out.images)
+    stream = pick_frames(stream, nearest_frames(grid, stream.frames));
   return out;
 }
 

@@ -25,6 +25,8 @@ namespace {
 using nlohmann::json;
 
 constexpr const char* kTrajcatVersion = "0.1.0";
+/// robomimic's EnvType values (robomimic/envs/env_base.py): 1 robosuite, 2 gym, 3 iGibson.
+constexpr int kRobomimicGymType = 2;
 /// Streams robomimic keeps beside actions rather than under obs/.
 constexpr const char* kTopLevelStreams[] = {"rewards", "dones", "states"};
 
@@ -202,14 +204,44 @@ std::vector<T> read_json_list(hid_t demo, hid_t data, const std::string& field,
   return out;
 }
 
-/// Reads `name` below `group` as observation stream `stream`; image-like (≥ 3-D), scalar and
-/// non-numeric datasets are skipped and listed in `skipped`.
+/// A uint8 [T, H, W, C] dataset (C in 1..4) as image stream `name`.
+void read_image_stream(Episode& episode, hid_t dataset, const std::string& name,
+                       const std::vector<int64_t>& shape, const std::string& where) {
+  TRAJCAT_CHECK(shape[0] == episode.actions.rows,
+                "{}: image 'obs/{}' has {} frames but actions has {} (expected one per step)",
+                where, name, shape[0], episode.actions.rows);
+  ImageStream stream;
+  stream.frames = shape[0];
+  stream.height = shape[1];
+  stream.width = shape[2];
+  stream.channels = shape[3];
+  stream.pixels = hdf5::read_bytes(dataset);
+  check_image_stream(stream, where, name);
+  TRAJCAT_CHECK(episode.images.emplace(name, std::move(stream)).second,
+                "{}: two datasets give image stream '{}'", where, name);
+}
+
+bool is_image_shape(const std::vector<int64_t>& shape) {
+  return shape.size() == 4 && shape[1] >= 1 && shape[2] >= 1 && shape[3] >= 1 && shape[3] <= 4;
+}
+
+/// Reads `name` below `group` as observation stream `stream`, or as an image stream when it is
+/// uint8 [T, H, W, C] (skipped unless `load_images`); other ≥ 3-D, scalar and non-numeric
+/// datasets are skipped and listed in `skipped`.
 void read_stream(Episode& episode, hid_t group, const std::string& name, const std::string& field,
-                 const std::string& where, std::vector<std::string>& skipped) {
+                 const std::string& where, bool load_images, std::vector<std::string>& skipped) {
   hdf5::Dataset dataset = hdf5::open_dataset(group, name);
   std::vector<int64_t> shape = hdf5::dataset_shape(dataset.get());
   if (!hdf5::is_numeric(dataset.get())) {
     skipped.push_back(field + " (not numeric)");
+    return;
+  }
+  if (is_image_shape(shape) && hdf5::is_uint8(dataset.get())) {
+    if (load_images) {
+      read_image_stream(episode, dataset.get(), name, shape, where);
+    } else {
+      skipped.push_back(field + " " + shape_text(shape) + " (image, not loaded)");
+    }
     return;
   }
   if (shape.empty() || shape.size() >= 3) {
@@ -225,14 +257,29 @@ void read_stream(Episode& episode, hid_t group, const std::string& name, const s
                 "{}: two datasets give observation stream '{}'", where, name);
 }
 
-void read_observations(Episode& episode, hid_t demo, const std::string& where) {
+/// Top-level streams the writer filled in for robomimic's loader (rewards, dones) that the
+/// recording never had: attribute trajcat_filled, a JSON list of names.
+std::vector<std::string> filled_streams(hid_t demo, const std::string& where) {
+  std::optional<std::string> text = hdf5::read_string_attribute(demo, "trajcat_filled");
+  if (!text) return {};
+  json list = parse_json(*text, where, "trajcat_filled");
+  TRAJCAT_CHECK(list.is_array(), "{}: attribute 'trajcat_filled' should be a JSON list", where);
+  std::vector<std::string> names;
+  for (const json& n : list) {
+    TRAJCAT_CHECK(n.is_string(), "{}: attribute 'trajcat_filled' should list names", where);
+    names.push_back(n.get<std::string>());
+  }
+  return names;
+}
+
+void read_observations(Episode& episode, hid_t demo, const std::string& where, bool load_images) {
   std::vector<std::string> skipped;
   bool has_obs = hdf5::object_kind(demo, "obs") == hdf5::ObjectKind::kGroup;
   if (has_obs) {
     hdf5::Group obs = hdf5::open_group(demo, "obs");
     for (const std::string& name : hdf5::child_names(obs.get())) {
       if (hdf5::object_kind(obs.get(), name) == hdf5::ObjectKind::kDataset) {
-        read_stream(episode, obs.get(), name, "obs/" + name, where, skipped);
+        read_stream(episode, obs.get(), name, "obs/" + name, where, load_images, skipped);
       } else {
         skipped.push_back("obs/" + name + " (not a dataset)");
       }
@@ -240,9 +287,11 @@ void read_observations(Episode& episode, hid_t demo, const std::string& where) {
   }
   std::vector<std::string> extra(std::begin(kTopLevelStreams), std::end(kTopLevelStreams));
   if (!has_obs) extra.push_back("joint_torques");  // old robosuite layout
+  const std::vector<std::string> filled = filled_streams(demo, where);
   for (const std::string& name : extra) {
+    if (std::find(filled.begin(), filled.end(), name) != filled.end()) continue;
     if (hdf5::object_kind(demo, name) == hdf5::ObjectKind::kDataset) {
-      read_stream(episode, demo, name, name, where, skipped);
+      read_stream(episode, demo, name, name, where, load_images, skipped);
     }
   }
   if (!skipped.empty()) {
@@ -322,11 +371,14 @@ Episode read_demo(hid_t data, const std::string& name, int64_t index, const File
     }
   }
   if (auto source = hdf5::read_string_attribute(demo.get(), "source");
-      source && !source->empty() && *source != path) {
+      source && !source->empty() && *source != path &&
+      *source != std::filesystem::path(path).filename().string()) {
     episode.metadata["original_source"] = *source;
   }
   episode.metadata["demo"] = name;
-  if (options.load_observations) read_observations(episode, demo.get(), where);
+  if (options.load_observations) {
+    read_observations(episode, demo.get(), where, options.load_images);
+  }
   return episode;
 }
 
@@ -363,7 +415,9 @@ std::string env_args_for(const Dataset& dataset, std::optional<double> fs) {
         break;
       }
     }
-    meta = {{"env_name", task}, {"type", 0}, {"env_kwargs", json::object()}};
+    // robomimic's EnvType::GYM_TYPE: an env made by name. No simulator was recorded, so none is
+    // claimed (robosuite's type 1 would make robomimic build a robosuite env of that name).
+    meta = {{"env_name", task}, {"type", kRobomimicGymType}, {"env_kwargs", json::object()}};
   }
   if (fs) meta["env_kwargs"]["control_freq"] = *fs;
   return meta.dump();
@@ -375,21 +429,54 @@ void check_stream_name(const Episode& episode, const std::string& name) {
                 episode.where(), name);
 }
 
-void write_demo(hid_t data, const Episode& episode, int64_t position) {
-  hdf5::Group demo = hdf5::create_group(data, fmt::format("demo_{}", position));
-  hdf5::write_floats(demo.get(), "actions", {episode.actions.rows, episode.actions.cols},
-                     episode.actions.values.data());
-  hdf5::Group obs = hdf5::create_group(demo.get(), "obs");
+/// robomimic's SequenceDataset reads actions, rewards and dones by default: a recording without
+/// rewards or dones gets rewards 0 and dones 0 but 1 at the last step, listed in the demo's
+/// trajcat_filled attribute so that trajcat's reader leaves them out again.
+void write_missing_reward_streams(hid_t demo, const Episode& episode) {
+  const int64_t T = episode.num_frames();
+  json filled = json::array();
+  if (!episode.observations.count("rewards")) {
+    std::vector<float> zeros(static_cast<size_t>(T), 0.0f);
+    hdf5::write_floats(demo, "rewards", {T}, zeros.data());
+    filled.push_back("rewards");
+  }
+  if (!episode.observations.count("dones")) {
+    std::vector<float> dones(static_cast<size_t>(T), 0.0f);
+    dones.back() = 1.0f;
+    hdf5::write_floats(demo, "dones", {T}, dones.data());
+    filled.push_back("dones");
+  }
+  if (!filled.empty()) hdf5::write_string_attribute(demo, "trajcat_filled", filled.dump());
+}
+
+void write_streams(hid_t demo, const Episode& episode) {
+  hdf5::Group obs = hdf5::create_group(demo, "obs");
   for (const auto& [name, stream] : episode.observations) {
     check_stream_name(episode, name);
     if (is_top_level_stream(name)) {
       std::vector<int64_t> shape = {stream.rows, stream.cols};
       if (stream.cols == 1 && name != "states") shape.pop_back();  // robomimic: rewards [T]
-      hdf5::write_floats(demo.get(), name, shape, stream.values.data());
+      hdf5::write_floats(demo, name, shape, stream.values.data());
     } else {
       hdf5::write_floats(obs.get(), name, {stream.rows, stream.cols}, stream.values.data());
     }
   }
+  for (const auto& [name, stream] : episode.images) {
+    check_stream_name(episode, name);
+    TRAJCAT_CHECK(!episode.observations.count(name),
+                  "{}: '{}' is both an observation and an image stream", episode.where(), name);
+    hdf5::write_compressed_bytes(obs.get(), name,
+                                 {stream.frames, stream.height, stream.width, stream.channels},
+                                 stream.pixels.data());
+  }
+  write_missing_reward_streams(demo, episode);
+}
+
+void write_demo(hid_t data, const Episode& episode, int64_t position) {
+  hdf5::Group demo = hdf5::create_group(data, fmt::format("demo_{}", position));
+  hdf5::write_floats(demo.get(), "actions", {episode.actions.rows, episode.actions.cols},
+                     episode.actions.values.data());
+  write_streams(demo.get(), episode);
   if (episode.has_timestamps()) {
     hdf5::write_doubles(demo.get(), "timestamps", {episode.num_frames()},
                         episode.timestamps.data());
@@ -405,7 +492,9 @@ void write_demo(hid_t data, const Episode& episode, int64_t position) {
     hdf5::write_string_attribute(demo.get(), "action_names", json(episode.action_names).dump());
   }
   hdf5::write_string_attribute(demo.get(), "task", episode.task);
-  hdf5::write_string_attribute(demo.get(), "source", episode.source);
+  // The file name only: an absolute path would record the writing machine's directories.
+  hdf5::write_string_attribute(demo.get(), "source",
+                               std::filesystem::path(episode.source).filename().string());
   json metadata = json::object();
   for (const auto& [key, value] : episode.metadata) {
     if (key != "demo") metadata[key] = value;

@@ -27,6 +27,22 @@ void timestamp_stats(const Dataset& dataset, DatasetStats& s) {
   s.median_step_s = medians[medians.size() / 2];
 }
 
+/// Frame shapes of the first episode's image streams and their mean pixel values overall.
+void image_stats(const Dataset& dataset, DatasetStats& s) {
+  for (const auto& [name, stream] : dataset.episodes.front().images) {
+    s.images.push_back({name, {stream.height, stream.width, stream.channels}});
+    double sum = 0.0;
+    double count = 0.0;
+    for (const Episode& e : dataset.episodes) {
+      auto it = e.images.find(name);
+      if (it == e.images.end()) continue;
+      for (uint8_t p : it->second.pixels) sum += p;
+      count += static_cast<double>(it->second.pixels.size());
+    }
+    s.image_mean.push_back(count > 0 ? sum / count : 0.0);
+  }
+}
+
 }  // namespace
 
 DatasetStats compute_stats(const Dataset& dataset) {
@@ -41,6 +57,7 @@ DatasetStats compute_stats(const Dataset& dataset) {
   for (int64_t d = 0; d < s.action_dim; ++d) s.action_kinds.push_back(to_string(first.kind(d)));
   for (const auto& [name, stream] : first.observations)
     s.observations.emplace_back(name, stream.cols);
+  image_stats(dataset, s);
 
   const auto D = static_cast<size_t>(s.action_dim);
   std::vector<double> sum(D, 0.0), lo(D, std::numeric_limits<double>::infinity()),

@@ -17,6 +17,8 @@ CollectResult collect_demonstrations(const CollectOptions& o) {
   config.fs = o.fs;
   config.controller = o.controller;
   config.time_limit_s = o.time_limit_s;
+  config.cameras = o.cameras;
+  config.image_size = o.image_size;
   Env env(o.task, config);
   std::unique_ptr<Expert> expert = make_expert(o.task, o.fs, config.controller, o.expert);
   const int max_attempts = o.max_attempts > 0 ? o.max_attempts : 2 * o.episodes + 10;

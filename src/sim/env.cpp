@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <fmt/ranges.h>
+
 #include "sim/pose_math.h"
 #include "trajcat/core/error.h"
 
@@ -28,7 +30,42 @@ Env::Env(const std::string& task, EnvConfig config)
   data_ = make_data(model_.get());
   controller_ = std::make_unique<DeltaEeController>(model_.get(), config_.controller, config_.fs);
   task_->bind(model_.get());
+  check_cameras();
   reset(0);
+}
+
+void Env::check_cameras() const {
+  const mjModel* m = model_.get();
+  TRAJCAT_CHECK(config_.cameras.empty() ||
+                    (config_.image_size >= 8 && config_.image_size <= m->vis.global.offheight &&
+                     config_.image_size <= m->vis.global.offwidth),
+                "image size {}: expected 8..{} pixels", config_.image_size,
+                std::min(m->vis.global.offwidth, m->vis.global.offheight));
+  for (const std::string& camera : config_.cameras) {
+    if (mj_name2id(m, mjOBJ_CAMERA, camera.c_str()) >= 0) continue;
+    fail("task '{}' has no camera '{}' (cameras: {})", task_->info().name, camera,
+         fmt::format("{}", fmt::join(camera_names(), ", ")));
+  }
+}
+
+std::vector<std::string> Env::camera_names() const {
+  std::vector<std::string> names;
+  for (int i = 0; i < model_->ncam; ++i)
+    names.emplace_back(mj_id2name(model_.get(), mjOBJ_CAMERA, i));
+  return names;
+}
+
+std::map<std::string, Image> Env::camera_images() {
+  std::map<std::string, Image> images;
+  if (config_.cameras.empty()) return images;
+  if (!renderer_) {
+    renderer_ = std::make_unique<OffscreenRenderer>(
+        model_.get(), config_.image_size, config_.image_size, RenderQuality::observation());
+  }
+  for (const std::string& camera : config_.cameras) {
+    images[camera] = renderer_->render(data_.get(), camera);
+  }
+  return images;
 }
 
 double Env::time_limit_s() const {
@@ -169,8 +206,11 @@ nlohmann::json Env::env_args() const {
   controller["max_step_linear"] = controller_->max_step_linear();
   controller["max_step_angular"] = controller_->max_step_angular();
   controller["action_names"] = std::vector<std::string>(kActionNames.begin(), kActionNames.end());
+  // "type" is robomimic's EnvType::GYM_TYPE (2), the one for an env made by name: robomimic's
+  // dataset code reads the file, and "simulator" tells trajcat (replay) whose env it is.
   return {{"env_name", task_->info().name},
-          {"type", "trajcat.sim"},
+          {"type", 2},
+          {"simulator", "trajcat.sim"},
           {"env_kwargs",
            {{"control_freq", config_.fs},
             {"physics_timestep", model_->opt.timestep},
@@ -179,6 +219,9 @@ nlohmann::json Env::env_args() const {
             {"terminate_on_success", config_.terminate_on_success},
             {"joint_init_noise", config_.joint_init_noise},
             {"controller_configs", controller},
+            {"camera_names", config_.cameras},
+            {"camera_heights", config_.image_size},
+            {"camera_widths", config_.image_size},
             {"state_layout",
              {{"qpos", model_->nq},
               {"qvel", model_->nv},

@@ -73,14 +73,32 @@ class RenderContext {
   mjrContext context_;
 };
 
+/// A copy of `model` whose rendering settings follow `quality` (physics untouched: the copy
+/// only ever renders).
+ModelPtr render_model(const mjModel* model, const RenderQuality& quality) {
+  ModelPtr copy(mj_copyModel(nullptr, model));
+  TRAJCAT_CHECK(copy != nullptr, "MuJoCo could not copy the model for rendering");
+  if (quality.shadow_size > 0) copy->vis.quality.shadowsize = quality.shadow_size;
+  if (quality.samples >= 0) copy->vis.quality.offsamples = quality.samples;
+  return copy;
+}
+
 }  // namespace
 
 struct OffscreenRenderer::State {
-  State(const mjModel* m, int w, int h)
-      : model(m), width(w), height(h), gl(w, h), scene(m, 2000), context(m) {
+  State(const mjModel* m, int w, int h, const RenderQuality& quality)
+      : owned(render_model(m, quality)),
+        model(owned.get()),
+        width(w),
+        height(h),
+        gl(w, h),
+        scene(model, 2000),
+        context(model) {
     mjv_defaultOption(&option);
     mjv_defaultCamera(&camera);
+    scene.get()->flags[mjRND_SHADOW] = quality.shadows ? 1 : 0;
   }
+  ModelPtr owned;
   const mjModel* model;
   int width;
   int height;
@@ -91,13 +109,14 @@ struct OffscreenRenderer::State {
   mjvCamera camera;
 };
 
-OffscreenRenderer::OffscreenRenderer(const mjModel* model, int width, int height) {
+OffscreenRenderer::OffscreenRenderer(const mjModel* model, int width, int height,
+                                     RenderQuality quality) {
   install_mujoco_error_handlers();
   TRAJCAT_CHECK(width > 0 && height > 0 && width <= model->vis.global.offwidth &&
                     height <= model->vis.global.offheight,
                 "render size {}x{}: expected 1..{} x 1..{} (the model's offscreen buffer)", width,
                 height, model->vis.global.offwidth, model->vis.global.offheight);
-  state_ = std::make_unique<State>(model, width, height);
+  state_ = std::make_unique<State>(model, width, height, quality);
 }
 
 OffscreenRenderer::~OffscreenRenderer() = default;

@@ -75,6 +75,8 @@ std::string robot_body_mjcf() {
                             mass="0.1" material="robot_dark"/>
                       <site name="eef" pos="0 0 -0.094" size="0.004" rgba="1 0.3 0.1 0.6"
                             group="3"/>
+                      <camera name="eye_in_hand" pos="0.06 0 -0.03"
+                              xyaxes="0 -1 0 0.857 0 -0.514" fovy="75"/>
                       <body name="finger_left" pos="0 0 -0.058" childclass="finger">
                         <joint name="finger_left" axis="0 1 0"/>
                         <geom name="finger_left" size="0.011 0.007 0.026" pos="0 0.007 -0.026"

@@ -27,6 +27,21 @@ const data::Array2f& require_stream(const data::Episode& episode, const std::str
   return it->second;
 }
 
+/// Appends the current frame of every configured camera to `episode.images` as
+/// "<camera>_image" (robomimic's key).
+void append_camera_frames(Env& env, data::Episode& episode) {
+  for (auto& [camera, image] : env.camera_images()) {
+    data::ImageStream& stream = episode.images[camera + "_image"];
+    if (stream.frames == 0) {
+      stream.height = image.height;
+      stream.width = image.width;
+      stream.channels = 3;
+    }
+    stream.pixels.insert(stream.pixels.end(), image.rgb.begin(), image.rgb.end());
+    ++stream.frames;
+  }
+}
+
 }  // namespace
 
 Rollout record_expert_episode(Env& env, Expert& expert, uint64_t seed) {
@@ -44,6 +59,7 @@ Rollout record_expert_episode(Env& env, Expert& expert, uint64_t seed) {
     }
     std::vector<float> state = env.state();
     append_row(states, state.data(), static_cast<int64_t>(state.size()));
+    append_camera_frames(env, e);
     const Action action = expert.act(obs);
     append_row(e.actions, action.data(), kActionDim);
     step = env.step(action);
@@ -126,8 +142,11 @@ EnvConfig env_config_from_episode(const data::Episode& episode, std::string* tas
   TRAJCAT_CHECK(it != episode.metadata.end(),
                 "{}: no env_args metadata: not recorded by `trajcat sim collect`", episode.where());
   nlohmann::json args = nlohmann::json::parse(it->second, nullptr, /*allow_exceptions=*/false);
-  TRAJCAT_CHECK(args.is_object() && args.value("type", nlohmann::json()) == "trajcat.sim" &&
-                    args.contains("env_name") && args["env_name"].is_string() &&
+  // "simulator" since issue 15; before it, "type" held the name (files of earlier versions).
+  const bool ours =
+      args.is_object() && (args.value("simulator", nlohmann::json()) == "trajcat.sim" ||
+                           args.value("type", nlohmann::json()) == "trajcat.sim");
+  TRAJCAT_CHECK(ours && args.contains("env_name") && args["env_name"].is_string() &&
                     args.value("env_kwargs", nlohmann::json()).is_object(),
                 "{}: env_args is not a trajcat.sim environment description: {}", episode.where(),
                 it->second.substr(0, 200));
@@ -141,6 +160,12 @@ EnvConfig env_config_from_episode(const data::Episode& episode, std::string* tas
   config.time_limit_s = kw.value("time_limit_s", 0.0);
   config.terminate_on_success = kw.value("terminate_on_success", true);
   config.joint_init_noise = kw.value("joint_init_noise", config.joint_init_noise);
+  if (kw.contains("camera_names") && kw["camera_names"].is_array()) {
+    for (const auto& name : kw["camera_names"]) {
+      if (name.is_string()) config.cameras.push_back(name.get<std::string>());
+    }
+    config.image_size = kw.value("camera_heights", config.image_size);
+  }
   if (kw.contains("controller_configs")) {
     const nlohmann::json& controller = kw["controller_configs"];
     TRAJCAT_CHECK(controller.is_object(), "{}: env_args controller_configs is not an object",

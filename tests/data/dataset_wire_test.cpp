@@ -24,6 +24,11 @@ Dataset sample() {
     e.index = i;
     e.metadata["demo"] = "demo_" + std::to_string(i);
     if (i == 1) e.timestamps = {0.0, 0.049, 0.1012, 0.15};  // a jittered log keeps its times
+    if (i == 1) {
+      ImageStream camera(4, 2, 3, 3);
+      for (size_t k = 0; k < camera.pixels.size(); ++k) camera.pixels[k] = static_cast<uint8_t>(k);
+      e.images["agentview_image"] = camera;
+    }
     ds.episodes.push_back(e);
   }
   return ds;
@@ -48,6 +53,12 @@ TEST(DatasetWireTest, RoundTripsEveryField) {
     EXPECT_EQ(b.index, a.index);
     EXPECT_EQ(b.metadata, a.metadata);
     EXPECT_EQ(b.timestamps, a.timestamps);
+    ASSERT_EQ(b.images.size(), a.images.size());
+    for (const auto& [name, stream] : a.images) {
+      const ImageStream& got = b.images.at(name);
+      EXPECT_EQ(shape_text(got), shape_text(stream));
+      EXPECT_EQ(got.pixels, stream.pixels);
+    }
   }
 }
 

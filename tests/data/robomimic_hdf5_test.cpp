@@ -236,7 +236,7 @@ TEST(RobomimicHdf5Test, UniformRateIsRecordedForRobomimic) {
   hdf5::Group data = hdf5::open_group(file.get(), "data");
   EXPECT_EQ(hdf5::read_number_attribute(data.get(), "fs").value(), 20.0);
   EXPECT_EQ(hdf5::read_string_attribute(data.get(), "env_args").value(),
-            R"({"env_kwargs":{"control_freq":20.0},"env_name":"task 0","type":0})");
+            R"({"env_kwargs":{"control_freq":20.0},"env_name":"task 0","type":2})");
   hdf5::Group demo = hdf5::open_group(data.get(), "demo_1");
   EXPECT_EQ(hdf5::read_number_attribute(demo.get(), "num_samples").value(),
             ds.episodes[1].num_frames());
@@ -351,7 +351,11 @@ TEST(RobomimicHdf5Test, ReadsRobomimicLayoutWithControlFreq) {
   EXPECT_EQ(e.observations.at("robot0_eef_pos").cols, 3);
   EXPECT_EQ(e.observations.at("count").values, (std::vector<float>{5, 6, 7, 8}));
   EXPECT_EQ(e.observations.at("dones").values, (std::vector<float>{0, 0, 0, 1}));
-  EXPECT_EQ(e.metadata.at("skipped_obs"), "obs/agentview_image [4, 2, 2, 3]");
+  // robomimic's uint8 camera frames are an image stream (unchanged, uncompressed here).
+  ASSERT_EQ(e.images.count("agentview_image"), 1u);
+  EXPECT_EQ(shape_text(e.images.at("agentview_image")), "[4, 2, 2, 3]");
+  EXPECT_EQ(e.images.at("agentview_image").pixels, std::vector<uint8_t>(48, 7));
+  EXPECT_FALSE(e.metadata.count("skipped_obs"));
   EXPECT_FALSE(e.observations.count("joint_torques"));
   LoadOptions key;
   key.action_key = "obs/robot0_eef_pos";

@@ -177,7 +177,8 @@ TEST(EnvTest, EnvArgsDescribeTheEnvironment) {
   Env env("stack3", config);
   nlohmann::json args = env.env_args();
   EXPECT_EQ(args["env_name"], "stack3");
-  EXPECT_EQ(args["type"], "trajcat.sim");
+  EXPECT_EQ(args["type"], 2);  // robomimic's EnvType::GYM_TYPE
+  EXPECT_EQ(args["simulator"], "trajcat.sim");
   EXPECT_DOUBLE_EQ(args["env_kwargs"]["control_freq"].get<double>(), 16.7);
   EXPECT_EQ(args["env_kwargs"]["substeps"], 30);
   EXPECT_DOUBLE_EQ(args["env_kwargs"]["physics_timestep"].get<double>(), 0.002);

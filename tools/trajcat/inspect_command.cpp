@@ -60,6 +60,11 @@ nlohmann::json to_json(const std::string& path, const data::DatasetStats& s) {
   nlohmann::json obs = nlohmann::json::object();
   for (const auto& [name, width] : s.observations) obs[name] = width;
   j["observations"] = obs;
+  nlohmann::json images = nlohmann::json::object();
+  for (size_t i = 0; i < s.images.size(); ++i) {
+    images[s.images[i].first] = {{"shape", s.images[i].second}, {"mean", s.image_mean[i]}};
+  }
+  j["images"] = images;
   nlohmann::json dims = nlohmann::json::array();
   for (size_t d = 0; d < s.action.size(); ++d) {
     const auto& a = s.action[d];
@@ -91,6 +96,13 @@ void print_table(const std::string& path, const data::DatasetStats& s) {
     obs += fmt::format("{}{} [{}]", obs.empty() ? "" : ", ", name, width);
   }
   fmt::print("observations: {}\n", obs.empty() ? "none" : obs);
+  std::string images;
+  for (size_t i = 0; i < s.images.size(); ++i) {
+    const auto& shape = s.images[i].second;
+    images += fmt::format("{}{} [{}×{}×{}, mean {:.1f}]", images.empty() ? "" : ", ",
+                          s.images[i].first, shape[0], shape[1], shape[2], s.image_mean[i]);
+  }
+  fmt::print("images:       {}\n", images.empty() ? "none" : images);
   fmt::print("nonfinite:    {}{}\n", s.nonfinite,
              s.first_nonfinite.empty() ? "" : " (first: " + s.first_nonfinite + ")");
   fmt::print("\n{:>4}  {:<26} {:<8} {:>12} {:>12} {:>12} {:>12} {:>9}\n", "dim", "name", "kind",

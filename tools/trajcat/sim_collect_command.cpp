@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "flag_checks.h"
+#include "list_flags.h"
 #include "sim_commands.h"
 #include "trajcat/core/error.h"
 #include "trajcat/core/output_guard.h"
@@ -25,6 +26,8 @@ struct CollectArgs {
   bool keep_failures = false;
   int max_attempts = 0;
   double time_limit = 0.0;
+  std::string cameras;
+  int image_size = 84;
   bool overwrite = false;
   SimFlags sim;
 };
@@ -40,6 +43,8 @@ void run(const CollectArgs& a) {
   o.keep_failures = a.keep_failures;
   o.max_attempts = a.max_attempts;
   o.time_limit_s = a.time_limit;
+  o.cameras = parse_string_list(a.cameras);
+  o.image_size = a.image_size;
   o.controller = a.sim.controller();
   o.expert = a.sim.expert();
   o.source = a.out;
@@ -47,9 +52,13 @@ void run(const CollectArgs& a) {
   data::save_dataset(r.dataset, a.out);
   fmt::print(
       "wrote {} demonstrations of '{}' at {:g} Hz ({} frames, {:.1f} s mean, seeds {}..{}, "
-      "{} failed) → {}\n",
+      "{} failed{}) → {}\n",
       r.dataset.episodes.size(), a.task, a.fs, r.dataset.num_frames(), r.mean_duration_s, a.seed,
-      r.last_seed, r.failed, a.out);
+      r.last_seed, r.failed,
+      o.cameras.empty()
+          ? ""
+          : fmt::format("; cameras {} at {}×{}", a.cameras, a.image_size, a.image_size),
+      a.out);
 }
 
 }  // namespace
@@ -72,6 +81,13 @@ void add_sim_collect_command(CLI::App& sim) {
       ->check(count(1, 10000000));
   cmd->add_option("--time-limit", a->time_limit, "episode limit in s (default: the task's)")
       ->check(seconds(0.01, 3600));
+  cmd->add_option("--cameras", a->cameras,
+                  "record these cameras' frames as obs/<camera>_image, e.g. "
+                  "agentview,eye_in_hand (trajcat sim tasks lists them)")
+      ->check(name_list());
+  cmd->add_option("--image-size", a->image_size, "camera frames are N × N RGB pixels")
+      ->capture_default_str()
+      ->check(count(8, 960));
   add_overwrite_flag(*cmd, a->overwrite);
   a->sim.add_to(*cmd);
   cmd->callback([a] { run(*a); });

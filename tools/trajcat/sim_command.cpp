@@ -2,6 +2,7 @@
 // trajcat sim tasks: every task with its description, limit and observation streams.
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
@@ -63,10 +64,12 @@ void add_sim_tasks_command(CLI::App& sim) {
                        {"time_limit_s", info.time_limit_s},
                        {"camera", info.camera},
                        {"state_dim", env.state_dim()},
-                       {"observations", streams}});
+                       {"observations", streams},
+                       {"cameras", env.camera_names()}});
       } else {
-        fmt::print("{:<11} {:>4g} s  {}\n{:<19}obs: {}; state {}\n", name, info.time_limit_s,
-                   info.description, "", text, env.state_dim());
+        fmt::print("{:<11} {:>4g} s  {}\n{:<19}obs: {}; state {}\n{:<19}cameras: {}\n", name,
+                   info.time_limit_s, info.description, "", text, env.state_dim(), "",
+                   fmt::format("{}", fmt::join(env.camera_names(), " ")));
       }
     }
     if (*json_out) fmt::print("{}\n", all.dump(2));

@@ -165,9 +165,10 @@ void add_sim_render_command(CLI::App& sim) {
                   "DIR (one PNG per step), FILE.mp4 (video at the control rate) or FILE.png "
                   "(--frames evenly spaced frames in one image)")
       ->required();
-  cmd->add_option("--camera", a->camera,
-                  "agentview, perspective, sideview, shoulderview, topview (default: the "
-                  "task's)");
+  cmd->add_option(
+      "--camera", a->camera,
+      "agentview, eye_in_hand, perspective, sideview, shoulderview, topview (default: the "
+      "task's)");
   cmd->add_option("--width", a->width, "pixels (≤ 1280)")
       ->capture_default_str()
       ->check(count(16, 1280));

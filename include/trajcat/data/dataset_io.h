@@ -35,6 +35,9 @@ struct LoadOptions {
   bool check_finite = true;
   EpisodeSelection episodes;      ///< which episodes to load (default: all)
   bool load_observations = true;  ///< read observation streams too
+  /// With load_observations: read camera image streams too (Episode::images). They can be
+  /// hundreds of MB, so commands that need only low-dimensional streams switch this off.
+  bool load_images = true;
   std::string action_key;         ///< override the action column/dataset name ("" = default)
 };
 

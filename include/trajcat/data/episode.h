@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "trajcat/data/array.h"
+#include "trajcat/data/image_stream.h"
 
 namespace trajcat::data {
 
@@ -26,6 +27,9 @@ ActionKind parse_action_kind(const std::string& text);
 struct Episode {
   Array2f actions;                              ///< [T, D] float32
   std::map<std::string, Array2f> observations;  ///< name → [T, k] float32, same T as actions
+  /// Camera frames: name → [T, H, W, C] uint8, same T as actions. Names are the recording's
+  /// (robomimic's "agentview_image"; the zarr/LeRobot key otherwise).
+  std::map<std::string, ImageStream> images;
   double fs = 0.0;                              ///< control rate in Hz (> 0)
   std::vector<ActionKind> action_kinds;         ///< size D; empty means all absolute
   std::vector<std::string> action_names;        ///< size D or empty
@@ -52,15 +56,16 @@ struct Episode {
 
   /// Checks the invariants and throws trajcat::Error naming the episode and the step/field:
   /// fs > 0 and finite, T ≥ 1, D ≥ 1, values.size() == T·D, action_kinds/names empty or size D,
-  /// every observation stream has T rows, timestamps empty or T finite strictly increasing
+  /// every observation stream and image stream has T rows (images: shape and buffer checked
+  /// too), timestamps empty or T finite strictly increasing
   /// seconds (first bad step named), no NaN/Inf in the actions (first bad step and dim named).
   /// With require_rate = false, fs = 0 ("unknown") is accepted; with check_finite = false,
   /// NaN/Inf values are left for the caller to report (trajcat inspect counts them).
   void validate(bool require_rate = true, bool check_finite = true) const;
 };
 
-/// Frames [begin, end) of `episode`: actions, observation streams and timestamps cut to those
-/// rows, everything else (rate, kinds, names, task, source, index, metadata) copied. A delta
+/// Frames [begin, end) of `episode`: actions, observation and image streams and timestamps cut to
+/// those rows, everything else (rate, kinds, names, task, source, index, metadata) copied. A delta
 /// dimension keeps its per-step increments, so the slice moves exactly as the frames did.
 /// end = -1 means the last frame. Throws trajcat::Error naming the episode unless
 /// 0 ≤ begin < end ≤ T.

@@ -2,6 +2,7 @@
 /// robomimic / MimicGen HDF5 (and the older robosuite demo layout):
 ///   /data attrs: env_args (JSON, robomimic), total; trajcat also writes fs (Hz), trajcat_version
 ///   /data/demo_N/actions [T, D] (float32 or float64), /data/demo_N/obs/<name> [T, k],
+///   /data/demo_N/obs/<camera>_image uint8 [T, H, W, C] → Episode::images (LoadOptions::load_images),
 ///   /data/demo_N attrs num_samples; optional rewards, dones, states [T, S].
 ///   Optional /data/demo_N/timestamps (or timestamp) [T] seconds: kept on the Episode when
 ///   irregular at the demo's rate (data/timestamps.h); they give the rate when the file records
@@ -29,10 +30,14 @@ Dataset read_hdf5(const std::string& path, const LoadOptions& options);
 /// fuzz harness and the load bench. A corrupt file can crash the process inside libhdf5.
 Dataset read_hdf5_in_process(const std::string& path, const LoadOptions& options);
 
-/// Writes the robomimic layout atomically: actions float32, obs/<name> float32, attrs fs,
-/// num_samples, total, env_args (from episode metadata "env_args" or a minimal JSON), and the
-/// action kinds/names as JSON attrs, and demo_N/timestamps float64 [T] for timestamped episodes,
-/// so a round trip preserves them.
+/// Writes the robomimic layout atomically: actions float32, obs/<name> float32, image streams
+/// as obs/<name> uint8 [T, H, W, C] (one frame per chunk, gzip), attrs fs, num_samples, total,
+/// env_args (from episode metadata "env_args" or a minimal JSON with robomimic's gym type 2),
+/// the action kinds/names as JSON attrs, and demo_N/timestamps float64 [T] for timestamped
+/// episodes, so a round trip preserves them. rewards and dones, which robomimic's dataset code
+/// reads by default, are written as 0 (dones 1 at the last step) when the episode has none,
+/// and named in the demo attribute trajcat_filled, which the reader honours. The source
+/// attribute is the source's file name (no directories of the writing machine).
 void write_robomimic_hdf5(const Dataset& dataset, const std::string& path);
 
 }  // namespace trajcat::data

@@ -32,6 +32,11 @@ struct DatasetStats {
   std::vector<std::string> action_kinds;  ///< "absolute" | "delta" | "gripper" per dimension
   std::vector<DimensionStats> action;     ///< per dimension, size action_dim
   std::vector<std::pair<std::string, int64_t>> observations;  ///< stream name → width
+  /// Camera streams of the first episode: name → frame shape {H, W, C}.
+  std::vector<std::pair<std::string, std::vector<int64_t>>> images;
+  /// Mean pixel value per image stream over every frame of every episode (0..255): a black or
+  /// saturated camera shows at a glance. Same order as `images`.
+  std::vector<double> image_mean;
   int64_t nonfinite = 0;                                      ///< NaN/Inf action values in total
   std::string first_nonfinite;  ///< "<episode> step t dimension d" of the first one, or ""
   /// Episodes with (irregular) per-step timestamps; the others step uniformly at 1 / fs.

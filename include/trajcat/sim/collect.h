@@ -4,6 +4,7 @@
 /// data::save_dataset (robomimic HDF5 layout, rollout.h).
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "trajcat/data/episode.h"
 #include "trajcat/sim/controller.h"
@@ -20,6 +21,8 @@ struct CollectOptions {
   int max_attempts = 0;        ///< 0 = 2 · episodes + 10
   double time_limit_s = 0.0;   ///< 0 = the task's
   ControllerConfig controller;
+  std::vector<std::string> cameras;  ///< record these cameras' frames (EnvConfig::cameras)
+  int image_size = 84;               ///< square frame size in pixels
   ExpertConfig expert;
   std::string source;  ///< recorded as each episode's source (the output path)
   bool quiet = false;

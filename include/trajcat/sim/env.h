@@ -12,6 +12,7 @@
 /// recorded states.
 
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -19,7 +20,9 @@
 #include <nlohmann/json.hpp>
 
 #include "trajcat/sim/controller.h"
+#include "trajcat/sim/image.h"
 #include "trajcat/sim/mujoco_model.h"
+#include "trajcat/sim/renderer.h"
 #include "trajcat/sim/task.h"
 
 namespace trajcat::sim {
@@ -30,6 +33,10 @@ struct EnvConfig {
   double time_limit_s = 0.0;         ///< episode limit; 0 = the task's own
   bool terminate_on_success = true;  ///< done as soon as the success predicate holds
   double joint_init_noise = 0.02;    ///< stddev (rad) of the initial arm posture around home
+  /// Cameras camera_images() renders, e.g. {"agentview", "eye_in_hand"} (scene cameras:
+  /// docs/sim.md).
+  std::vector<std::string> cameras;
+  int image_size = 84;  ///< their frames are image_size × image_size RGB (robomimic's default 84)
 };
 
 struct StepInfo {
@@ -76,6 +83,14 @@ class Env {
   Observation observe() const;
   bool success() const;
 
+  /// Frames of the configured cameras (EnvConfig::cameras) at the current state: camera name →
+  /// image_size × image_size RGB, top row first. Empty when no camera is configured. Rendering
+  /// is explicit (a step never renders): the first call creates the offscreen renderer (OSMesa),
+  /// and the same state renders the same pixels.
+  std::map<std::string, Image> camera_images();
+  /// Every camera of the scene (agentview, eye_in_hand, perspective, ...), in model order.
+  std::vector<std::string> camera_names() const;
+
   const Task& task() const { return *task_; }
   const EnvConfig& config() const { return config_; }
   const DeltaEeController& controller() const { return *controller_; }
@@ -88,7 +103,8 @@ class Env {
   int64_t steps() const { return step_; }
 
   /// Everything needed to rebuild this environment: task, rate, timestep, substeps, controller,
-  /// limits (robomimic's env_args shape: env_name, type, env_kwargs).
+  /// limits, cameras (robomimic's env_args shape: env_name, type, env_kwargs; camera_names,
+  /// camera_heights, camera_widths as robosuite names them).
   nlohmann::json env_args() const;
 
  private:
@@ -97,6 +113,9 @@ class Env {
   ModelPtr model_;
   DataPtr data_;
   std::unique_ptr<DeltaEeController> controller_;
+  void check_cameras() const;
+
+  std::unique_ptr<OffscreenRenderer> renderer_;  ///< made by the first camera_images()
   int64_t step_ = 0;
   int64_t clipped_total_ = 0;
   int64_t speed_clipped_total_ = 0;

@@ -9,6 +9,8 @@
 ///   observations: every Observation stream [T, k], plus the robomimic top-level streams
 ///     rewards [T, 1] and dones [T, 1] (after action t) and states [T, S] (Env::state(), before
 ///     action t: qpos, qvel, act, task parameters);
+///   images: with cameras configured (EnvConfig::cameras), "<camera>_image" [T, H, W, 3] uint8,
+///     row t rendered from the state before action t;
 ///   fs, task, metadata: env_args (Env::env_args() JSON), seed, success, duration_s,
 ///     clipped_actions, speed_clipped_actions.
 
