@@ -1,5 +1,7 @@
 #include "trajcat/eval/closed_loop.h"
+
 #include "trajcat/core/message_text.h"
+#include "trajcat/policy/camera_input.h"
 
 #include <algorithm>
 #include <chrono>
@@ -91,11 +93,20 @@ class EpisodeVideo {
   std::string camera_, path_;
 };
 
+/// Adds the configured cameras' frames to `obs` as "<camera>_image" when the actor reads it.
+void add_camera_frames(sim::Env& env, const EpisodeActor& actor, sim::Observation& obs) {
+  if (env.config().cameras.empty() || !actor.needs_observation()) return;
+  for (const auto& [camera, image] : env.camera_images()) {
+    obs[camera + "_image"] = policy::frame_values(image.rgb);
+  }
+}
+
 /// Steps one episode to its end; an Error of the simulator ends it as "sim_error".
 void run_episode(sim::Env& env, EpisodeActor& actor, ObjectTrack& track, EpisodeVideo& video,
                  sim::Observation obs, EpisodeOutcome& out) {
   try {
     for (int64_t step = 0;; ++step) {
+      add_camera_frames(env, actor, obs);
       const std::vector<float> a = actor.act(obs, step);
       sim::Action action{};
       for (size_t k = 0; k < action.size() && k < a.size(); ++k) action[k] = a[k];
@@ -147,6 +158,7 @@ class InProcessActor : public EpisodeActor {
   }
   int64_t predictions() const override { return runner_.predictions(); }
   int64_t undecodable() const override { return runner_.undecodable(); }
+  bool needs_observation() const override { return runner_.will_predict(); }
 
  private:
   policy::Policy& policy_;
@@ -163,7 +175,25 @@ void ClosedLoopOptions::validate() const {
   TRAJCAT_CHECK(render_episodes >= 0, "--render-episodes {}: expected ≥ 0", render_episodes);
 }
 
-ClosedLoopReport evaluate_policy(policy::Policy& policy, const ClosedLoopOptions& o) {
+ClosedLoopOptions with_policy_cameras(const policy::PolicyConfig& config, ClosedLoopOptions o) {
+  o.cameras.clear();
+  for (const policy::CameraStream& camera : config.cameras) {
+    const std::string suffix = "_image";
+    const std::string& name = camera.name;
+    TRAJCAT_CHECK(name.size() > suffix.size() &&
+                      name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0 &&
+                      camera.height == camera.width && camera.channels == 3,
+                  "the policy sees camera stream '{}' ({}×{}×{}); the suite renders square RGB "
+                  "streams named <camera>_image",
+                  name, camera.height, camera.width, camera.channels);
+    o.cameras.push_back(name.substr(0, name.size() - suffix.size()));
+    o.image_size = static_cast<int>(camera.height);
+  }
+  return o;
+}
+
+ClosedLoopReport evaluate_policy(policy::Policy& policy, const ClosedLoopOptions& options) {
+  const ClosedLoopOptions o = with_policy_cameras(policy.config(), options);
   o.validate();
   InProcessActor actor(policy, o);
   return evaluate_actor(actor, o);
@@ -176,6 +206,8 @@ ClosedLoopReport evaluate_actor(EpisodeActor& actor, const ClosedLoopOptions& o)
   config.fs = o.fs;
   config.controller = o.controller;
   config.time_limit_s = o.time_limit_s;
+  config.cameras = o.cameras;
+  config.image_size = o.image_size;
   sim::Env env(o.task, config);
   EpisodeVideo video(o, env);
 

@@ -1,5 +1,7 @@
 #include "trajcat/policy/policy.h"
 
+#include "trajcat/policy/camera_input.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -45,8 +47,22 @@ double Policy::product_flops(double fs) const {
   // Batch-1 products of a few MFLOP: one thread (nn/inference_threads.h).
   const PolicyConfig& c = loaded_.config;
   const int64_t L = target_tokens(fs);
-  const int64_t tokens = static_cast<int64_t>(c.obs.size()) + 2 + L;
+  const int64_t tokens = static_cast<int64_t>(c.obs.size() + c.cameras.size()) + 2 + L;
   return nn::product_flops(tokens, c.d_model, std::max<int64_t>(3, c.ffn_mult) * c.d_model);
+}
+
+at::Tensor Policy::model_input(const std::vector<const ObservationMap*>& obs) const {
+  const PolicyConfig& c = loaded_.config;
+  const auto B = static_cast<int64_t>(obs.size());
+  std::vector<float> values;
+  values.reserve(static_cast<size_t>(B * c.input_dim()));
+  for (const ObservationMap* map : obs) {
+    std::vector<float> row = observation_vector(*map, c.obs);
+    loaded_.obs_normalizer.normalize(row.data(), 1);
+    append_camera_inputs(*map, c, row);
+    values.insert(values.end(), row.begin(), row.end());
+  }
+  return at::from_blob(values.data(), {B, c.input_dim()}, at::kFloat).clone();
 }
 
 at::Tensor Policy::sample_targets(const std::vector<const ObservationMap*>& obs,
@@ -56,8 +72,6 @@ at::Tensor Policy::sample_targets(const std::vector<const ObservationMap*>& obs,
   const PolicyConfig& c = loaded_.config;
   const int64_t B = static_cast<int64_t>(obs.size());
   const int64_t L = target_tokens(fs[0]);
-  std::vector<float> values;
-  values.reserve(static_cast<size_t>(B * c.obs_dim()));
   std::vector<int64_t> task_ids;
   std::vector<at::Tensor> noise;
   for (int64_t b = 0; b < B; ++b) {
@@ -65,13 +79,10 @@ at::Tensor Policy::sample_targets(const std::vector<const ObservationMap*>& obs,
                   "policy: query {} at {} Hz predicts {} tokens, the batch {} (raw policies batch "
                   "one chunk length)",
                   b, fs[b], target_tokens(fs[b]), L);
-    const std::vector<float> v = observation_vector(*obs[b], c.obs);
-    values.insert(values.end(), v.begin(), v.end());
     task_ids.push_back(c.task_index(tasks[b]));
     noise.push_back(at::randn({1, L, c.target_dim}, *generators[b], at::kFloat));
   }
-  loaded_.obs_normalizer.normalize(values.data(), B);
-  const at::Tensor o = at::from_blob(values.data(), {B, c.obs_dim()}, at::kFloat).clone();
+  const at::Tensor o = model_input(obs);
   const at::Tensor t = at::tensor(task_ids, at::kLong);
   const at::Tensor rate = at::tensor(fs, at::kDouble).to(at::kFloat);
   PolicyNet& model = loaded_.model;
@@ -87,9 +98,7 @@ at::Tensor Policy::sample_targets(const std::vector<const ObservationMap*>& obs,
 at::Tensor Policy::generate_tokens(const ObservationMap& obs, double fs, const std::string& task,
                                    at::Generator& generator) {
   const PolicyConfig& c = loaded_.config;
-  std::vector<float> values = observation_vector(obs, c.obs);
-  loaded_.obs_normalizer.normalize(values.data(), 1);
-  const at::Tensor o = at::from_blob(values.data(), {1, c.obs_dim()}, at::kFloat).clone();
+  const at::Tensor o = model_input({&obs});
   const at::Tensor t = at::tensor(std::vector<int64_t>{c.task_index(task)}, at::kLong);
   const at::Tensor rate = at::tensor(std::vector<float>{static_cast<float>(fs)}, at::kFloat);
   PolicyNet& model = loaded_.model;

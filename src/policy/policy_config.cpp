@@ -21,6 +21,14 @@ static fields::For<Self, ObsStream> visit_fields(Self& s, Fields& f) {
 }
 
 template <class Self, class Fields>
+static fields::For<Self, CameraStream> visit_fields(Self& s, Fields& f) {
+  f("name", s.name);
+  f("height", s.height);
+  f("width", s.width);
+  f("channels", s.channels);
+}
+
+template <class Self, class Fields>
 static fields::For<Self, FlowMatchingOptions> visit_fields(Self& o, Fields& f) {
   f("beta_alpha", o.beta_alpha);
   f("beta_beta", o.beta_beta);
@@ -46,6 +54,9 @@ static fields::For<Self, PolicyConfig> visit_fields(Self& c, Fields& f) {
   f("vocab_size", c.vocab_size);
   f("temperature", c.temperature);
   f("constrained_decoding", c.constrained_decoding);
+  f("cameras", c.cameras);
+  f("image_crop", c.image_crop);
+  f("image_features", c.image_features);
 }
 
 PolicyConfig PolicyConfig::preset(const std::string& name) {
@@ -80,6 +91,20 @@ void PolicyConfig::validate() const {
     TRAJCAT_CHECK(!s.name.empty() && s.dim >= 1, "policy: observation stream '{}' has dim {}",
                   s.name, s.dim);
   }
+  for (const auto& camera : cameras) {
+    TRAJCAT_CHECK(!camera.name.empty() && camera.height >= 1 && camera.width >= 1 &&
+                      camera.channels >= 1 && camera.channels <= 4,
+                  "policy: camera '{}' has frames {}×{}×{}", camera.name, camera.height,
+                  camera.width, camera.channels);
+    TRAJCAT_CHECK(image_crop >= 0 && image_crop <= std::min(camera.height, camera.width) &&
+                      (image_crop > 0 || camera.height == camera.width),
+                  "policy: image crop {} does not fit camera '{}' ({}×{}; 0 needs square frames)",
+                  image_crop, camera.name, camera.height, camera.width);
+    TRAJCAT_CHECK(crop_of(camera) >= 16, "policy: camera '{}' crop {} is below 16 pixels",
+                  camera.name, crop_of(camera));
+  }
+  TRAJCAT_CHECK(cameras.empty() || (image_features >= 4 && image_features % 2 == 0),
+                "policy: image_features {} must be even and ≥ 4", image_features);
   TRAJCAT_CHECK(!tasks.empty(), "policy: no task names");
   TRAJCAT_CHECK(action_dim >= 1, "policy: action_dim {} must be ≥ 1", action_dim);
   TRAJCAT_CHECK(target_tokens >= 1 && target_dim >= 1, "policy: target {}×{} is empty",
@@ -102,6 +127,16 @@ int64_t PolicyConfig::obs_dim() const {
   return n;
 }
 
+int64_t PolicyConfig::crop_of(const CameraStream& camera) const {
+  return image_crop > 0 ? image_crop : camera.height;
+}
+
+int64_t PolicyConfig::input_dim() const {
+  int64_t n = obs_dim();
+  for (const auto& camera : cameras) n += crop_of(camera) * crop_of(camera) * camera.channels;
+  return n;
+}
+
 int64_t PolicyConfig::task_index(const std::string& task) const {
   if (task.empty() && tasks.size() == 1) return 0;
   auto it = std::find(tasks.begin(), tasks.end(), task);
@@ -115,12 +150,15 @@ json PolicyConfig::to_json() const { return fields::to_json(*this); }
 PolicyConfig PolicyConfig::from_json(const json& j) {
   PolicyConfig c;
   // A policy checkpoint records every field: a missing one is a damaged file, not a default,
-  // except the token-head fields, which files from before the head do not have.
+  // except the token-head and camera fields, which files from before them do not have.
   json with_head = j;
   if (with_head.is_object()) {
     if (!with_head.contains("vocab_size")) with_head["vocab_size"] = 0;
     if (!with_head.contains("temperature")) with_head["temperature"] = 0.0;
     if (!with_head.contains("constrained_decoding")) with_head["constrained_decoding"] = false;
+    if (!with_head.contains("cameras")) with_head["cameras"] = json::array();  // before images
+    if (!with_head.contains("image_crop")) with_head["image_crop"] = 0;
+    if (!with_head.contains("image_features")) with_head["image_features"] = 32;
   }
   fields::read_json(c, with_head, "policy config", fields::UnknownKeys::kError,
                     fields::MissingKeys::kError);

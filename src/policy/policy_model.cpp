@@ -19,6 +19,15 @@ PolicyNetImpl::PolicyNetImpl(const PolicyConfig& config) : config_(config) {
                               torch::nn::Linear(d, d));
     obs_mlps_.push_back(register_module("obs_" + std::to_string(i), mlp));
   }
+  for (size_t i = 0; i < config_.cameras.size(); ++i) {
+    ImageEncoderOptions options;
+    options.crop = config_.crop_of(config_.cameras[i]);
+    options.channels = config_.cameras[i].channels;
+    options.features = config_.image_features;
+    options.d_model = d;
+    image_encoders_.push_back(
+        register_module("camera_" + std::to_string(i), ImageEncoder(options)));
+  }
   task_embedding_ = register_module(
       "task_embedding", torch::nn::Embedding(static_cast<int64_t>(config_.tasks.size()), d));
   const bool tokens = config_.autoregressive();
@@ -63,7 +72,7 @@ torch::Tensor PolicyNetImpl::forward(const torch::Tensor& obs, const torch::Tens
   TRAJCAT_CHECK(x_tau.dim() == 3 && x_tau.size(2) == config_.target_dim,
                 "policy: x_tau must be [B, L, {}]", config_.target_dim);
   TRAJCAT_CHECK(obs.dim() == 2 && obs.size(0) == x_tau.size(0),
-                "policy: observation must be [{}, {}], got {}", x_tau.size(0), config_.obs_dim(),
+                "policy: observation must be [{}, {}], got {}", x_tau.size(0), config_.input_dim(),
                 obs.sizes().vec());
   return forward(condition(obs, task, fs, x_tau.size(1)), x_tau, tau);
 }
@@ -71,8 +80,8 @@ torch::Tensor PolicyNetImpl::forward(const torch::Tensor& obs, const torch::Tens
 torch::Tensor PolicyNetImpl::prefix_tokens(const torch::Tensor& obs, const torch::Tensor& task,
                                            const torch::Tensor& fs) {
   const int64_t B = obs.dim() == 2 ? obs.size(0) : -1;
-  TRAJCAT_CHECK(obs.dim() == 2 && obs.size(1) == config_.obs_dim(),
-                "policy: observation must be [B, {}], got {}", config_.obs_dim(),
+  TRAJCAT_CHECK(obs.dim() == 2 && obs.size(1) == config_.input_dim(),
+                "policy: observation must be [B, {}], got {}", config_.input_dim(),
                 obs.sizes().vec());
   TRAJCAT_CHECK(task.numel() == B && fs.numel() == B, "policy: task and fs need {} entries", B);
   std::vector<torch::Tensor> tokens;
@@ -80,6 +89,12 @@ torch::Tensor PolicyNetImpl::prefix_tokens(const torch::Tensor& obs, const torch
   for (size_t i = 0; i < obs_mlps_.size(); ++i) {
     const int64_t k = config_.obs[i].dim;
     tokens.push_back(obs_mlps_[i]->forward(obs.narrow(1, offset, k)).unsqueeze(1));
+    offset += k;
+  }
+  for (size_t i = 0; i < image_encoders_.size(); ++i) {
+    const CameraStream& camera = config_.cameras[i];
+    const int64_t k = config_.crop_of(camera) * config_.crop_of(camera) * camera.channels;
+    tokens.push_back(image_encoders_[i]->forward(obs.narrow(1, offset, k)).unsqueeze(1));
     offset += k;
   }
   tokens.push_back(task_embedding_->forward(task.to(at::kLong)).unsqueeze(1));

@@ -21,6 +21,7 @@
 #include "trajcat/nn/distributed.h"
 #include "trajcat/nn/lr_schedule.h"
 #include "trajcat/nn/trainer_scaffold.h"
+#include "trajcat/policy/camera_input.h"
 #include "trajcat/policy/flow_matching.h"
 #include "trajcat/policy/observation.h"
 #include "trajcat/policy/policy_checkpoint.h"
@@ -37,6 +38,7 @@ data::Dataset load_demonstrations(const PolicyTrainOptions& o) {
     data::LoadOptions lo;
     lo.episodes = data::EpisodeSelection::parse(o.episodes);
     lo.load_observations = true;
+    lo.load_images = !o.cameras.empty();
     data::Dataset ds = data::load_dataset(path, lo);
     for (auto& e : ds.episodes) {
       // Drop the bulky simulator state: the policy never reads it.
@@ -56,6 +58,9 @@ json identity_of(const PolicyTrainOptions& o) {
   for (const char* key : {"resume", "stop_at", "threads", "quiet", "checkpoint_every", "out"}) {
     j.erase(key);
   }
+  if (o.cameras.empty()) {  // a state policy's identity as before cameras (old runs resume)
+    for (const char* key : {"cameras", "image_crop", "image_features"}) j.erase(key);
+  }
   return j;
 }
 
@@ -67,6 +72,7 @@ double learning_rate(const PolicyTrainOptions& o, int64_t step) {
 /// task index of each episode, and the windows to train on.
 struct Demonstrations {
   std::vector<ObsStream> streams;
+  std::vector<CameraStream> cameras;
   std::vector<data::Array2f> obs_rows;  ///< per episode, normalized
   std::vector<std::string> tasks;
   std::vector<int64_t> episode_task;
@@ -78,8 +84,20 @@ struct Demonstrations {
 Demonstrations prepare_demonstrations(const PolicyTrainOptions& o) {
   Demonstrations d;
   data::Dataset train = load_demonstrations(o);
-  d.streams = o.obs.empty() ? default_obs_streams(train.episodes.front())
-                            : select_obs_streams(train.episodes.front(), o.obs);
+  const data::Episode& first = train.episodes.front();
+  d.cameras = select_cameras(first, o.cameras);
+  d.streams = !o.obs.empty()      ? select_obs_streams(first, o.obs)
+              : d.cameras.empty() ? default_obs_streams(first)
+                                  : proprioceptive_streams(first);
+  for (const auto& e : train.episodes) {
+    for (const CameraStream& c : d.cameras) {
+      auto it = e.images.find(c.name);
+      TRAJCAT_CHECK(it != e.images.end() && it->second.height == c.height &&
+                        it->second.width == c.width && it->second.channels == c.channels,
+                    "{}: camera stream '{}' is missing or not {}×{}×{} as in {}", e.where(), c.name,
+                    c.height, c.width, c.channels, first.where());
+    }
+  }
   for (const auto& e : train.episodes) {
     d.obs_rows.push_back(observation_matrix(e, d.streams));
     const std::string task = task_of(e);
@@ -100,6 +118,9 @@ Demonstrations prepare_demonstrations(const PolicyTrainOptions& o) {
   if (!o.quiet) {
     std::vector<std::string> names;
     for (const auto& s : d.streams) names.push_back(fmt::format("{}[{}]", s.name, s.dim));
+    for (const auto& c : d.cameras) {
+      names.push_back(fmt::format("{}[{}×{}×{}]", c.name, c.height, c.width, c.channels));
+    }
     spdlog::info("demonstrations: {} episodes, {} frames, rates {} Hz, tasks [{}], obs {}",
                  train.episodes.size(), train.num_frames(), fmt::join(d.rates, "/"),
                  fmt::join(d.tasks, ", "), fmt::join(names, " "));
@@ -141,6 +162,14 @@ PolicyConfig policy_config(const PolicyTrainOptions& o, const Demonstrations& d,
   config.vocab_size = representation.vocabulary();
   config.temperature = o.temperature;
   config.constrained_decoding = o.constrained_decoding;
+  config.cameras = d.cameras;
+  config.image_features = o.image_features;
+  if (!d.cameras.empty()) {
+    int64_t edge = d.cameras.front().height;
+    for (const auto& c : d.cameras) edge = std::min({edge, c.height, c.width});
+    config.image_crop =
+        o.image_crop >= 0 ? o.image_crop : static_cast<int64_t>(std::lround(0.9 * edge));
+  }
   config.validate();
   return config;
 }
@@ -166,16 +195,32 @@ struct PolicyBatch {
   int64_t first = 0;  ///< index of this rank's first row in the global batch
 };
 
+/// Row r's camera crops (random offsets from seed, step and the global row) after its
+/// low-dimensional values.
+void copy_camera_crops(const PolicyConfig& config, const data::Episode& episode, int64_t frame,
+                       uint64_t seed, int64_t step, int64_t global_row, float* out) {
+  for (const CameraStream& camera : config.cameras) {
+    const data::ImageStream& frames = episode.images.at(camera.name);
+    const int64_t crop = config.crop_of(camera);
+    const CropOffset at = config.image_crop > 0 ? random_crop(camera, crop, seed, step, global_row)
+                                                : centre_crop(camera, crop);
+    crop_frame(frames.frame(frame), camera, crop, at, out);
+    out += crop * crop * camera.channels;
+  }
+}
+
 PolicyBatch next_batch(const PolicyTrainOptions& o, const Demonstrations& d,
                        const TargetRepresentation& representation, const at::Tensor& window_targets,
-                       int64_t obs_dim, const nn::Distributed& dist) {
+                       const PolicyConfig& config, int64_t step, const nn::Distributed& dist) {
+  const int64_t obs_dim = config.obs_dim();
+  const int64_t input_dim = config.input_dim();
   data::ChunkSampler& sampler = *d.sampler;
   // Every rank draws the global batch and keeps its shard (all of it at world size 1).
   const std::vector<int64_t> indices = dist.keep_shard(sampler.sample_indices(o.batch));
   PolicyBatch b;
   b.rows = static_cast<int64_t>(indices.size());
   b.first = dist.shard(o.batch).first;
-  b.obs = at::empty({b.rows, obs_dim}, at::kFloat);
+  b.obs = at::empty({b.rows, input_dim}, at::kFloat);
   b.task = at::empty({b.rows}, at::kLong);
   b.fs = at::empty({b.rows}, at::kFloat);
   std::vector<data::Chunk> chunks;
@@ -183,7 +228,10 @@ PolicyBatch next_batch(const PolicyTrainOptions& o, const Demonstrations& d,
     const auto [e, s] = sampler.window(indices[static_cast<size_t>(r)]);
     b.fs[r] = sampler.dataset().episodes[static_cast<size_t>(e)].fs;
     const float* row = d.obs_rows[static_cast<size_t>(e)].row(s);
-    std::copy(row, row + obs_dim, b.obs.data_ptr<float>() + r * obs_dim);
+    float* input = b.obs.data_ptr<float>() + r * input_dim;
+    std::copy(row, row + obs_dim, input);
+    copy_camera_crops(config, sampler.dataset().episodes[static_cast<size_t>(e)], s, o.seed, step,
+                      b.first + r, input + obs_dim);
     b.task[r] = d.episode_task[static_cast<size_t>(e)];
     if (window_targets.defined()) continue;
     data::Chunk c = sampler.chunk_at(indices[static_cast<size_t>(r)]);
@@ -268,6 +316,10 @@ void PolicyTrainOptions::validate() const {
                 checkpoint_every);
   TRAJCAT_CHECK(stop_at >= 0, "--stop-at {}: must be ≥ 0", stop_at);
   TRAJCAT_CHECK(threads >= 0, "--threads {}: must be ≥ 0", threads);
+  TRAJCAT_CHECK(image_crop >= -1, "--image-crop {}: must be ≥ 0 (or -1 = 90 % of the frame)",
+                image_crop);
+  TRAJCAT_CHECK(image_features >= 4 && image_features % 2 == 0,
+                "--image-features {}: must be even and ≥ 4", image_features);
 }
 
 /// The one list of PolicyTrainOptions' recorded fields (core/field_list.h; `distributed` is
@@ -281,6 +333,9 @@ static fields::For<Self, PolicyTrainOptions> visit_fields(Self& o, Fields& f) {
   f("codec", o.codec);
   f("preset", o.preset);
   f("obs", o.obs);
+  f("cameras", o.cameras);
+  f("image_crop", o.image_crop);
+  f("image_features", o.image_features);
   f("episodes", o.episodes);
   f("window_s", o.window_s);
   f("sample_steps", o.sample_steps);
@@ -309,7 +364,7 @@ json policy_step(const PolicyTrainOptions& o, const Trainee& t, nn::Distributed&
   const double lr = learning_rate(o, step);
   nn::set_learning_rate(t.optimizer, lr);
   const PolicyBatch batch =
-      next_batch(o, t.demos, t.representation, t.window_targets, t.config.obs_dim(), dist);
+      next_batch(o, t.demos, t.representation, t.window_targets, t.config, step, dist);
   const at::Tensor loss = t.config.autoregressive()
                               ? token_loss(t.model, batch, dist)
                               : flow_loss(o, t.config, t.model, batch, step, dist);

@@ -44,6 +44,19 @@ void add_train_policy_command(CLI::App& app) {
   cmd->add_option("--obs", *obs,
                   "observation streams, comma-separated (default: every stream but states, "
                   "rewards, dones, joint_vel)");
+  auto cameras = std::make_shared<std::string>();
+  cmd->add_option("--cameras", *cameras,
+                  "cameras the policy sees, e.g. agentview,eye_in_hand (image streams of the "
+                  "data; default obs then: the proprioceptive streams only)")
+      ->check(name_list());
+  cmd->add_option("--image-crop", o->image_crop,
+                  "random-crop edge in pixels (-1: 90 % of the frame, 0: no crop)")
+      ->capture_default_str()
+      ->check(CLI::Range(-1, 4096));
+  cmd->add_option("--image-features", o->image_features,
+                  "image encoder width (even; conv channels, keypoints / 2)")
+      ->capture_default_str()
+      ->check(CLI::Range(4, 1024));
   cmd->add_option("--episodes", o->episodes, "training episodes, e.g. 0-39 (default all)")
       ->check(episode_list());
   cmd->add_option("--window", o->window_s, "chunk window in seconds (0.01 to 60)")
@@ -76,8 +89,9 @@ void add_train_policy_command(CLI::App& app) {
   cmd->add_flag("--quiet", o->quiet, "no progress output");
   add_overwrite_flag(*cmd, *overwrite);
   dist->add_to(cmd);
-  cmd->callback([o, obs, overwrite, dist] {
+  cmd->callback([o, obs, cameras, overwrite, dist] {
     if (!obs->empty()) o->obs = parse_string_list(*obs);
+    o->cameras = parse_string_list(*cameras);
     std::vector<std::string> inputs = o->data;
     inputs.push_back(o->tokenizer);
     inputs.push_back(o->codec);

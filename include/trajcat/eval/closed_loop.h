@@ -20,7 +20,8 @@
 
 namespace trajcat::policy {
 class Policy;
-}
+struct PolicyConfig;
+}  // namespace trajcat::policy
 
 namespace trajcat::eval {
 
@@ -35,6 +36,11 @@ struct ClosedLoopOptions {
   std::string render_dir;  ///< write MP4s of the first render_episodes episodes here ("" = none)
   int render_episodes = 3;
   std::string camera;  ///< "" = the task's camera
+  /// Cameras the actor sees: each rendered at image_size² into the observation as
+  /// "<camera>_image" (H·W·3 values 0..255, camera_input.h) whenever the actor needs an
+  /// observation. evaluate_policy fills them from the policy's config.
+  std::vector<std::string> cameras;
+  int image_size = 84;
   bool quiet = false;
   /// Throws trajcat::Error naming the option on impossible values.
   void validate() const;
@@ -84,12 +90,21 @@ class EpisodeActor {
   virtual int64_t predictions() const = 0;
   /// Of those, predictions that did not decode and were replaced by holding (token policies).
   virtual int64_t undecodable() const { return 0; }
+  /// Whether act() at the next step reads its observation (camera frames are rendered only
+  /// then); true unless the actor knows it will execute a queued action.
+  virtual bool needs_observation() const { return true; }
 };
 
 /// Episodes seed, seed + 1, ... of options.task driven by `actor`.
 ClosedLoopReport evaluate_actor(EpisodeActor& actor, const ClosedLoopOptions& options);
 
-/// evaluate_actor with the policy in process, receding horizon (options.execute).
+/// `options` with the cameras and image size a policy sees (PolicyConfig::cameras named
+/// "<camera>_image", square RGB). Throws trajcat::Error for streams the suite cannot render.
+ClosedLoopOptions with_policy_cameras(const policy::PolicyConfig& config,
+                                      ClosedLoopOptions options);
+
+/// evaluate_actor with the policy in process, receding horizon (options.execute); the policy's
+/// cameras are rendered for it (with_policy_cameras).
 ClosedLoopReport evaluate_policy(policy::Policy& policy, const ClosedLoopOptions& options);
 
 }  // namespace trajcat::eval

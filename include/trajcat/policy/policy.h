@@ -85,6 +85,9 @@ class Policy {
                             const std::vector<double>& fs, const std::vector<std::string>& tasks,
                             const std::vector<at::Generator*>& generators);
   void check_times(const std::vector<double>& times) const;
+  /// The model input [B, input_dim]: each query's streams (normalized), then its cameras'
+  /// centre crops (camera_input.h).
+  at::Tensor model_input(const std::vector<const ObservationMap*>& obs) const;
   /// The size of one backbone product at rate fs, for nn::InferenceThreads.
   double product_flops(double fs) const;
 
@@ -105,6 +108,8 @@ class RecedingHorizon {
   /// Forgets queued actions (start of an episode).
   void reset();
   int64_t execute_steps() const { return execute_; }
+  /// True when the next call of next() predicts (it reads its observation only then).
+  bool will_predict() const { return chunk_.rows == 0 || cursor_ >= execute_; }
   int64_t predictions() const { return predictions_; }
   /// Predictions that did not decode and were replaced by holding (all episodes).
   int64_t undecodable() const { return undecodable_; }

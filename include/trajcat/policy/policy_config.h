@@ -18,13 +18,29 @@ struct ObsStream {
   int64_t dim = 0;
 };
 
+/// One camera the policy sees: its frames' stream name (Episode::images key, and the
+/// ObservationMap key at run time, e.g. "agentview_image") and frame shape [H, W, C].
+struct CameraStream {
+  std::string name;
+  int64_t height = 0;
+  int64_t width = 0;
+  int64_t channels = 3;
+};
+
 struct PolicyConfig {
   /// What the policy predicts: "cat" (the K×D_z latents of a frozen CAT tokenizer), "raw" (the
   /// normalized N×D action chunk), "codec" (the R×C code of a continuous ActionCodec) — by flow
   /// matching — or "fast" / "vq" (the token stream of a discrete codec, by an autoregressive
   /// head: next-token prediction, a stop token, greedy or sampled decoding).
   std::string representation = "raw";
-  std::vector<ObsStream> obs;      ///< streams, in token order (one token each)
+  std::vector<ObsStream> obs;  ///< streams, in token order (one token each)
+  /// Cameras, one token each after the streams (a CNN with spatial softmax per camera,
+  /// image_encoder.h). Empty for a state-based policy; checkpoints from before it read empty.
+  std::vector<CameraStream> cameras;
+  /// The square crop the image encoders see (pixels): random in training, centred at run time.
+  /// 0 = the whole frame. Must fit every camera.
+  int64_t image_crop = 0;
+  int64_t image_features = 32;     ///< the encoders' channel width (conv layers, keypoints / 2)
   std::vector<std::string> tasks;  ///< task names (index = task embedding id)
   int64_t action_dim = 0;          ///< D
   int64_t target_tokens = 0;       ///< K (cat), N at the training rate (raw), or for fast / vq the
@@ -54,6 +70,11 @@ struct PolicyConfig {
   /// Throws trajcat::Error naming the field on impossible values.
   void validate() const;
   int64_t obs_dim() const;  ///< sum of the streams' dims
+  /// Edge of the square an encoder sees: image_crop, or the frame's own when 0 (then square).
+  int64_t crop_of(const CameraStream& camera) const;
+  /// Width of one model input row: obs_dim() normalized values, then per camera its
+  /// crop × crop × C pixels scaled to [0, 1] (row-major HWC), in cameras order.
+  int64_t input_dim() const;
   /// True for "fast" and "vq": an autoregressive token head instead of flow matching.
   bool autoregressive() const { return representation == "fast" || representation == "vq"; }
   /// Index of `task` in tasks; "" with a single task gives 0. Throws trajcat::Error otherwise.

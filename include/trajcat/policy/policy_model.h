@@ -1,6 +1,7 @@
 #pragma once
 /// The one flow-matching backbone every representation shares (DESIGN.md §5). Token sequence:
-///   [one token per observation stream (an MLP each) | task token | τ token | L target tokens]
+///   [one token per observation stream (an MLP each) | one per camera (image_encoder.h) |
+///    task token | τ token | L target tokens]
 /// with an embedding of log(fs) added to every token and the τ embedding also added to every
 /// target token. Target tokens are Linear(D_t → d) of x_τ plus a position embedding: for "raw"
 /// the continuous time t / fs of step t (sinusoidal features → MLP, so any rate works), for
@@ -24,6 +25,7 @@
 #include "trajcat/nn/rms_norm.h"
 #include "trajcat/nn/sinusoidal.h"
 #include "trajcat/nn/transformer.h"
+#include "trajcat/policy/image_encoder.h"
 #include "trajcat/policy/policy_config.h"
 
 namespace trajcat::policy {
@@ -32,7 +34,7 @@ namespace trajcat::policy {
 /// once by PolicyNet::condition): observation and task tokens, the target tokens' position
 /// embeddings and the rate embedding.
 struct PolicyConditioning {
-  torch::Tensor prefix;           ///< [B, streams + 1, d]: one token per stream, then the task
+  torch::Tensor prefix;  ///< [B, streams + cameras + 1, d]: streams, cameras, then the task
   torch::Tensor target_position;  ///< [B or 1, L, d]
   torch::Tensor rate;             ///< [B, 1, d], added to every token
   int64_t batch = 0;
@@ -43,7 +45,8 @@ class PolicyNetImpl : public torch::nn::Module {
  public:
   explicit PolicyNetImpl(const PolicyConfig& config);
 
-  /// obs [B, obs_dim] (normalized, streams concatenated in config order), task [B] int64,
+  /// obs [B, input_dim] (normalized streams concatenated in config order, then each camera's
+  /// crop in [0, 1]: PolicyConfig::input_dim), task [B] int64,
   /// fs [B] Hz, x_tau [B, L, D_t], tau [B] → velocity [B, L, D_t]. L is target_tokens for
   /// "cat"; for "raw" any L (step t at time t / fs).
   torch::Tensor forward(const torch::Tensor& obs, const torch::Tensor& task,
@@ -68,12 +71,14 @@ class PolicyNetImpl : public torch::nn::Module {
   const PolicyConfig& config() const { return config_; }
 
  private:
-  /// The observation and task tokens [B, streams + 1, d] (checks obs, task and fs).
+  /// The observation, camera and task tokens [B, streams + cameras + 1, d] (checks obs, task
+  /// and fs).
   torch::Tensor prefix_tokens(const torch::Tensor& obs, const torch::Tensor& task,
                               const torch::Tensor& fs);
 
   PolicyConfig config_;
   std::vector<torch::nn::Sequential> obs_mlps_;
+  std::vector<ImageEncoder> image_encoders_;  ///< one per camera
   torch::nn::Embedding task_embedding_{nullptr};
   nn::SinusoidalEmbedding tau_embedding_{nullptr};
   nn::SinusoidalEmbedding rate_embedding_{nullptr};

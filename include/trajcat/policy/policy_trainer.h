@@ -2,7 +2,8 @@
 /// Training a flow-matching policy (stage 2): `trajcat train-policy` is a thin layer over this.
 ///
 /// Data: demonstrations with observations (robomimic HDF5 from `trajcat sim collect`, or any
-/// format with observation streams), the `episodes` selection, native rates. Each training
+/// format with observation streams; with `cameras`, their image streams too, randomly cropped
+/// per example), the `episodes` selection, native rates. Each training
 /// example is one window: the observation at its first step and the chunk of N =
 /// round(fs · window_s) actions from there (padded past the episode end; padded steps carry no
 /// loss for "raw"). Observations are standardized (mean/std per value, fitted on the training
@@ -35,8 +36,14 @@ struct PolicyTrainOptions {
   /// Codec file (ActionCodec::save): continuous for "codec", a fitted fast / vq codec for those.
   std::string codec;
   std::string preset = "small";
-  std::vector<std::string> obs;  ///< observation streams (empty = default_obs_streams)
-  std::string episodes;          ///< selection, e.g. "0-39" ("" = all)
+  /// observation streams (empty = default_obs_streams; with cameras, proprioceptive_streams)
+  std::vector<std::string> obs;
+  /// Cameras the policy sees (image streams or camera names, camera_input.h select_cameras);
+  /// empty = a state-based policy.
+  std::vector<std::string> cameras;
+  int64_t image_crop = -1;      ///< random-crop edge (px); -1 = 90 % of the frame, 0 = no crop
+  int64_t image_features = 32;  ///< image encoder width (image_encoder.h)
+  std::string episodes;         ///< selection, e.g. "0-39" ("" = all)
   double window_s = 1.0;
   int64_t steps = 3000;
   int64_t batch = 64;
