@@ -43,7 +43,9 @@ include(cmake/OmpDefaults.cmake)
 
 # Library areas (DESIGN.md §2). Each area is one static library built from src/<area>/*.cpp.
 trajcat_add_area(core DEPS nlohmann_json::nlohmann_json spdlog::spdlog fmt::fmt ZLIB::ZLIB)
-trajcat_add_area(data DEPS trajcat_core trajcat::compression trajcat::hdf5)
+trajcat_add_area(data DEPS trajcat_core trajcat::compression trajcat::hdf5 ${CMAKE_DL_LIBS})
+# FFmpeg's headers only: src/data/ffmpeg_library.cpp loads the libraries at the first video read.
+target_include_directories(trajcat_data PRIVATE ${FFMPEG_INCLUDE_DIRS})
 trajcat_add_area(sim DEPS trajcat_data mujoco::mujoco PkgConfig::OSMESA PNG::PNG)
 # Arrow's parquet where the system has it (never on Debian 12): ParquetFile then decodes through
 # it (src/data/parquet_arrow.cpp, empty without TRAJCAT_WITH_ARROW_PARQUET).

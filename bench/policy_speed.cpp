@@ -1,14 +1,18 @@
 // trajcat_policy_speed: the flow-matching policy network's training step and batch-1 act latency
 // on synthetic inputs, the same computation train-policy and Policy::act run:
 //   build/bench/trajcat_policy_speed [--preset base] [--repr cat|raw] [--batch 64] [--threads 2]
+//                                    [--cameras 0] [--image-size 84]
 // cat: K = 4 latent tokens of D_z = 7; raw: 16 steps × 7 (a 1 s window at 16 Hz). Observations:
-// three streams (eef_pos 3, eef_quat 4, gripper 2), one task. Training step = loss
+// three streams (eef_pos 3, eef_quat 4, gripper 2), one task; with --cameras N also N cameras of
+// image-size² RGB seen through 90 % random crops (train-policy's default), which adds
+// images_per_s (training) to the report. Training step = loss
 // ‖v − u‖², backward, gradient clipping, AdamW; act = sample_steps (10) Euler steps of the
 // network at batch 1 under InferenceMode (Policy::act, without the representation's decode).
 // Prints one JSON object.
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -41,8 +45,13 @@ double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-PolicyConfig make_config(const std::string& preset, const std::string& repr) {
+PolicyConfig make_config(const std::string& preset, const std::string& repr, int64_t cameras,
+                         int64_t image_size) {
   PolicyConfig c = PolicyConfig::preset(preset);
+  for (int64_t i = 0; i < cameras; ++i) {
+    c.cameras.push_back({"camera" + std::to_string(i) + "_image", image_size, image_size, 3});
+  }
+  if (cameras > 0) c.image_crop = static_cast<int64_t>(std::lround(0.9 * image_size));
   c.representation = repr;
   c.obs = {{"eef_pos", 3}, {"eef_quat", 4}, {"gripper", 2}};
   c.tasks = {"lift"};
@@ -60,7 +69,7 @@ PolicyConfig make_config(const std::string& preset, const std::string& repr) {
 int main(int argc, char** argv) {
   trajcat::tune_malloc_for_large_buffers();  // as the trajcat programs do
   std::string preset = "base", repr = "cat";
-  int64_t batch = 64, steps = 20, iters = 30;
+  int64_t batch = 64, steps = 20, iters = 30, cameras = 0, image_size = 84;
   int threads = 2;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string key = argv[i], value = argv[i + 1];
@@ -76,6 +85,10 @@ int main(int argc, char** argv) {
       steps = std::stoll(value);
     else if (key == "--iters")
       iters = std::stoll(value);
+    else if (key == "--cameras")
+      cameras = std::stoll(value);
+    else if (key == "--image-size")
+      image_size = std::stoll(value);
     else {
       std::fprintf(stderr, "trajcat_policy_speed: unknown argument %s\n", key.c_str());
       return 2;
@@ -83,11 +96,12 @@ int main(int argc, char** argv) {
   }
   at::set_num_threads(threads);
   torch::manual_seed(0);
-  const PolicyConfig config = make_config(preset, repr);
+  const PolicyConfig config = make_config(preset, repr, cameras, image_size);
   PolicyNet model(config);
   torch::optim::AdamW optimizer(model->parameters(), torch::optim::AdamWOptions(1e-4));
   at::Generator gen = at::detail::createCPUGenerator(1);
-  const at::Tensor obs = at::randn({batch, config.obs_dim()});
+  at::Tensor obs = at::rand({batch, config.input_dim()});  // pixels in [0, 1]
+  obs.narrow(1, 0, config.obs_dim()).normal_();
   const at::Tensor task = at::zeros({batch}, at::kLong);
   const at::Tensor fs = at::full({batch}, 16.0);
   const at::Tensor x = at::randn({batch, config.target_tokens, config.target_dim});
@@ -115,8 +129,8 @@ int main(int argc, char** argv) {
         at::randn({1, config.target_tokens, config.target_dim}, gen, at::kFloat);
 #ifdef TRAJCAT_POLICY_CONDITIONING  // as Policy::act: the x_τ-independent part once per sample
     trajcat::nn::InferenceThreads threads(trajcat::nn::product_flops(
-        static_cast<int64_t>(config.obs.size()) + 2 + config.target_tokens, config.d_model,
-        std::max<int64_t>(3, config.ffn_mult) * config.d_model));
+        static_cast<int64_t>(config.obs.size() + config.cameras.size()) + 2 + config.target_tokens,
+        config.d_model, std::max<int64_t>(3, config.ffn_mult) * config.d_model));
     const PolicyConditioning c = model->condition(o1, t1, f1, config.target_tokens);
     return euler_sample([&](const at::Tensor& x_tau,
                             const at::Tensor& tau) { return model->forward(c, x_tau, tau); },
@@ -144,6 +158,9 @@ int main(int argc, char** argv) {
                         {"step_s", step_s},
                         {"samples_per_s", static_cast<double>(batch) / step_s},
                         {"act_b1_ms", act_s * 1e3},
+                        {"cameras", cameras},
+                        {"image_size", image_size},
+                        {"images_per_s", static_cast<double>(batch * cameras) / step_s},
                         {"sample_steps", config.flow.sample_steps}};
   std::printf("%s\n", out.dump().c_str());
   return 0;

@@ -10,6 +10,9 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 # Simulation (sim area): MuJoCo, OSMesa for offscreen rendering, libpng for frames.
 find_package(mujoco REQUIRED)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+# LeRobot video features (src/data/video.cpp): Debian's libavformat-dev, libavcodec-dev,
+# libswscale-dev, libavutil-dev.
+pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavformat libavcodec libswscale libavutil)
 find_package(PNG REQUIRED)
 
 # libtorch: the neural-network areas (nn, codec, policy) link it; the data layer does not.

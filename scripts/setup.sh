@@ -8,6 +8,7 @@ PACKAGES=(
   build-essential cmake ninja-build ccache pkg-config git
   libtorch-dev libopenblas0-openmp libgloo-dev
   libmujoco-dev libqhull-dev libosmesa6-dev ffmpeg
+  libavformat-dev libavcodec-dev libswscale-dev libavutil-dev
   libhdf5-dev libsnappy-dev libzstd-dev zlib1g-dev libblosc-dev liblz4-dev
   nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev libpng-dev

@@ -1,11 +1,11 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-add_library(trajcat_test_support STATIC support/test_support.cpp)
+add_library(trajcat_test_support STATIC support/test_support.cpp support/video_test_writer.cpp)
 target_include_directories(trajcat_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 # support/parquet_test_writer.cpp is the library trajcat_parquet_test_writer (fuzz/CMakeLists.txt).
 target_link_libraries(trajcat_test_support PUBLIC trajcat_core GTest::gtest
-                      trajcat_parquet_test_writer)
+                      trajcat_parquet_test_writer PkgConfig::FFMPEG)
 # The tests' main (support/test_main.cpp): GoogleTest after the CLI's malloc tuning.
 add_library(trajcat_test_main STATIC support/test_main.cpp)
 target_link_libraries(trajcat_test_main PUBLIC trajcat_core GTest::gtest)

@@ -10,6 +10,7 @@
 #include "trajcat/core/error.h"
 #include "trajcat/data/parquet.h"
 #include "trajcat/data/timestamps.h"
+#include "trajcat/data/video.h"
 
 namespace fs = std::filesystem;
 
@@ -75,6 +76,7 @@ class Reader {
             is_float_dtype(feature.dtype) && feature.shape.size() <= 1) {
           observation_widths_[key] = feature_width(feature);
         }
+        if (feature.dtype == "video" && options.load_images) video_keys_.push_back(key);
       }
     }
   }
@@ -182,7 +184,62 @@ class Reader {
     ep.index = meta.index;
     ep.metadata["lerobot_version"] = info_.codebase_version;
     if (!info_.robot_type.empty()) ep.metadata["robot_type"] = info_.robot_type;
+    read_videos(meta, data, begin, ep);
     return ep;
+  }
+
+  std::string video_file_path(const EpisodeMeta& meta, const std::string& key) const {
+    std::string pattern = info_.video_path;
+    for (size_t at; (at = pattern.find("{video_key}")) != std::string::npos;) {
+      pattern.replace(at, 11, key);
+    }
+    std::map<std::string, int64_t> vars;
+    if (info_.major_version == 2) {
+      vars = {{"episode_chunk", meta.index / info_.chunks_size}, {"episode_index", meta.index}};
+    } else {
+      auto span = meta.videos.find(key);
+      vars = {{"chunk_index", span == meta.videos.end() ? 0 : span->second.chunk},
+              {"file_index", span == meta.videos.end() ? 0 : span->second.file},
+              {"episode_index", meta.index}};
+    }
+    return (fs::path(dir_) / lerobot::expand_path_template(
+                                 pattern, vars, fmt::format("'{}': video_path", info_.path)))
+        .string();
+  }
+
+  /// Each video feature's frames at the episode's steps (timestamp column, else t / fps; on
+  /// the file's clock from the episode's from_timestamp for v3). A missing video file is noted
+  /// in metadata skipped_obs (datasets are often shared without their videos).
+  void read_videos(const EpisodeMeta& meta, const DataFile& data, int64_t begin, Episode& ep) {
+    std::vector<std::string> skipped;
+    for (const std::string& key : video_keys_) {
+      const std::string path = video_file_path(meta, key);
+      std::error_code ec;
+      if (!fs::is_regular_file(path, ec)) {
+        skipped.push_back(fmt::format("{} (no video file {})", key, path));
+        continue;
+      }
+      auto span = meta.videos.find(key);
+      VideoDecodeOptions o;
+      o.width = options_.video_width;
+      o.height = options_.video_height;
+      o.tolerance_s = options_.video_tolerance_s;
+      if (span != meta.videos.end()) {
+        o.from_s = span->second.from_s;
+        o.to_s = span->second.to_s;
+      }
+      std::vector<double> times(static_cast<size_t>(meta.length));
+      for (int64_t t = 0; t < meta.length; ++t) {
+        times[static_cast<size_t>(t)] =
+            o.from_s + (data.timestamp.empty() ? static_cast<double>(t) / info_.fps
+                                               : data.timestamp[static_cast<size_t>(begin + t)]);
+      }
+      const DecodedVideo video = decode_video(path, o);
+      ep.images[key] =
+          frames_at(video, times, o.tolerance_s,
+                    fmt::format("'{}' episode {} feature {}", data.path, meta.index, key));
+    }
+    if (!skipped.empty()) ep.metadata["skipped_obs"] = fmt::format("{}", fmt::join(skipped, "; "));
   }
 
   /// The episode's `timestamp` values when they are irregular at fps (data/timestamps.h), else
@@ -221,6 +278,7 @@ class Reader {
   int64_t action_dim_ = 0;
   std::vector<std::string> action_names_;
   std::map<std::string, int64_t> observation_widths_;
+  std::vector<std::string> video_keys_;  ///< video features read (load_images)
   DataFile file_;
   std::map<int64_t, std::string> tasks_;
   bool tasks_loaded_ = false;

@@ -119,6 +119,38 @@ std::vector<EpisodeMeta> read_episodes_v2(const std::string& dir) {
   return out;
 }
 
+/// v3: each video feature's columns videos/<key>/{chunk_index, file_index, from_timestamp,
+/// to_timestamp}, per episode row.
+std::map<std::string, std::vector<EpisodeMeta::VideoSpan>> video_spans(const ParquetFile& f,
+                                                                       size_t rows) {
+  std::map<std::string, std::vector<EpisodeMeta::VideoSpan>> spans;
+  const std::string prefix = "videos/", suffix = "/from_timestamp";
+  for (const ParquetColumn& c : f.columns()) {
+    const std::string& name = c.name;
+    if (name.rfind(prefix, 0) != 0 || name.size() <= prefix.size() + suffix.size() ||
+        name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0) {
+      continue;
+    }
+    const std::string key = name.substr(prefix.size(), name.size() - prefix.size() - suffix.size());
+    const std::string base = prefix + key + "/";
+    std::vector<double> from = f.read_double_column(base + "from_timestamp");
+    std::vector<double> to = f.has_column(base + "to_timestamp")
+                                 ? f.read_double_column(base + "to_timestamp")
+                                 : std::vector<double>(rows, -1.0);
+    std::vector<int64_t> chunk = f.has_column(base + "chunk_index")
+                                     ? f.read_int64_column(base + "chunk_index")
+                                     : std::vector<int64_t>(rows, 0);
+    std::vector<int64_t> file = f.has_column(base + "file_index")
+                                    ? f.read_int64_column(base + "file_index")
+                                    : std::vector<int64_t>(rows, 0);
+    std::vector<EpisodeMeta::VideoSpan>& out = spans[key];
+    for (size_t i = 0; i < rows && i < from.size(); ++i) {
+      out.push_back({chunk[i], file[i], from[i], to[i]});
+    }
+  }
+  return spans;
+}
+
 std::vector<EpisodeMeta> read_episodes_v3(const std::string& dir) {
   std::vector<EpisodeMeta> out;
   for (const std::string& path : episode_files_v3(dir)) {
@@ -134,6 +166,7 @@ std::vector<EpisodeMeta> read_episodes_v3(const std::string& dir) {
     }
     std::vector<std::vector<std::string>> tasks;
     if (f.has_column("tasks")) tasks = f.read_string_list_column("tasks");
+    const auto spans = video_spans(f, index.size());
     for (size_t i = 0; i < index.size(); ++i) {
       EpisodeMeta e;
       e.index = index[i];
@@ -145,6 +178,9 @@ std::vector<EpisodeMeta> read_episodes_v3(const std::string& dir) {
         e.to_index = to[i];
       }
       if (!tasks.empty()) e.tasks = tasks[i];
+      for (const auto& [key, per_episode] : spans) {
+        if (i < per_episode.size()) e.videos[key] = per_episode[i];
+      }
       out.push_back(std::move(e));
     }
   }
@@ -190,6 +226,15 @@ Info read_info(const std::string& dir) {
     info.data_path = info.major_version == 2
                          ? "data/chunk-{episode_chunk:03d}/episode_{episode_index:06d}.parquet"
                          : "data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet";
+  }
+  auto video_path = j.find("video_path");
+  if (video_path != j.end() && video_path->is_string()) {
+    info.video_path = video_path->get<std::string>();
+  } else {
+    info.video_path =
+        info.major_version == 2
+            ? "videos/chunk-{episode_chunk:03d}/{video_key}/episode_{episode_index:06d}.mp4"
+            : "videos/{video_key}/chunk-{chunk_index:03d}/file-{file_index:03d}.mp4";
   }
   if (j.contains("chunks_size")) {
     info.chunks_size = get_int(j, "chunks_size", where);

@@ -20,7 +20,8 @@ struct Info {
   std::string codebase_version;  ///< "v2.1", "v3.0", ...
   int major_version = 0;         ///< 2 or 3
   double fps = 0.0;
-  std::string data_path;  ///< template relative to the dataset root
+  std::string data_path;   ///< template relative to the dataset root
+  std::string video_path;  ///< template of video files ({video_key} and integer variables)
   int64_t chunks_size = 1000;
   std::string robot_type;
   std::map<std::string, Feature> features;
@@ -34,6 +35,14 @@ struct EpisodeMeta {
   int64_t data_file = 0;    ///< v3: data/file_index
   int64_t from_index = -1;  ///< v3: dataset_from_index (-1 when absent)
   int64_t to_index = -1;    ///< v3: dataset_to_index
+  /// v3: per video feature, where the episode lies in which file (videos/<key>/...).
+  struct VideoSpan {
+    int64_t chunk = 0;
+    int64_t file = 0;
+    double from_s = 0.0;
+    double to_s = -1.0;
+  };
+  std::map<std::string, VideoSpan> videos;
 };
 
 /// Parses <dir>/meta/info.json; throws trajcat::Error naming the file and field.

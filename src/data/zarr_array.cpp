@@ -342,4 +342,11 @@ ZarrArray<int64_t> read_zarr_array_i64(const std::string& array_dir) {
   return read_array<int64_t>(array_dir);
 }
 
+ZarrArray<uint8_t> read_zarr_array_u8(const std::string& array_dir) {
+  const ZarrArrayMeta meta = read_zarray_meta(array_dir);
+  TRAJCAT_CHECK(meta.dtype.kind == 'u' && meta.dtype.size == 1,
+                "'{}': dtype '{}' is not 8-bit unsigned ('|u1')", array_dir, meta.dtype.text);
+  return read_array<uint8_t>(array_dir);
+}
+
 }  // namespace trajcat::data

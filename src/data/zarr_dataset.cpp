@@ -80,10 +80,47 @@ std::vector<int64_t> read_episode_ends(const std::string& dir, int64_t num_steps
   return ends.values;
 }
 
-// Every data/* array except the actions whose first dimension is N, as [N, k] float32.
-// Arrays of another length (not per-step data) and nested groups are skipped.
-std::map<std::string, Array2f> read_observations(const std::string& dir,
-                                                 const std::string& action_key, int64_t n) {
+/// A rank-4 array [N, H, W, C] (C in 1..4): camera frames, as diffusion policy stores PushT's
+/// `img` (float32 values 0..255) or as bytes ('|u1').
+bool is_image_array(const ZarrArrayMeta& meta) {
+  return meta.shape.size() == 4 && meta.shape[1] >= 1 && meta.shape[2] >= 1 && meta.shape[3] >= 1 &&
+         meta.shape[3] <= 4 && meta.dtype.kind != 'b';
+}
+
+/// Frames of an image array; float values must be whole numbers in 0..255 (the first that is
+/// not is named).
+ImageStream read_image_array(const std::string& where, const ZarrArrayMeta& meta) {
+  ImageStream s;
+  s.frames = meta.shape[0];
+  s.height = meta.shape[1];
+  s.width = meta.shape[2];
+  s.channels = meta.shape[3];
+  if (meta.dtype.kind == 'u' && meta.dtype.size == 1) {
+    s.pixels = read_zarr_array_u8(where).values;
+    return s;
+  }
+  const std::vector<float> values = read_zarr_array_f32(where).values;
+  s.pixels.resize(values.size());
+  for (size_t k = 0; k < values.size(); ++k) {
+    const float v = values[k];
+    TRAJCAT_CHECK(v >= 0.0f && v <= 255.0f && v == std::round(v),
+                  "'{}': image value {} at element {} (frame {}) is not a pixel value 0..255",
+                  where, v, k, static_cast<int64_t>(k) / std::max<int64_t>(1, s.frame_bytes()));
+    s.pixels[k] = static_cast<uint8_t>(v);
+  }
+  return s;
+}
+
+struct Streams {
+  std::map<std::string, Array2f> values;
+  std::map<std::string, ImageStream> images;
+};
+
+// Every data/* array except the actions whose first dimension is N: [N, H, W, C] arrays as
+// image streams (when load_images), the others as [N, k] float32. Arrays of another length
+// (not per-step data) and nested groups are skipped.
+Streams read_observations(const std::string& dir, const std::string& action_key, int64_t n,
+                          bool load_images) {
   std::vector<std::string> names;
   std::error_code ec;
   for (const auto& entry : std::filesystem::directory_iterator(dir + "/data", ec)) {
@@ -91,12 +128,16 @@ std::map<std::string, Array2f> read_observations(const std::string& dir,
     if (name != action_key && is_zarr_array(entry.path().string())) names.push_back(name);
   }
   TRAJCAT_CHECK(!ec, "'{}/data': cannot list: {}", dir, ec.message());
-  std::map<std::string, Array2f> streams;
+  Streams streams;
   for (const std::string& name : names) {
     std::string where = dir + "/data/" + name;
     ZarrArrayMeta meta = read_zarray_meta(where);
     if (meta.shape.empty() || meta.shape[0] != n) continue;
-    streams[name] = as_rows(read_zarr_array_f32(where), where);
+    if (is_image_array(meta)) {
+      if (load_images) streams.images[name] = read_image_array(where, meta);
+      continue;
+    }
+    streams.values[name] = as_rows(read_zarr_array_f32(where), where);
   }
   return streams;
 }
@@ -116,8 +157,10 @@ Dataset read_zarr(const std::string& dir, const LoadOptions& options) {
   const auto num_episodes = static_cast<int64_t>(ends.size());
   options.episodes.check_within(num_episodes, dir);
 
-  std::map<std::string, Array2f> streams;
-  if (options.load_observations) streams = read_observations(dir, action_key, actions.rows);
+  Streams streams;
+  if (options.load_observations) {
+    streams = read_observations(dir, action_key, actions.rows, options.load_images);
+  }
 
   Dataset ds;
   ds.format = "zarr";
@@ -128,8 +171,10 @@ Dataset read_zarr(const std::string& dir, const LoadOptions& options) {
     const int64_t end = ends[static_cast<size_t>(e)];
     Episode ep;
     ep.actions = detail::slice_rows(actions, begin, end);
-    for (const auto& [name, stream] : streams)
+    for (const auto& [name, stream] : streams.values)
       ep.observations[name] = detail::slice_rows(stream, begin, end);
+    for (const auto& [name, stream] : streams.images)
+      ep.images[name] = slice_frames(stream, begin, end);
     ep.fs = fs;
     ep.source = dir;
     ep.index = e;

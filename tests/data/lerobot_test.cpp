@@ -11,6 +11,7 @@
 
 #include "support/parquet_test_writer.h"
 #include "support/test_support.h"
+#include "support/video_test_writer.h"
 #include "trajcat/core/error.h"
 
 namespace fs = std::filesystem;
@@ -225,6 +226,26 @@ struct V3Dataset {
         static_cast<int64_t>(frame.size()), o);
   }
 
+  /// with_video: the `observation.images.top` video of every episode, consecutive in one H.264
+  /// file at 10 fps and 32 × 32, global frame g being synthetic frame g, and the episode table's
+  /// videos/... columns to go with it.
+  bool with_video = false;
+
+  std::vector<TestColumn> video_columns() const {
+    std::vector<double> from, to;
+    double t = 0;
+    for (int64_t n : lengths) {
+      from.push_back(t);
+      t += static_cast<double>(n) / 10.0;
+      to.push_back(t);
+    }
+    const std::string base = "videos/observation.images.top/";
+    return {testing::int64_column(base + "chunk_index", {0, 0, 0}),
+            testing::int64_column(base + "file_index", {0, 0, 0}),
+            testing::float_column(base + "from_timestamp", from),
+            testing::float_column(base + "to_timestamp", to)};
+  }
+
   // files: episode → data file index. with_task_names: write the `tasks` column.
   void write(const std::string& root, const std::vector<int>& files, bool with_task_names) const {
     write_text(root + "/meta/info.json", R"({
@@ -269,6 +290,12 @@ struct V3Dataset {
         testing::int64_column("length", lengths),
         testing::float_list_column("stats/action/mean", {1, 2, 3, 4, 5, 6}, 2)};
     if (with_task_names) episodes.push_back(testing::string_list_column("tasks", names, true));
+    if (with_video) {
+      for (TestColumn& c : video_columns()) episodes.push_back(std::move(c));
+      fs::create_directories(root + "/videos/observation.images.top/chunk-000");
+      testing::write_test_video(root + "/videos/observation.images.top/chunk-000/file-000.mp4", 12,
+                                10, 32, 32);
+    }
     testing::TestWriteOptions meta_options;
     meta_options.codec = 6;  // zstd
     meta_options.data_page_v2 = true;
@@ -319,6 +346,53 @@ TEST(LeRobotTest, V3DatasetInOneFile) {
   }
   v3.expect(read_lerobot(dir.path(), select("1")), {1});
   v3.expect(read_lerobot(dir.path(), select("0,2")), {0, 2});
+}
+
+// A v3 video feature: every step gets the frame at its timestamp on the file's clock
+// (from_timestamp + timestamp), checked against the frames the file was made from.
+TEST(LeRobotTest, V3VideoFeatureFramesAlignWithSteps) {
+  testing::ScratchDir dir;
+  V3Dataset v3;
+  v3.write(dir.path(), {0, 0, 0}, true);  // without videos: the feature is noted, not loaded
+  Dataset plain = read_lerobot(dir.path(), {});
+  EXPECT_TRUE(plain.episodes[0].images.empty());
+  EXPECT_NE(plain.episodes[0].metadata.at("skipped_obs").find("no video file"), std::string::npos);
+
+  v3.with_video = true;
+  v3.write(dir.path(), {0, 0, 0}, true);
+  Dataset ds = read_lerobot(dir.path(), {});
+  int global = 0;
+  for (const Episode& ep : ds.episodes) {
+    const ImageStream& frames = ep.images.at("observation.images.top");
+    ASSERT_EQ(frames.frames, ep.num_frames());
+    EXPECT_EQ(frames.width, 32);
+    for (int64_t t = 0; t < frames.frames; ++t, ++global) {
+      const std::vector<uint8_t> want = testing::synthetic_frame(global, 32, 32);
+      double diff = 0;
+      for (int64_t k = 0; k < frames.frame_bytes(); ++k) {
+        diff += std::abs(static_cast<double>(frames.frame(t)[k]) - want[static_cast<size_t>(k)]);
+      }
+      EXPECT_LT(diff / static_cast<double>(frames.frame_bytes()), 6.0)
+          << "episode " << ep.index << " step " << t;
+    }
+    ep.validate();
+  }
+  LoadOptions scaled;
+  scaled.video_width = 16;
+  scaled.video_height = 16;
+  EXPECT_EQ(read_lerobot(dir.path(), scaled).episodes[1].images.at("observation.images.top").width,
+            16);
+  LoadOptions none;
+  none.load_images = false;
+  EXPECT_TRUE(read_lerobot(dir.path(), none).episodes[1].images.empty());
+
+  // A video shorter than its steps: the step and the file are named.
+  testing::write_test_video(dir.file("videos/observation.images.top/chunk-000/file-000.mp4"), 10,
+                            10, 32, 32);
+  const std::string message = error_of([&] { read_lerobot(dir.path(), {}); });
+  EXPECT_NE(message.find("episode 2 feature observation.images.top: step 1"), std::string::npos)
+      << message;
+  EXPECT_NE(message.find("file-000.mp4"), std::string::npos) << message;
 }
 
 TEST(LeRobotTest, IrregularTimestampColumnIsKept) {

@@ -399,6 +399,37 @@ TEST(ZarrDatasetTest, ReadsSyntheticReplayBuffer) {
   EXPECT_EQ(by_obs.episodes[0].observations.count("action"), 1u);
 }
 
+// Camera frames: PushT's `img` in diffusion policy's replay buffer is float32 [N, 96, 96, 3]
+// of values 0..255; bytes ('|u1') are read as they are.
+TEST(ZarrDatasetTest, ImageArraysBecomeImageStreams) {
+  testing::ScratchDir dir;
+  std::string root = write_replay_buffer(dir.file("rb.zarr"), R"({"fs": 10})");
+  std::vector<double> pixels(12 * 4 * 3 * 3);
+  for (size_t k = 0; k < pixels.size(); ++k) pixels[k] = static_cast<double>(k % 256);
+  write_array(root + "/data/img", {{12, 4, 3, 3}, {5, 4, 3, 3}, "<f4", "blosc"}, pixels);
+  write_array(root + "/data/wrist", {{12, 4, 3, 1}, {4, 4, 3, 1}, "|u1", "zstd"},
+              std::vector<double>(12 * 12, 9.0));
+  Dataset ds = read_zarr(root, {});
+  const Episode& e1 = ds.episodes[1];  // steps 4..6
+  ASSERT_EQ(e1.images.count("img"), 1u);
+  const ImageStream& img = e1.images.at("img");
+  EXPECT_EQ(shape_text(img), "[3, 4, 3, 3]");
+  EXPECT_EQ(img.pixels[0], static_cast<uint8_t>((4 * 36) % 256));
+  EXPECT_EQ(e1.images.at("wrist").pixels, std::vector<uint8_t>(3 * 12, 9));
+  EXPECT_EQ(e1.observations.count("img"), 0u);
+  ds.validate();
+
+  LoadOptions no_images;
+  no_images.load_images = false;
+  EXPECT_TRUE(read_zarr(root, no_images).episodes[0].images.empty());
+
+  pixels[40] = 256.5;  // frame 0: not a pixel value
+  write_array(root + "/data/img", {{12, 4, 3, 3}, {5, 4, 3, 3}, "<f4", "blosc"}, pixels);
+  const std::string message = error_of([&] { read_zarr(root, {}); });
+  EXPECT_NE(message.find("data/img"), std::string::npos) << message;
+  EXPECT_NE(message.find("256.5"), std::string::npos) << message;
+}
+
 TEST(ZarrDatasetTest, RateComesFromOptionsOrIsAnError) {
   testing::ScratchDir dir;
   std::string root = write_replay_buffer(dir.file("rb.zarr"));

@@ -38,7 +38,13 @@ struct LoadOptions {
   /// With load_observations: read camera image streams too (Episode::images). They can be
   /// hundreds of MB, so commands that need only low-dimensional streams switch this off.
   bool load_images = true;
-  std::string action_key;         ///< override the action column/dataset name ("" = default)
+  /// LeRobot video features: frames scaled to video_width × video_height (0 × 0 = the file's
+  /// size; a 640 × 480 camera at 30 fps holds 550 MB of RGB per 20-s episode), each step's frame
+  /// the one within video_tolerance_s of its timestamp (LeRobot's own default, 1e-4 s).
+  int64_t video_width = 0;
+  int64_t video_height = 0;
+  double video_tolerance_s = 1e-4;
+  std::string action_key;  ///< override the action column/dataset name ("" = default)
 };
 
 /// Reads a dataset and validates it (Dataset::validate): non-finite actions, inconsistent

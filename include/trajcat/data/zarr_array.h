@@ -67,4 +67,7 @@ ZarrArray<float> read_zarr_array_f32(const std::string& array_dir);
 /// is a uint64 value above INT64_MAX).
 ZarrArray<int64_t> read_zarr_array_i64(const std::string& array_dir);
 
+/// Reads a '|u1' array (camera frames) as bytes; another dtype is an error.
+ZarrArray<uint8_t> read_zarr_array_u8(const std::string& array_dir);
+
 }  // namespace trajcat::data
