@@ -48,6 +48,17 @@ py::dict observations_of(const data::Episode& e, py::handle owner) {
   return out;
 }
 
+/// Camera streams as uint8 [T, H, W, C] views kept alive by the episode.
+py::dict images_of(const data::Episode& e, py::handle owner) {
+  py::dict out;
+  for (const auto& [name, s] : e.images) {
+    const std::vector<py::ssize_t> shape = {s.frames, s.height, s.width, s.channels};
+    const std::vector<py::ssize_t> strides = {s.frame_bytes(), s.width * s.channels, s.channels, 1};
+    out[py::str(name)] = py::array_t<uint8_t>(shape, strides, s.pixels.data(), owner);
+  }
+  return out;
+}
+
 std::vector<std::string> kind_names(const data::Episode& e) {
   std::vector<std::string> out;
   for (int64_t d = 0; d < e.action_dim(); ++d) out.push_back(data::to_string(e.kind(d)));
@@ -64,6 +75,9 @@ void register_episode(py::module_& m) {
           "observations",
           [](py::object self) { return observations_of(self.cast<data::Episode&>(), self); },
           "dict name → float32 [T, k] (views)")
+      .def_property_readonly(
+          "images", [](py::object self) { return images_of(self.cast<data::Episode&>(), self); },
+          "dict camera stream → uint8 [T, H, W, C] frames (views), e.g. agentview_image")
       .def_readonly("fs", &data::Episode::fs, "control rate (Hz)")
       .def_property_readonly(
           "timestamps",

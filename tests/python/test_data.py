@@ -75,3 +75,17 @@ def test_normalizer_round_trip_and_no_clipping(g1, tmp_path):
         n.normalize(np.zeros((3, 5), dtype=np.float32))
     with pytest.raises(trajcat.Error, match="numeric"):
         n.normalize("not an array")
+
+
+def test_camera_images_are_uint8_views(work):
+    out = str(work / "lift-cameras.hdf5")
+    run("sim", "collect", "--task", "lift", "--fs", "10", "--episodes", "1",
+        "--cameras", "agentview,eye_in_hand", "--image-size", "24", "--out", out)
+    ds = trajcat.load_dataset(out)
+    images = ds[0].images
+    assert set(images) == {"agentview_image", "eye_in_hand_image"}
+    frames = images["agentview_image"]
+    assert frames.dtype == np.uint8 and frames.shape == (ds[0].num_frames, 24, 24, 3)
+    assert not frames.flags["OWNDATA"]
+    assert 5 < frames.mean() < 250  # a rendered scene, neither black nor white
+    assert "agentview_image" not in ds[0].observations

@@ -20,6 +20,12 @@ void LoadFlags::add_to(CLI::App& command, const std::string& fs_flag) {
                      "per-dimension semantics, e.g. 'delta*6,gripper' (default: from the file, "
                      "else absolute)");
   command.add_flag("--no-obs", no_obs, "skip observation streams");
+  command.add_flag("--no-images", no_images, "skip camera image streams (and videos)");
+  command
+      .add_option("--video-size", video_size,
+                  "LeRobot videos: scale decoded frames to W H pixels (default: the file's size)")
+      ->expected(2)
+      ->check(CLI::Range(8, 4096));
 }
 
 data::LoadOptions LoadFlags::options() const {
@@ -28,6 +34,11 @@ data::LoadOptions LoadFlags::options() const {
   o.episodes = data::EpisodeSelection::parse(episodes);
   o.action_key = action_key;
   o.load_observations = !no_obs;
+  o.load_images = !no_images;
+  if (video_size.size() == 2) {
+    o.video_width = video_size[0];
+    o.video_height = video_size[1];
+  }
   return o;
 }
 

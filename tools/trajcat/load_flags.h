@@ -1,8 +1,9 @@
 #pragma once
 /// The flags every data-reading subcommand shares: --fs, --episodes, --action-key,
-/// --action-kinds, --no-obs.
+/// --action-kinds, --no-obs, --no-images, --video-size.
 
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -16,6 +17,8 @@ struct LoadFlags {
   std::string action_key;
   std::string action_kinds;
   bool no_obs = false;
+  bool no_images = false;
+  std::vector<int64_t> video_size;  ///< {width, height} of decoded video frames, or empty
 
   /// Registers the flags on `command`. `fs_flag` names the rate flag ("--fs" or "--input-fs").
   void add_to(CLI::App& command, const std::string& fs_flag = "--fs");
