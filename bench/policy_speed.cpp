@@ -64,36 +64,51 @@ PolicyConfig make_config(const std::string& preset, const std::string& repr, int
   return c;
 }
 
+struct Args {
+  std::string preset = "base", repr = "cat";
+  int64_t batch = 64, steps = 20, iters = 30, cameras = 0, image_size = 84;
+  int threads = 2;
+};
+
+/// "--key value" pairs; exits with status 2 on an unknown key.
+Args parse_args(int argc, char** argv) {
+  Args a;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string key = argv[i], value = argv[i + 1];
+    if (key == "--preset")
+      a.preset = value;
+    else if (key == "--repr")
+      a.repr = value;
+    else if (key == "--batch")
+      a.batch = std::stoll(value);
+    else if (key == "--threads")
+      a.threads = std::stoi(value);
+    else if (key == "--steps")
+      a.steps = std::stoll(value);
+    else if (key == "--iters")
+      a.iters = std::stoll(value);
+    else if (key == "--cameras")
+      a.cameras = std::stoll(value);
+    else if (key == "--image-size")
+      a.image_size = std::stoll(value);
+    else {
+      std::fprintf(stderr, "trajcat_policy_speed: unknown argument %s\n", key.c_str());
+      std::exit(2);
+    }
+  }
+  return a;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   trajcat::tune_malloc_for_large_buffers();  // as the trajcat programs do
-  std::string preset = "base", repr = "cat";
-  int64_t batch = 64, steps = 20, iters = 30, cameras = 0, image_size = 84;
-  int threads = 2;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string key = argv[i], value = argv[i + 1];
-    if (key == "--preset")
-      preset = value;
-    else if (key == "--repr")
-      repr = value;
-    else if (key == "--batch")
-      batch = std::stoll(value);
-    else if (key == "--threads")
-      threads = std::stoi(value);
-    else if (key == "--steps")
-      steps = std::stoll(value);
-    else if (key == "--iters")
-      iters = std::stoll(value);
-    else if (key == "--cameras")
-      cameras = std::stoll(value);
-    else if (key == "--image-size")
-      image_size = std::stoll(value);
-    else {
-      std::fprintf(stderr, "trajcat_policy_speed: unknown argument %s\n", key.c_str());
-      return 2;
-    }
-  }
+  const Args args = parse_args(argc, argv);
+  const std::string& preset = args.preset;
+  const std::string& repr = args.repr;
+  const int64_t batch = args.batch, steps = args.steps, iters = args.iters;
+  const int64_t cameras = args.cameras, image_size = args.image_size;
+  const int threads = args.threads;
   at::set_num_threads(threads);
   torch::manual_seed(0);
   const PolicyConfig config = make_config(preset, repr, cameras, image_size);
