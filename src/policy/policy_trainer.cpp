@@ -61,6 +61,7 @@ json identity_of(const PolicyTrainOptions& o) {
   if (o.cameras.empty()) {  // a state policy's identity as before cameras (old runs resume)
     for (const char* key : {"cameras", "image_crop", "image_features"}) j.erase(key);
   }
+  if (o.init_encoders.empty()) j.erase("init_encoders");
   return j;
 }
 
@@ -172,6 +173,31 @@ PolicyConfig policy_config(const PolicyTrainOptions& o, const Demonstrations& d,
   }
   config.validate();
   return config;
+}
+
+/// init_encoders: every camera's encoder weights from the checkpoint's camera of that name.
+void init_image_encoders(const std::string& path, const PolicyConfig& config, PolicyNet& model) {
+  LoadedPolicy from = load_policy_checkpoint(path);
+  const PolicyConfig& pretrained = from.config;
+  TRAJCAT_CHECK(!config.cameras.empty(), "--init-encoders '{}' needs --cameras", path);
+  for (size_t i = 0; i < config.cameras.size(); ++i) {
+    const CameraStream& camera = config.cameras[i];
+    size_t j = 0;
+    while (j < pretrained.cameras.size() && pretrained.cameras[j].name != camera.name) ++j;
+    TRAJCAT_CHECK(j < pretrained.cameras.size(), "--init-encoders '{}': it has no camera '{}'",
+                  path, camera.name);
+    const CameraStream& other = pretrained.cameras[j];
+    TRAJCAT_CHECK(pretrained.crop_of(other) == config.crop_of(camera) &&
+                      other.channels == camera.channels &&
+                      pretrained.image_features == config.image_features &&
+                      pretrained.d_model == config.d_model,
+                  "--init-encoders '{}': camera '{}' is encoded at crop {}, {} channels, width {}, "
+                  "d_model {}; this policy needs {}, {}, {}, {}",
+                  path, camera.name, pretrained.crop_of(other), other.channels,
+                  pretrained.image_features, pretrained.d_model, config.crop_of(camera),
+                  camera.channels, config.image_features, config.d_model);
+    nn::copy_parameters(*from.model->image_encoder(j), *model->image_encoder(i));
+  }
 }
 
 /// --resume: weights, optimizer and sampler state from o.out; returns its step.
@@ -336,6 +362,7 @@ static fields::For<Self, PolicyTrainOptions> visit_fields(Self& o, Fields& f) {
   f("cameras", o.cameras);
   f("image_crop", o.image_crop);
   f("image_features", o.image_features);
+  f("init_encoders", o.init_encoders);
   f("episodes", o.episodes);
   f("window_s", o.window_s);
   f("sample_steps", o.sample_steps);
@@ -418,6 +445,7 @@ PolicyTrainResult train_policy(const PolicyTrainOptions& o) {
       make_representation(o, sampler, &window_targets);
   const PolicyConfig config = policy_config(o, demos, *representation);
   PolicyNet model = nn::build_seeded(o.seed, [&] { return PolicyNet(config); });
+  if (!o.init_encoders.empty()) init_image_encoders(o.init_encoders, config, model);
   torch::optim::AdamW optimizer(model->parameters(),
                                 torch::optim::AdamWOptions(o.lr).weight_decay(o.weight_decay));
   int64_t step = o.resume ? resume_policy(o, config, model, optimizer, sampler) : 0;

@@ -17,6 +17,7 @@
 #include "trajcat/policy/camera_input.h"
 #include "trajcat/policy/image_encoder.h"
 #include "trajcat/policy/policy.h"
+#include "trajcat/policy/policy_checkpoint.h"
 #include "trajcat/policy/policy_trainer.h"
 #include "trajcat/sim/collect.h"
 #include "trajcat/sim/env.h"
@@ -171,6 +172,35 @@ TEST(ImagePolicy, ClosedLoopRendersTheCamerasThePolicySees) {
   ASSERT_EQ(report.outcomes.size(), 1u);
   EXPECT_EQ(report.outcomes[0].failure == "sim_error", false) << report.outcomes[0].error;
   EXPECT_EQ(report.outcomes[0].predictions, 4);  // 20 steps, 5 per prediction
+}
+
+// Pretrained encoders: a policy starts from another's camera encoders (by camera name).
+TEST(ImagePolicy, EncodersStartFromAPretrainedPolicy) {
+  testing::ScratchDir dir;
+  PolicyTrainOptions first = tiny_image_policy(dir, "first.ckpt");
+  first.steps = 10;
+  first.checkpoint_every = 10;
+  train_policy(first);
+  PolicyTrainOptions second = tiny_image_policy(dir, "second.ckpt");
+  second.cameras = {"eye_in_hand"};  // one of the two cameras, now camera 0
+  second.init_encoders = first.out;
+  second.steps = 1;
+  second.lr = 1e-12;  // the weights stay where they started
+  second.lr_min = 0;
+  second.weight_decay = 0;
+  second.seed = 9;
+  train_policy(second);
+  LoadedPolicy a = load_policy_checkpoint(first.out);
+  LoadedPolicy b = load_policy_checkpoint(second.out);
+  auto pa = a.model->image_encoder(1)->named_parameters();
+  for (const auto& p : b.model->image_encoder(0)->named_parameters()) {
+    EXPECT_TRUE(at::allclose(p.value(), pa[p.key()], 1e-6, 1e-7)) << p.key();
+  }
+  PolicyTrainOptions wide = second;
+  wide.image_features = 16;  // another encoder width
+  const std::string message = error_of([&] { train_policy(wide); });
+  EXPECT_NE(message.find("--init-encoders"), std::string::npos) << message;
+  EXPECT_NE(message.find("width 8"), std::string::npos) << message;
 }
 
 TEST(ImagePolicy, MistakesAreNamed) {

@@ -57,6 +57,9 @@ void add_train_policy_command(CLI::App& app) {
                   "image encoder width (even; conv channels, keypoints / 2)")
       ->capture_default_str()
       ->check(CLI::Range(4, 1024));
+  cmd->add_option("--init-encoders", o->init_encoders,
+                  "start each camera's encoder from this image policy's (same camera name, "
+                  "crop and width): pretrained weights");
   cmd->add_option("--episodes", o->episodes, "training episodes, e.g. 0-39 (default all)")
       ->check(episode_list());
   cmd->add_option("--window", o->window_s, "chunk window in seconds (0.01 to 60)")
@@ -95,6 +98,7 @@ void add_train_policy_command(CLI::App& app) {
     std::vector<std::string> inputs = o->data;
     inputs.push_back(o->tokenizer);
     inputs.push_back(o->codec);
+    inputs.push_back(o->init_encoders);
     check_training_outputs(o->out, inputs, o->resume, *overwrite);
     if (dist->launch(o->threads)) return;  // --nproc: the ranks did the work
     o->distributed = dist->connect();

@@ -69,6 +69,8 @@ class PolicyNetImpl : public torch::nn::Module {
   int64_t start_token() const { return config_.vocab_size + 1; }
 
   const PolicyConfig& config() const { return config_; }
+  /// The encoder of config().cameras[i] (i < cameras.size()).
+  ImageEncoder& image_encoder(size_t i) { return image_encoders_.at(i); }
 
  private:
   /// The observation, camera and task tokens [B, streams + cameras + 1, d] (checks obs, task

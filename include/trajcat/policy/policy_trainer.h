@@ -43,7 +43,10 @@ struct PolicyTrainOptions {
   std::vector<std::string> cameras;
   int64_t image_crop = -1;      ///< random-crop edge (px); -1 = 90 % of the frame, 0 = no crop
   int64_t image_features = 32;  ///< image encoder width (image_encoder.h)
-  std::string episodes;         ///< selection, e.g. "0-39" ("" = all)
+  /// Pretrained encoders: a policy checkpoint whose cameras of the same names (same crop and
+  /// width) give each camera's encoder its starting weights ("" = trained from scratch).
+  std::string init_encoders;
+  std::string episodes;  ///< selection, e.g. "0-39" ("" = all)
   double window_s = 1.0;
   int64_t steps = 3000;
   int64_t batch = 64;
