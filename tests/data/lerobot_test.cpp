@@ -447,6 +447,49 @@ TEST(LeRobotTest, V3MetadataDisagreeingWithDataIsAnError) {
   EXPECT_NE(e.find("episode 1 has 4 frames, the episode metadata says 5"), std::string::npos) << e;
 }
 
+// v2.1 video features: one MP4 per episode under the default video_path, no timestamp column
+// (step t at t / fps), frames matched to the steps.
+TEST(LeRobotTest, V2VideoPerEpisodeFile) {
+  testing::ScratchDir dir;
+  write_text(dir.file("meta/info.json"), R"({
+    "codebase_version": "v2.1", "fps": 10, "chunks_size": 1000,
+    "features": {"action": {"dtype": "float32", "shape": [1]},
+                 "observation.images.wrist": {"dtype": "video", "shape": [32, 32, 3]}}})");
+  write_text(dir.file("meta/episodes.jsonl"),
+             "{\"episode_index\": 0, \"length\": 4}\n{\"episode_index\": 1, \"length\": 6}\n");
+  for (int64_t ep = 0; ep < 2; ++ep) {
+    const int64_t n = ep == 0 ? 4 : 6;
+    std::vector<int64_t> frames(static_cast<size_t>(n));
+    for (int64_t t = 0; t < n; ++t) frames[static_cast<size_t>(t)] = t;
+    testing::write_test_parquet_file(
+        dir.file(fmt::format("data/chunk-000/episode_{:06d}.parquet", ep)),
+        {testing::float_list_column("action", std::vector<double>(static_cast<size_t>(n), 0.5), 1),
+         testing::int64_column("frame_index", frames),
+         testing::int64_column("episode_index", std::vector<int64_t>(frames.size(), ep))},
+        n);
+    const std::string video =
+        dir.file(fmt::format("videos/chunk-000/observation.images.wrist/episode_{:06d}.mp4", ep));
+    fs::create_directories(fs::path(video).parent_path());
+    testing::write_test_video(video, static_cast<int>(n), 10, 32, 32, "libx264",
+                              static_cast<int>(10 * ep));
+  }
+  Dataset ds = read_lerobot(dir.path(), {});
+  for (const Episode& ep : ds.episodes) {
+    const ImageStream& frames = ep.images.at("observation.images.wrist");
+    ASSERT_EQ(frames.frames, ep.num_frames());
+    for (int64_t t = 0; t < frames.frames; ++t) {
+      const std::vector<uint8_t> want =
+          testing::synthetic_frame(static_cast<int>(10 * ep.index + t), 32, 32);
+      double diff = 0;
+      for (int64_t k = 0; k < frames.frame_bytes(); ++k) {
+        diff += std::abs(static_cast<double>(frames.frame(t)[k]) - want[static_cast<size_t>(k)]);
+      }
+      EXPECT_LT(diff / static_cast<double>(frames.frame_bytes()), 6.0)
+          << "episode " << ep.index << " step " << t;
+    }
+  }
+}
+
 TEST(LeRobotTest, V2DatasetWithScalarObservationAndFrameIndexCheck) {
   testing::ScratchDir dir;
   write_text(dir.file("meta/info.json"), R"({
