@@ -2,9 +2,9 @@
 /// robomimic / MimicGen HDF5 (and the older robosuite demo layout):
 ///   /data attrs: env_args (JSON, robomimic), total; trajcat also writes fs (Hz), trajcat_version
 ///   /data/demo_N/actions [T, D] (float32 or float64), /data/demo_N/obs/<name> [T, k],
-///   /data/demo_N/obs/<camera>_image uint8 [T, H, W, C] → Episode::images (LoadOptions::load_images),
-///   /data/demo_N attrs num_samples; optional rewards, dones, states [T, S].
-///   Optional /data/demo_N/timestamps (or timestamp) [T] seconds: kept on the Episode when
+///   /data/demo_N/obs/<camera>_image uint8 [T, H, W, C] → Episode::images
+///   (LoadOptions::load_images), /data/demo_N attrs num_samples; optional rewards, dones, states
+///   [T, S]. Optional /data/demo_N/timestamps (or timestamp) [T] seconds: kept on the Episode when
 ///   irregular at the demo's rate (data/timestamps.h); they give the rate when the file records
 ///   none. Non-finite or non-increasing timestamps are errors naming the demo and step.
 /// Older robosuite files (data/demo_N/{actions, states, joint_torques}, attrs env, env_info)

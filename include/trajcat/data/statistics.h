@@ -37,7 +37,7 @@ struct DatasetStats {
   /// Mean pixel value per image stream over every frame of every episode (0..255): a black or
   /// saturated camera shows at a glance. Same order as `images`.
   std::vector<double> image_mean;
-  int64_t nonfinite = 0;                                      ///< NaN/Inf action values in total
+  int64_t nonfinite = 0;        ///< NaN/Inf action values in total
   std::string first_nonfinite;  ///< "<episode> step t dimension d" of the first one, or ""
   /// Episodes with (irregular) per-step timestamps; the others step uniformly at 1 / fs.
   int64_t timestamped_episodes = 0;
