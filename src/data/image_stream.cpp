@@ -8,6 +8,11 @@
 
 namespace trajcat::data {
 
+bool is_image_shape(const std::vector<int64_t>& shape) {
+  return shape.size() == 4 && shape[0] >= 0 && shape[1] >= 1 && shape[2] >= 1 && shape[3] >= 1 &&
+         shape[3] <= 4;
+}
+
 std::string shape_text(const ImageStream& stream) {
   return fmt::format("[{}, {}, {}, {}]", stream.frames, stream.height, stream.width,
                      stream.channels);

@@ -221,10 +221,6 @@ void read_image_stream(Episode& episode, hid_t dataset, const std::string& name,
                 "{}: two datasets give image stream '{}'", where, name);
 }
 
-bool is_image_shape(const std::vector<int64_t>& shape) {
-  return shape.size() == 4 && shape[1] >= 1 && shape[2] >= 1 && shape[3] >= 1 && shape[3] <= 4;
-}
-
 /// Reads `name` below `group` as observation stream `stream`, or as an image stream when it is
 /// uint8 [T, H, W, C] (skipped unless `load_images`); other ≥ 3-D, scalar and non-numeric
 /// datasets are skipped and listed in `skipped`.

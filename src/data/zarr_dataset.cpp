@@ -83,8 +83,7 @@ std::vector<int64_t> read_episode_ends(const std::string& dir, int64_t num_steps
 /// A rank-4 array [N, H, W, C] (C in 1..4): camera frames, as diffusion policy stores PushT's
 /// `img` (float32 values 0..255) or as bytes ('|u1').
 bool is_image_array(const ZarrArrayMeta& meta) {
-  return meta.shape.size() == 4 && meta.shape[1] >= 1 && meta.shape[2] >= 1 && meta.shape[3] >= 1 &&
-         meta.shape[3] <= 4 && meta.dtype.kind != 'b';
+  return is_image_shape(meta.shape) && meta.dtype.kind != 'b';
 }
 
 /// Frames of an image array; float values must be whole numbers in 0..255 (the first that is

@@ -42,6 +42,10 @@ struct ImageStream {
   bool empty() const { return frames == 0; }
 };
 
+/// True for a stored array shape that holds frames: [T, H, W, C] with H, W ≥ 1 and C in 1..4
+/// (how the readers tell camera streams from other 4-D data).
+bool is_image_shape(const std::vector<int64_t>& shape);
+
 /// "[T, H, W, C]" for messages.
 std::string shape_text(const ImageStream& stream);
 
