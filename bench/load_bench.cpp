@@ -38,7 +38,7 @@ Dataset load_hdf5_in_process(const std::string& path, const LoadOptions& options
 }
 
 void load_loop(benchmark::State& state, const std::vector<std::string>& paths, double fs_hz,
-               Loader loader = load_default) {
+               Loader loader = load_default, int threads = 0) {
   for (const auto& p : paths) {
     if (!fs::exists(p)) {
       state.SkipWithError(("missing " + p).c_str());
@@ -47,6 +47,7 @@ void load_loop(benchmark::State& state, const std::vector<std::string>& paths, d
   }
   LoadOptions options;
   options.fs = fs_hz;
+  options.threads = threads;
   int64_t frames = 0;
   int64_t bytes = 0;
   for (const auto& p : paths) {
@@ -72,6 +73,11 @@ void load_loop(benchmark::State& state, const std::vector<std::string>& paths, d
 
 void BM_LeRobotG1(benchmark::State& state) {
   load_loop(state, {shared("lerobot-g1-pick-bottle")}, 0.0);
+}
+
+/// The same on one thread (LoadOptions::threads = 1): what decoding files side by side buys.
+void BM_LeRobotG1OneThread(benchmark::State& state) {
+  load_loop(state, {shared("lerobot-g1-pick-bottle")}, 0.0, load_default, 1);
 }
 
 void BM_ZarrPushT(benchmark::State& state) {
@@ -111,7 +117,26 @@ void BM_Hdf5RobomimicG1InProcess(benchmark::State& state) {
   load_loop(state, {converted_g1()}, 0.0, load_hdf5_in_process);
 }
 
+/// save_dataset of the G1 set (100 demos, 8 MB of robomimic HDF5): the writer's share of
+/// `trajcat convert`, atomic commit and fsync included.
+void BM_SaveG1Hdf5(benchmark::State& state) {
+  if (!fs::exists(shared("lerobot-g1-pick-bottle"))) {
+    state.SkipWithError("missing the G1 set");
+    return;
+  }
+  const Dataset ds = trajcat::data::load_dataset(shared("lerobot-g1-pick-bottle"));
+  const std::string out = (fs::temp_directory_path() / "trajcat-bench-save-g1.hdf5").string();
+  for (auto _ : state) trajcat::data::save_dataset(ds, out);
+  std::error_code ec;
+  state.SetBytesProcessed(static_cast<int64_t>(fs::file_size(out, ec)) * state.iterations());
+  state.counters["frames/s"] = benchmark::Counter(
+      static_cast<double>(ds.num_frames() * state.iterations()), benchmark::Counter::kIsRate);
+  fs::remove(out, ec);
+}
+
 BENCHMARK(BM_LeRobotG1)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK(BM_LeRobotG1OneThread)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK(BM_SaveG1Hdf5)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(BM_Hdf5RobomimicG1)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(BM_Hdf5RobomimicG1InProcess)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(BM_Hdf5RobosuiteAll)->Unit(benchmark::kMillisecond)->MinTime(2.0);

@@ -1,6 +1,7 @@
 #include "trajcat/data/lerobot.h"
 
 #include <filesystem>
+#include <mutex>
 #include <utility>
 
 #include <fmt/ranges.h>
@@ -8,6 +9,7 @@
 #include "data/array_rows.h"
 #include "data/lerobot_meta.h"
 #include "trajcat/core/error.h"
+#include "trajcat/core/parallel_jobs.h"
 #include "trajcat/data/parquet.h"
 #include "trajcat/data/timestamps.h"
 #include "trajcat/data/video.h"
@@ -81,16 +83,26 @@ class Reader {
     }
   }
 
+  /// Decodes the data files on up to LoadOptions::threads threads (episodes stay in index
+  /// order; the first error in episode order is the one reported).
   Dataset read() {
     std::vector<EpisodeMeta> episodes = lerobot::read_episodes(dir_, info_);
     int64_t available = episodes.empty() ? 0 : episodes.back().index + 1;
     options_.episodes.check_within(available, fmt::format("'{}'", dir_));
+    std::vector<FileEpisodes> files = group_by_file(episodes);
+    std::vector<std::vector<Episode>> read(files.size());
+    run_jobs(files.size(), job_threads(files.size(), options_.threads), [&](size_t i) {
+      DataFile data = load(files[i].path);
+      const bool one_episode = files[i].episodes.size() == 1;
+      for (const EpisodeMeta& meta : files[i].episodes) {
+        read[i].push_back(read_episode(meta, data, /*take=*/one_episode));
+      }
+    });
     Dataset ds;
     ds.format = info_.major_version == 2 ? "lerobot-v2.1" : "lerobot-v3.0";
     ds.source = dir_;
-    for (const EpisodeMeta& meta : episodes) {
-      if (!options_.episodes.contains(meta.index)) continue;
-      ds.episodes.push_back(read_episode(meta));
+    for (std::vector<Episode>& file_episodes : read) {
+      for (Episode& ep : file_episodes) ds.episodes.push_back(std::move(ep));
     }
     return ds;
   }
@@ -110,35 +122,51 @@ class Reader {
     return (fs::path(dir_) / relative).string();
   }
 
-  const DataFile& load(const std::string& path) {
-    if (file_.path == path) return file_;  // v3: consecutive episodes share a file
+  /// The selected episodes, in order, as runs of consecutive episodes in one data file
+  /// (v2.1: one episode per file; v3.0: consecutive episodes share a file).
+  struct FileEpisodes {
+    std::string path;
+    std::vector<EpisodeMeta> episodes;
+  };
+  std::vector<FileEpisodes> group_by_file(const std::vector<EpisodeMeta>& episodes) const {
+    std::vector<FileEpisodes> files;
+    for (const EpisodeMeta& meta : episodes) {
+      if (!options_.episodes.contains(meta.index)) continue;
+      std::string path = data_file_path(meta);
+      if (files.empty() || files.back().path != path) files.push_back({std::move(path), {}});
+      files.back().episodes.push_back(meta);
+    }
+    return files;
+  }
+
+  DataFile load(const std::string& path) const {
     std::error_code ec;
     if (!fs::is_regular_file(path, ec)) fail("'{}': missing data file", path);
-    file_ = DataFile();
+    DataFile file;
     ParquetFile f = ParquetFile::open(path);
-    file_.actions = read_float_matrix(f, action_key_);
-    if (file_.actions.cols != action_dim_ && f.num_rows() > 0) {
+    file.actions = read_float_matrix(f, action_key_);
+    if (file.actions.cols != action_dim_ && f.num_rows() > 0) {
       fail("'{}': column '{}' is {} wide, meta/info.json says {}", path, action_key_,
-           file_.actions.cols, action_dim_);
+           file.actions.cols, action_dim_);
     }
     for (const auto& [key, width] : observation_widths_) {
       Array2f obs = read_float_matrix(f, key);
       if (obs.cols != width && f.num_rows() > 0) {
         fail("'{}': column '{}' is {} wide, meta/info.json says {}", path, key, obs.cols, width);
       }
-      file_.observations[key] = std::move(obs);
+      file.observations[key] = std::move(obs);
     }
-    file_.episode_index = f.read_int64_column("episode_index");
-    file_.frame_index = f.read_int64_column("frame_index");
-    if (f.has_column("task_index")) file_.task_index = f.read_int64_column("task_index");
-    if (f.has_column("index")) file_.index = f.read_int64_column("index");
-    if (f.has_column("timestamp")) file_.timestamp = f.read_double_column("timestamp");
-    file_.path = path;
-    return file_;
+    file.episode_index = f.read_int64_column("episode_index");
+    file.frame_index = f.read_int64_column("frame_index");
+    if (f.has_column("task_index")) file.task_index = f.read_int64_column("task_index");
+    if (f.has_column("index")) file.index = f.read_int64_column("index");
+    if (f.has_column("timestamp")) file.timestamp = f.read_double_column("timestamp");
+    file.path = path;
+    return file;
   }
 
-  Episode read_episode(const EpisodeMeta& meta) {
-    const DataFile& data = load(data_file_path(meta));
+  /// `take`: the episode is the file's only one, so its streams may be moved out of `data`.
+  Episode read_episode(const EpisodeMeta& meta, DataFile& data, bool take) {
     const int64_t rows = static_cast<int64_t>(data.episode_index.size());
     int64_t begin = 0;
     while (begin < rows && data.episode_index[static_cast<size_t>(begin)] != meta.index) ++begin;
@@ -172,9 +200,12 @@ class Reader {
     }
 
     Episode ep;
-    ep.actions = detail::slice_rows(data.actions, begin, begin + meta.length);
-    for (const auto& [key, obs] : data.observations) {
-      ep.observations[key] = detail::slice_rows(obs, begin, begin + meta.length);
+    const int64_t end_row = begin + meta.length;
+    ep.actions = take ? detail::take_rows(data.actions, begin, end_row)
+                      : detail::slice_rows(data.actions, begin, end_row);
+    for (auto& [key, obs] : data.observations) {
+      ep.observations[key] =
+          take ? detail::take_rows(obs, begin, end_row) : detail::slice_rows(obs, begin, end_row);
     }
     ep.fs = info_.fps;
     ep.timestamps = irregular_timestamps(data, begin, meta);
@@ -263,10 +294,7 @@ class Reader {
     std::string task;
     for (const std::string& t : meta.tasks) task += (task.empty() ? "" : "; ") + t;
     if (!task.empty() || data.task_index.empty()) return task;
-    if (!tasks_loaded_) {
-      tasks_ = lerobot::read_tasks(dir_, info_);
-      tasks_loaded_ = true;
-    }
+    std::call_once(tasks_loaded_, [&] { tasks_ = lerobot::read_tasks(dir_, info_); });
     auto it = tasks_.find(data.task_index[static_cast<size_t>(begin)]);
     return it == tasks_.end() ? std::string() : it->second;
   }
@@ -278,10 +306,9 @@ class Reader {
   int64_t action_dim_ = 0;
   std::vector<std::string> action_names_;
   std::map<std::string, int64_t> observation_widths_;
-  std::vector<std::string> video_keys_;  ///< video features read (load_images)
-  DataFile file_;
-  std::map<int64_t, std::string> tasks_;
-  bool tasks_loaded_ = false;
+  std::vector<std::string> video_keys_;   ///< video features read (load_images)
+  std::map<int64_t, std::string> tasks_;  ///< meta/tasks, read once when first needed
+  std::once_flag tasks_loaded_;
 };
 
 }  // namespace

@@ -1,5 +1,6 @@
 #include "data/parquet_chunk.h"
 
+#include <algorithm>
 #include <cstring>
 
 #include "data/parquet_codec.h"
@@ -17,6 +18,16 @@ constexpr uint64_t kExpansionRatio = 1024;
 
 uint64_t expansion_cap(uint64_t encoded_bytes) {
   return kExpansionFloor + kExpansionRatio * encoded_bytes;
+}
+
+/// Room for `claimed` more entries in `v`, trusted only up to what plainly encoded data of
+/// `encoded_bytes` could hold (a larger claim still decodes, growing as it goes): one
+/// allocation per column instead of a doubling series, whose copies and fresh pages were a
+/// quarter of the page faults of loading the G1 set.
+template <typename T>
+void reserve_more(std::vector<T>& v, int64_t claimed, int64_t encoded_bytes) {
+  const int64_t trusted = std::min<int64_t>(claimed, 16 * encoded_bytes + 4096);
+  if (trusted > 0) v.reserve(v.size() + static_cast<size_t>(trusted));
 }
 
 uint32_t load_u32(const uint8_t* p) {
@@ -62,6 +73,7 @@ class ChunkDecoder {
       fail("column chunk claims {} values in {} bytes", meta_.num_values,
            meta_.total_compressed_size);
     }
+    reserve_output();
     size_t pos = static_cast<size_t>(start);
     const size_t end = pos + static_cast<size_t>(meta_.total_compressed_size);
     while (chunk_entries_ < meta_.num_values) {
@@ -211,6 +223,26 @@ class ChunkDecoder {
     // num_nulls and num_rows are not checked: writers have got them wrong (Arrow < 12 wrote bad
     // num_rows, parquet-java < 1.18 num_nulls = -1); the levels decide, checked per chunk.
     decode_page(h.num_values, rep, def, values.data(), values.size(), h.encoding);
+  }
+
+  void reserve_output() {
+    const int64_t n = meta_.num_values;
+    const int64_t bytes = meta_.total_compressed_size;
+    if (column_.max_repetition_level > 0) reserve_more(out_->repetition, n, bytes);
+    if (column_.max_definition_level > 0) reserve_more(out_->definition, n, bytes);
+    switch (column_.type) {
+      case ParquetType::kBoolean:
+      case ParquetType::kInt32:
+      case ParquetType::kInt64:
+        reserve_more(out_->values.ints, n, bytes);
+        break;
+      case ParquetType::kFloat:
+      case ParquetType::kDouble:
+        reserve_more(out_->values.reals, n, bytes);
+        break;
+      default:
+        break;  // byte arrays: strings, sized as they come
+    }
   }
 
   void decode_levels(std::pair<const uint8_t*, size_t> section, int max_level, int32_t count,

@@ -1,16 +1,14 @@
 #include "trajcat/sim/expert_eval.h"
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
-#include <exception>
 #include <mutex>
-#include <thread>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
 #include "trajcat/core/error.h"
+#include "trajcat/core/parallel_jobs.h"
 #include "trajcat/sim/rollout.h"
 
 namespace trajcat::sim {
@@ -58,42 +56,22 @@ std::vector<ExpertEvalCell> evaluate_experts(const ExpertEvalOptions& options,
   for (double fs : options.rates) substeps_for_rate(fs);  // validates every rate up front
 
   struct Job {
-    size_t index;
     std::string task;
     double fs;
   };
   std::vector<Job> jobs;
   for (const std::string& t : options.tasks) {
-    for (double fs : options.rates) jobs.push_back({jobs.size(), t, fs});
+    for (double fs : options.rates) jobs.push_back({t, fs});
   }
   std::vector<ExpertEvalCell> cells(jobs.size());
-  std::atomic<size_t> next{0};
-  std::atomic<int> done{0};
   std::mutex mutex;
-  std::exception_ptr error;
-  auto worker = [&] {
-    for (size_t j = next++; j < jobs.size(); j = next++) {
-      try {
-        cells[jobs[j].index] = run_cell(options, jobs[j].task, jobs[j].fs);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(mutex);
-        if (!error) error = std::current_exception();
-        next = jobs.size();
-        return;
-      }
-      const int finished = ++done;
-      if (progress) {
-        std::lock_guard<std::mutex> lock(mutex);
-        progress(cells[jobs[j].index], finished, static_cast<int>(jobs.size()));
-      }
-    }
-  };
-  const int threads = std::max(1, std::min<int>(options.threads, static_cast<int>(jobs.size())));
-  std::vector<std::thread> pool;
-  for (int i = 1; i < threads; ++i) pool.emplace_back(worker);
-  worker();
-  for (std::thread& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
+  int done = 0;
+  run_jobs(jobs.size(), std::max(1, options.threads), [&](size_t j) {
+    cells[j] = run_cell(options, jobs[j].task, jobs[j].fs);
+    std::lock_guard<std::mutex> lock(mutex);
+    ++done;
+    if (progress) progress(cells[j], done, static_cast<int>(jobs.size()));
+  });
   return cells;
 }
 

@@ -156,6 +156,50 @@ TEST(LeRobotTest, LengthMismatchIsAnError) {
       << e;
 }
 
+// Data files are decoded on several threads (LoadOptions::threads); the episodes and the error
+// reported do not depend on how many.
+TEST(LeRobotTest, G1LoadsTheSameOnOneAndSeveralThreads) {
+  TRAJCAT_REQUIRE_SHARED_DATA();
+  LoadOptions one;
+  one.threads = 1;
+  LoadOptions several;
+  several.threads = 4;
+  const std::string g1 = testing::shared_data(kG1);
+  Dataset a = read_lerobot(g1, one);
+  Dataset b = read_lerobot(g1, several);
+  ASSERT_EQ(a.episodes.size(), b.episodes.size());
+  for (size_t i = 0; i < a.episodes.size(); ++i) {
+    EXPECT_EQ(a.episodes[i].index, b.episodes[i].index);
+    EXPECT_EQ(a.episodes[i].source, b.episodes[i].source);
+    EXPECT_EQ(a.episodes[i].actions.values, b.episodes[i].actions.values) << "episode " << i;
+    EXPECT_EQ(a.episodes[i].observations.at("observation.state").values,
+              b.episodes[i].observations.at("observation.state").values);
+  }
+}
+
+TEST(LeRobotTest, FirstBadEpisodeIsReportedWhateverTheThreadCount) {
+  TRAJCAT_REQUIRE_SHARED_DATA();
+  testing::ScratchDir dir;
+  copy_g1_subset(dir.path());
+  const fs::path from = fs::path(testing::shared_data(kG1)) / "data" / "chunk-000";
+  for (const char* f : {"episode_000002.parquet", "episode_000003.parquet"}) {
+    fs::copy_file(from / f, fs::path(dir.path()) / "data" / "chunk-000" / f);
+  }
+  // Episode 1 holds episode 0's rows and episode 3 is missing: episode 1 is the first error.
+  fs::copy_file(dir.file("data/chunk-000/episode_000000.parquet"),
+                dir.file("data/chunk-000/episode_000001.parquet"),
+                fs::copy_options::overwrite_existing);
+  fs::remove(dir.file("data/chunk-000/episode_000003.parquet"));
+  for (int threads : {1, 2, 4}) {
+    LoadOptions o = select("0-3");
+    o.threads = threads;
+    std::string e = error_of([&] { read_lerobot(dir.path(), o); });
+    EXPECT_NE(e.find("episode_000001.parquet': row 0 has episode_index 0, expected 1"),
+              std::string::npos)
+        << threads << " threads: " << e;
+  }
+}
+
 TEST(LeRobotTest, MalformedInfoJsonIsNamed) {
   testing::ScratchDir dir;
   const std::string info = dir.file("meta/info.json");

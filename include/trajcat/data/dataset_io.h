@@ -45,6 +45,9 @@ struct LoadOptions {
   int64_t video_height = 0;
   double video_tolerance_s = 1e-4;
   std::string action_key;  ///< override the action column/dataset name ("" = default)
+  /// Threads decoding a LeRobot set's data files side by side (0 = one per core, at most 8;
+  /// 1 = in order on the calling thread). Episodes come back in index order whatever the count.
+  int threads = 0;
 };
 
 /// Reads a dataset and validates it (Dataset::validate): non-finite actions, inconsistent
