@@ -70,6 +70,9 @@ if(TRAJCAT_WITH_TORCH)
   set_source_files_properties(src/nn/fused_attention.cpp src/nn/fused_rms_norm.cpp
                               src/nn/fused_rotary.cpp PROPERTIES
                               COMPILE_OPTIONS -fopenmp SKIP_PRECOMPILE_HEADERS ON)
+  # The fused AdamW step also needs sqrt without errno to vectorize its update loop.
+  set_source_files_properties(src/nn/adamw_step.cpp PROPERTIES
+                              COMPILE_OPTIONS "-fopenmp;-fno-math-errno" SKIP_PRECOMPILE_HEADERS ON)
   trajcat_add_area(codec DEPS trajcat_nn trajcat_data)
   target_precompile_headers(trajcat_nn PRIVATE <ATen/ATen.h> <torch/nn/module.h>
     <torch/nn/modules/linear.h> <torch/nn/modules/embedding.h> <torch/nn/init.h>

@@ -21,16 +21,15 @@
 #include <c10/core/InferenceMode.h>
 #include <torch/csrc/autograd/grad_mode.h>
 #include <torch/csrc/autograd/profiler_legacy.h>
-#include <nlohmann/json.hpp>
-// clip_grad.h uses torch::Tensor without including its definition: types.h first.
 #include <torch/types.h>
+#include <nlohmann/json.hpp>
 
-#include <torch/nn/utils/clip_grad.h>
 #include <torch/optim/adamw.h>
 
 #include "trajcat/codec/cat_loss.h"
 #include "trajcat/codec/cat_model.h"
 #include "trajcat/core/malloc_tuning.h"
+#include "trajcat/nn/adamw_step.h"
 #include "trajcat/nn/trainer_scaffold.h"
 
 namespace {
@@ -190,8 +189,7 @@ struct Trainer {
     auto loss = trajcat::codec::cat_loss(model->config(), out.reconstruction, out.latents, actions);
     trajcat::nn::clear_gradients(optimizer);
     loss.total.backward();
-    torch::nn::utils::clip_grad_norm_(model->parameters(), 1.0);
-    optimizer.step();
+    trajcat::nn::clip_and_step(optimizer, 1.0);
     return loss.total.item<double>();
   }
 };
@@ -212,6 +210,7 @@ int main(int argc, char** argv) {
   trajcat::tune_malloc_for_large_buffers();  // as the trajcat programs do
   const Args a = parse(argc, argv);
   at::set_num_threads(a.threads);
+  if (getenv("TC_FTZ")) at::globalContext().setFlushDenormal(true);
   torch::manual_seed(0);
   CatConfig config = CatConfig::preset(a.preset);
   config.action_dim = a.action_dim;

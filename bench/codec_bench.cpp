@@ -12,15 +12,14 @@
 #include <ATen/ATen.h>
 #include <ATen/Parallel.h>
 #include <torch/csrc/autograd/grad_mode.h>
-// clip_grad.h uses torch::Tensor without including its definition: types.h first.
 #include <torch/types.h>
 
-#include <torch/nn/utils/clip_grad.h>
 #include <torch/optim/adamw.h>
 
 #include "trajcat/codec/cat_loss.h"
 #include "trajcat/codec/cat_model.h"
 #include "trajcat/core/malloc_tuning.h"
+#include "trajcat/nn/adamw_step.h"
 #include "trajcat/nn/trainer_scaffold.h"
 
 namespace {
@@ -50,8 +49,7 @@ void BM_TrainStep(benchmark::State& state) {
     auto loss = trajcat::codec::cat_loss(model->config(), out.reconstruction, out.latents, actions);
     trajcat::nn::clear_gradients(optimizer);
     loss.total.backward();
-    torch::nn::utils::clip_grad_norm_(model->parameters(), 1.0);
-    optimizer.step();
+    trajcat::nn::clip_and_step(optimizer, 1.0);
   }
   state.counters["samples/s"] =
       benchmark::Counter(static_cast<double>(batch), benchmark::Counter::kIsIterationInvariantRate);

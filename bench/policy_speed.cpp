@@ -21,15 +21,14 @@
 #include <ATen/CPUGeneratorImpl.h>
 #include <ATen/Parallel.h>
 #include <c10/core/InferenceMode.h>
-#include <nlohmann/json.hpp>
-// clip_grad.h uses torch::Tensor without including its definition: types.h first.
 #include <torch/types.h>
+#include <nlohmann/json.hpp>
 
-#include <torch/nn/utils/clip_grad.h>
 #include <torch/optim/adamw.h>
 
 #ifdef TRAJCAT_POLICY_CONDITIONING
 #include "trajcat/core/malloc_tuning.h"
+#include "trajcat/nn/adamw_step.h"
 #include "trajcat/nn/inference_threads.h"
 #include "trajcat/nn/trainer_scaffold.h"
 #endif
@@ -128,8 +127,7 @@ int main(int argc, char** argv) {
     const at::Tensor loss = (v - velocity_target(x, noise)).pow(2).mean();
     trajcat::nn::clear_gradients(optimizer);
     loss.backward();
-    torch::nn::utils::clip_grad_norm_(model->parameters(), 1.0);
-    optimizer.step();
+    trajcat::nn::clip_and_step(optimizer, 1.0);
   };
   for (int i = 0; i < 3; ++i) step();
   Clock::time_point t0 = Clock::now();

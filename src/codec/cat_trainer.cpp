@@ -10,7 +10,6 @@
 #include <ATen/Parallel.h>
 #include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
-#include <torch/nn/utils/clip_grad.h>
 #include <torch/optim/adamw.h>
 #include <torch/utils.h>
 
@@ -26,6 +25,7 @@
 #include "trajcat/data/dataset_io.h"
 #include "trajcat/data/rate_range_sampler.h"
 #include "trajcat/data/resample.h"
+#include "trajcat/nn/adamw_step.h"
 #include "trajcat/nn/distributed.h"
 #include "trajcat/nn/lr_schedule.h"
 #include "trajcat/nn/trainer_scaffold.h"
@@ -409,8 +409,7 @@ json train_step(const CatTrainOptions& o, nn::Distributed& dist, TrainingRun& ru
   loss.total.backward();
   std::vector<double> rec_sum{loss.reconstruction.item<double>()};
   dist.sum_gradients(run.model->parameters(), &rec_sum);  // world size 1: nothing
-  const double grad_norm = torch::nn::utils::clip_grad_norm_(run.model->parameters(), o.grad_clip);
-  run.optimizer->step();
+  const double grad_norm = nn::clip_and_step(*run.optimizer, o.grad_clip);
   if (run.average) {
     nn::update_parameter_average(*run.model, *run.average, nn::average_decay(o.ema, run.step));
   }

@@ -9,7 +9,6 @@
 #include <ATen/ATen.h>
 #include <ATen/Parallel.h>
 #include <torch/csrc/autograd/grad_mode.h>
-#include <torch/nn/utils/clip_grad.h>
 #include <torch/optim/adamw.h>
 #include <torch/serialize/input-archive.h>
 #include <torch/serialize/output-archive.h>
@@ -25,6 +24,7 @@
 #include "trajcat/core/field_list.h"
 #include "trajcat/core/progress.h"
 #include "trajcat/data/normalizer.h"
+#include "trajcat/nn/adamw_step.h"
 #include "trajcat/nn/trainer_scaffold.h"
 
 namespace trajcat::codec {
@@ -208,8 +208,7 @@ void VqCodec::fit(data::ChunkSampler& chunks, const FitOptions& fit_options) {
     at::Tensor loss = rec + options_.beta * out.commitment;
     optimizer.zero_grad();
     loss.backward();
-    torch::nn::utils::clip_grad_norm_(model->parameters(), kGradClip);
-    optimizer.step();
+    nn::clip_and_step(optimizer, kGradClip);
 
     rec_value = rec.item<double>();
     commit_value = out.commitment.item<double>();

@@ -11,13 +11,13 @@
 #include <ATen/Parallel.h>
 #include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
-#include <torch/nn/utils/clip_grad.h>
 #include <torch/optim/adamw.h>
 #include <torch/utils.h>
 
 #include "trajcat/core/error.h"
 #include "trajcat/core/field_list.h"
 #include "trajcat/data/dataset_io.h"
+#include "trajcat/nn/adamw_step.h"
 #include "trajcat/nn/distributed.h"
 #include "trajcat/nn/lr_schedule.h"
 #include "trajcat/nn/trainer_scaffold.h"
@@ -399,8 +399,7 @@ json policy_step(const PolicyTrainOptions& o, const Trainee& t, nn::Distributed&
   loss.backward();
   std::vector<double> loss_sum{loss.item<double>()};
   dist.sum_gradients(t.model->parameters(), &loss_sum);  // world size 1: nothing
-  const double grad_norm = torch::nn::utils::clip_grad_norm_(t.model->parameters(), o.grad_clip);
-  t.optimizer.step();
+  const double grad_norm = nn::clip_and_step(t.optimizer, o.grad_clip);
   const double value = loss_sum[0];
   TRAJCAT_CHECK(std::isfinite(value), "policy training diverged at step {}: loss is {}", step + 1,
                 value);
