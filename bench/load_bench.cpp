@@ -1,7 +1,8 @@
 // Load throughput (frames/s) of each reader on the real data beside the project:
 //   build/bench/trajcat_load_bench            (bench/run_load_bench.sh prints the table)
 // Each iteration loads the whole set from disk (page cache warm after the first) through
-// load_dataset, i.e. format detection, decoding, and validation.
+// load_dataset, i.e. format detection, decoding, and validation, with malloc tuned as the
+// trajcat programs tune it (core/malloc_tuning.h).
 
 #include <benchmark/benchmark.h>
 
@@ -10,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "trajcat/core/malloc_tuning.h"
 #include "trajcat/data/dataset_io.h"
 #include "trajcat/data/robomimic_hdf5.h"
 
@@ -145,4 +147,10 @@ BENCHMARK(BM_ZarrPushT)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
 }  // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  trajcat::tune_malloc_for_large_buffers();  // as the trajcat programs do
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -4,6 +4,9 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "trajcat/core/error.h"
 #include "trajcat/data/csv_dataset.h"
@@ -88,6 +91,35 @@ Dataset load_dataset(const std::string& path, const LoadOptions& options) {
   }
   if (ds.source.empty()) ds.source = path;
   ds.validate(options.require_rate, options.check_finite);
+  return ds;
+}
+
+Dataset stream_dataset(const std::string& path, const LoadOptions& options,
+                       const EpisodeSink& sink) {
+  if (detect_format(path) != Format::kLeRobot) {
+    Dataset ds = load_dataset(path, options);
+    std::vector<Episode> episodes = std::move(ds.episodes);
+    ds.episodes.clear();
+    for (Episode& e : episodes) sink(std::move(e));
+    return ds;
+  }
+  TRAJCAT_CHECK(options.fs == 0.0 || (std::isfinite(options.fs) && options.fs > 0),
+                "impossible rate {} Hz: a rate must be a positive number", options.fs);
+  size_t count = 0;
+  int64_t action_dim = 0;
+  std::string first;
+  Dataset ds = read_lerobot_each(path, options, [&](Episode&& e) {
+    e.validate(options.require_rate, options.check_finite);
+    if (count++ == 0) {
+      action_dim = e.action_dim();
+      first = e.where();
+    }
+    TRAJCAT_CHECK(e.action_dim() == action_dim, "{}: action dimension {} differs from {} of {}",
+                  e.where(), e.action_dim(), action_dim, first);
+    sink(std::move(e));
+  });
+  if (ds.source.empty()) ds.source = path;
+  TRAJCAT_CHECK(count > 0, "{}: dataset has no episodes", ds.source);
   return ds;
 }
 

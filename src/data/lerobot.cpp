@@ -83,27 +83,33 @@ class Reader {
     }
   }
 
-  /// Decodes the data files on up to LoadOptions::threads threads (episodes stay in index
-  /// order; the first error in episode order is the one reported).
-  Dataset read() {
+  /// Hands every selected episode to `sink`, in index order, on the calling thread while
+  /// LoadOptions::threads worker threads decode the data files ahead of it (1: all in order on
+  /// the caller). The first error in episode order is the one reported. Returns the format and
+  /// source, no episodes.
+  Dataset read_each(const EpisodeSink& sink) {
     std::vector<EpisodeMeta> episodes = lerobot::read_episodes(dir_, info_);
     int64_t available = episodes.empty() ? 0 : episodes.back().index + 1;
     options_.episodes.check_within(available, fmt::format("'{}'", dir_));
-    std::vector<FileEpisodes> files = group_by_file(episodes);
-    std::vector<std::vector<Episode>> read(files.size());
-    run_jobs(files.size(), job_threads(files.size(), options_.threads), [&](size_t i) {
-      DataFile data = load(files[i].path);
-      const bool one_episode = files[i].episodes.size() == 1;
-      for (const EpisodeMeta& meta : files[i].episodes) {
-        read[i].push_back(read_episode(meta, data, /*take=*/one_episode));
-      }
-    });
+    const std::vector<FileEpisodes> files = group_by_file(episodes);
+    const int threads = job_threads(files.size(), options_.threads);
+    run_ordered<std::vector<Episode>>(
+        files.size(), threads > 1 ? threads : 0, /*lookahead=*/2 * static_cast<size_t>(threads),
+        [&](size_t i) {
+          DataFile data = load(files[i].path);
+          const bool one_episode = files[i].episodes.size() == 1;
+          std::vector<Episode> out;
+          for (const EpisodeMeta& meta : files[i].episodes) {
+            out.push_back(read_episode(meta, data, /*take=*/one_episode));
+          }
+          return out;
+        },
+        [&](size_t, std::vector<Episode>&& file_episodes) {
+          for (Episode& ep : file_episodes) sink(std::move(ep));
+        });
     Dataset ds;
     ds.format = info_.major_version == 2 ? "lerobot-v2.1" : "lerobot-v3.0";
     ds.source = dir_;
-    for (std::vector<Episode>& file_episodes : read) {
-      for (Episode& ep : file_episodes) ds.episodes.push_back(std::move(ep));
-    }
     return ds;
   }
 
@@ -314,7 +320,16 @@ class Reader {
 }  // namespace
 
 Dataset read_lerobot(const std::string& dir, const LoadOptions& options) {
-  return Reader(dir, options).read();
+  std::vector<Episode> episodes;
+  Dataset ds =
+      read_lerobot_each(dir, options, [&](Episode&& e) { episodes.push_back(std::move(e)); });
+  ds.episodes = std::move(episodes);
+  return ds;
+}
+
+Dataset read_lerobot_each(const std::string& dir, const LoadOptions& options,
+                          const EpisodeSink& sink) {
+  return Reader(dir, options).read_each(sink);
 }
 
 }  // namespace trajcat::data

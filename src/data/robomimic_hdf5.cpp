@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <memory>
+#include <mutex>
 #include <optional>
 #include <utility>
 
@@ -500,16 +502,24 @@ void write_demo(hid_t data, const Episode& episode, int64_t position) {
   }
 }
 
-void write_contents(hid_t file, const Dataset& dataset) {
-  hdf5::Group data = hdf5::create_group(file, "data");
-  for (size_t i = 0; i < dataset.episodes.size(); ++i) {
-    write_demo(data.get(), dataset.episodes[i], static_cast<int64_t>(i));
-  }
-  std::optional<double> fs = common_rate(dataset);
-  if (fs) hdf5::write_double_attribute(data.get(), "fs", *fs);
-  hdf5::write_int_attribute(data.get(), "total", dataset.num_frames());
-  hdf5::write_string_attribute(data.get(), "env_args", env_args_for(dataset, fs));
-  hdf5::write_string_attribute(data.get(), "trajcat_version", kTrajcatVersion);
+/// The /data attributes, from the episodes written (`headers`: their metadata, without data).
+void write_data_attributes(hid_t data, const Dataset& headers, int64_t total_frames) {
+  std::optional<double> fs = common_rate(headers);
+  if (fs) hdf5::write_double_attribute(data, "fs", *fs);
+  hdf5::write_int_attribute(data, "total", total_frames);
+  hdf5::write_string_attribute(data, "env_args", env_args_for(headers, fs));
+  hdf5::write_string_attribute(data, "trajcat_version", kTrajcatVersion);
+}
+
+/// An episode's metadata without its streams (what the /data attributes are made of).
+Episode header_of(const Episode& e) {
+  Episode h;
+  h.fs = e.fs;
+  h.task = e.task;
+  h.source = e.source;
+  h.index = e.index;
+  h.metadata = e.metadata;
+  return h;
 }
 
 /// The reader proper; the caller holds hdf5::library_lock() or is the isolated child.
@@ -567,6 +577,76 @@ Dataset read_hdf5(const std::string& path, const LoadOptions& options) {
   return decode_dataset(bytes, fmt::format("'{}' (isolated HDF5 reader)", path));
 }
 
+struct RobomimicWriter::State {
+  explicit State(const std::string& target) : path(target), out(target) {}
+  std::string path;
+  AtomicFile out;
+  hdf5::File file;
+  hdf5::Group data;
+  Dataset headers;
+  int64_t total_frames = 0;
+  int64_t action_dim = 0;
+  std::string first_where;
+};
+
+RobomimicWriter::RobomimicWriter(const std::string& path) {
+  auto lock = hdf5::library_lock();
+  try {
+    state_ = std::make_unique<State>(path);
+    state_->file = hdf5::create_file(state_->out.temp_path());
+    state_->data = hdf5::create_group(state_->file.get(), "data");
+  } catch (const Error& e) {
+    state_.reset();
+    fail("cannot write '{}': {}", path, e.what());
+  }
+}
+
+RobomimicWriter::~RobomimicWriter() {
+  if (!state_) return;
+  auto lock = hdf5::library_lock();
+  state_->data.reset();
+  state_->file.reset();  // before AtomicFile removes the temporary file
+}
+
+void RobomimicWriter::add(const Episode& episode) {
+  TRAJCAT_CHECK(state_ && state_->file.valid(), "RobomimicWriter: add() after commit()");
+  State& s = *state_;
+  auto lock = hdf5::library_lock();
+  try {
+    episode.validate(/*require_rate=*/false, /*check_finite=*/false);
+    if (s.headers.episodes.empty()) {
+      s.action_dim = episode.action_dim();
+      s.first_where = episode.where();
+    }
+    TRAJCAT_CHECK(episode.action_dim() == s.action_dim,
+                  "{}: action dimension {} differs from {} of {}", episode.where(),
+                  episode.action_dim(), s.action_dim, s.first_where);
+    write_demo(s.data.get(), episode, static_cast<int64_t>(s.headers.episodes.size()));
+  } catch (const Error& e) {
+    fail("cannot write '{}': {}", s.path, e.what());
+  }
+  s.headers.episodes.push_back(header_of(episode));
+  s.total_frames += episode.num_frames();
+}
+
+void RobomimicWriter::commit() {
+  TRAJCAT_CHECK(state_ && state_->file.valid(), "RobomimicWriter: commit() twice");
+  State& s = *state_;
+  TRAJCAT_CHECK(!s.headers.episodes.empty(), "cannot write '{}': the dataset has no episodes",
+                s.path);
+  {
+    auto lock = hdf5::library_lock();
+    try {
+      write_data_attributes(s.data.get(), s.headers, s.total_frames);
+      s.data.reset();
+      hdf5::close_file(s.file, s.out.temp_path());
+    } catch (const Error& e) {
+      fail("cannot write '{}': {}", s.path, e.what());
+    }
+  }
+  s.out.commit();
+}
+
 void write_robomimic_hdf5(const Dataset& dataset, const std::string& path) {
   TRAJCAT_CHECK(!dataset.episodes.empty(), "cannot write '{}': the dataset has no episodes", path);
   try {
@@ -574,16 +654,9 @@ void write_robomimic_hdf5(const Dataset& dataset, const std::string& path) {
   } catch (const Error& e) {
     fail("cannot write '{}': {}", path, e.what());
   }
-  AtomicFile out(path);
-  try {
-    auto lock = hdf5::library_lock();
-    hdf5::File file = hdf5::create_file(out.temp_path());
-    write_contents(file.get(), dataset);
-    hdf5::close_file(file, out.temp_path());
-  } catch (const Error& e) {
-    fail("cannot write '{}': {}", path, e.what());
-  }
-  out.commit();
+  RobomimicWriter writer(path);
+  for (const Episode& e : dataset.episodes) writer.add(e);
+  writer.commit();
 }
 
 }  // namespace trajcat::data

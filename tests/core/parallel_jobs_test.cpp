@@ -76,5 +76,63 @@ TEST(ParallelJobsTest, ThreadCountIsBounded) {
   EXPECT_LE(job_threads(100, 0, 4), 4);
 }
 
+TEST(ParallelJobsTest, OrderedPipelineConsumesInOrderWithinTheLookahead) {
+  for (int threads : {0, 1, 3}) {
+    std::atomic<int> produced{0};
+    std::atomic<int> ahead_max{0};
+    std::atomic<int> consumed{0};
+    std::vector<size_t> order;
+    run_ordered<size_t>(
+        50, threads, 4,
+        [&](size_t i) {
+          const int ahead = ++produced - consumed;
+          int seen = ahead_max;
+          while (ahead > seen && !ahead_max.compare_exchange_weak(seen, ahead)) {
+          }
+          return i * 10;
+        },
+        [&](size_t i, size_t&& value) {
+          EXPECT_EQ(value, i * 10);
+          order.push_back(i);
+          ++consumed;
+        });
+    ASSERT_EQ(order.size(), 50u) << threads << " threads";
+    for (size_t i = 0; i < order.size(); ++i) EXPECT_EQ(order[i], i);
+    if (threads > 0) EXPECT_LE(ahead_max, 4 + 1) << threads << " threads";
+  }
+}
+
+TEST(ParallelJobsTest, OrderedPipelineStopsAtTheFirstError) {
+  for (int threads : {0, 2}) {
+    std::vector<size_t> consumed;
+    std::string what;
+    try {
+      run_ordered<int>(
+          100, threads, 3,
+          [&](size_t i) -> int {
+            if (i == 6 || i == 7) throw std::runtime_error("produce " + std::to_string(i));
+            return 0;
+          },
+          [&](size_t i, int&&) { consumed.push_back(i); });
+    } catch (const std::runtime_error& e) {
+      what = e.what();
+    }
+    EXPECT_EQ(what, "produce 6") << threads << " threads";
+    EXPECT_EQ(consumed.size(), 6u) << threads << " threads";  // 0–5, nothing after the error
+
+    what.clear();
+    try {
+      run_ordered<int>(
+          100, threads, 3, [](size_t) { return 0; },
+          [](size_t i, int&&) {
+            if (i == 2) throw std::runtime_error("consume 2");
+          });
+    } catch (const std::runtime_error& e) {
+      what = e.what();
+    }
+    EXPECT_EQ(what, "consume 2") << threads << " threads";
+  }
+}
+
 }  // namespace
 }  // namespace trajcat

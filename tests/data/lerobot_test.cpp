@@ -13,6 +13,7 @@
 #include "support/test_support.h"
 #include "support/video_test_writer.h"
 #include "trajcat/core/error.h"
+#include "trajcat/data/dataset_io.h"
 
 namespace fs = std::filesystem;
 
@@ -197,6 +198,35 @@ TEST(LeRobotTest, FirstBadEpisodeIsReportedWhateverTheThreadCount) {
     EXPECT_NE(e.find("episode_000001.parquet': row 0 has episode_index 0, expected 1"),
               std::string::npos)
         << threads << " threads: " << e;
+  }
+}
+
+// stream_dataset hands the episodes load_dataset returns, in order, while files decode ahead;
+// an error of the sink stops it (no hang, whatever the thread count).
+TEST(LeRobotTest, StreamedEpisodesAreTheLoadedOnes) {
+  TRAJCAT_REQUIRE_SHARED_DATA();
+  const std::string g1 = testing::shared_data(kG1);
+  LoadOptions o = select("0-19");
+  const Dataset loaded = load_dataset(g1, o);
+  for (int threads : {1, 2, 4}) {
+    o.threads = threads;
+    std::vector<Episode> streamed;
+    Dataset info = stream_dataset(g1, o, [&](Episode&& e) { streamed.push_back(std::move(e)); });
+    EXPECT_EQ(info.format, loaded.format);
+    EXPECT_TRUE(info.episodes.empty());
+    ASSERT_EQ(streamed.size(), loaded.episodes.size()) << threads << " threads";
+    for (size_t i = 0; i < streamed.size(); ++i) {
+      EXPECT_EQ(streamed[i].index, loaded.episodes[i].index);
+      EXPECT_EQ(streamed[i].actions.values, loaded.episodes[i].actions.values);
+    }
+    int seen = 0;
+    std::string e = error_of([&] {
+      stream_dataset(g1, o, [&](Episode&&) {
+        if (++seen == 5) fail("sink stops at the fifth episode");
+      });
+    });
+    EXPECT_NE(e.find("sink stops at the fifth episode"), std::string::npos) << e;
+    EXPECT_EQ(seen, 5) << threads << " threads";
   }
 }
 

@@ -303,6 +303,64 @@ TEST(RobomimicHdf5Test, FailedWriteLeavesNoFileAndKeepsTheOldOne) {
   EXPECT_EQ(directory_listing(dir.path()), std::vector<std::string>{"out.hdf5"});
 }
 
+// RobomimicWriter, episode by episode (convert's streaming path), writes the file
+// write_robomimic_hdf5 writes, and leaves nothing when it is not committed.
+TEST(RobomimicWriterTest, EpisodeByEpisodeIsTheSameFile) {
+  ScratchDir dir;
+  Dataset original = random_dataset(11);
+  write_robomimic_hdf5(original, dir.file("whole.hdf5"));
+  {
+    RobomimicWriter writer(dir.file("streamed.hdf5"));
+    for (const Episode& e : original.episodes) writer.add(e);
+    writer.commit();
+  }
+  Dataset whole = read_hdf5(dir.file("whole.hdf5"), {});
+  Dataset streamed = read_hdf5(dir.file("streamed.hdf5"), {});
+  ASSERT_EQ(streamed.episodes.size(), whole.episodes.size());
+  for (size_t i = 0; i < whole.episodes.size(); ++i) {
+    SCOPED_TRACE("episode " + std::to_string(i));
+    expect_bit_equal(streamed.episodes[i].actions, whole.episodes[i].actions, "actions");
+    EXPECT_EQ(streamed.episodes[i].observations.size(), whole.episodes[i].observations.size());
+    EXPECT_EQ(streamed.episodes[i].task, whole.episodes[i].task);
+    EXPECT_EQ(streamed.episodes[i].fs, whole.episodes[i].fs);
+  }
+  for (const char* name : {"whole.hdf5", "streamed.hdf5"}) {
+    hdf5::File file = hdf5::open_file(dir.file(name));
+    hdf5::Group data = hdf5::open_group(file.get(), "data");
+    EXPECT_EQ(hdf5::read_number_attribute(data.get(), "total").value(), original.num_frames());
+    EXPECT_EQ(hdf5::read_string_attribute(data.get(), "env_args").value(),
+              R"({"env_kwargs":{},"env_name":"Lift","type":1})");
+  }
+}
+
+TEST(RobomimicWriterTest, UncommittedOrFailedWritesLeaveNothing) {
+  ScratchDir dir;
+  Dataset ds = random_dataset(12);
+  const std::string path = dir.file("out.hdf5");
+  write_file_atomic(path, "previous contents");
+  {
+    RobomimicWriter writer(path);
+    writer.add(ds.episodes[0]);
+    writer.add(ds.episodes[1]);
+  }  // an error on the way: never committed
+  EXPECT_EQ(read_file(path), "previous contents");
+  EXPECT_EQ(directory_listing(dir.path()), std::vector<std::string>{"out.hdf5"});
+
+  Episode wider = ds.episodes[1];
+  wider.actions = Array2f(wider.num_frames(), ds.episodes[0].action_dim() + 1);
+  std::string message = error_of([&] {
+    RobomimicWriter writer(path);
+    writer.add(ds.episodes[0]);
+    writer.add(wider);
+  });
+  EXPECT_NE(message.find("cannot write '" + path + "'"), std::string::npos) << message;
+  EXPECT_NE(message.find("differs from"), std::string::npos) << message;
+  EXPECT_EQ(read_file(path), "previous contents");
+  EXPECT_THROW(RobomimicWriter(dir.file("missing/out.hdf5")), Error);
+  EXPECT_THROW(RobomimicWriter(dir.file("empty.hdf5")).commit(), Error);  // no episodes
+  EXPECT_EQ(directory_listing(dir.path()), std::vector<std::string>{"out.hdf5"});
+}
+
 // ---- other layouts -------------------------------------------------------------------------
 
 TEST(RobomimicHdf5Test, ReadsOldRobosuiteLayout) {

@@ -1,10 +1,14 @@
 // trajcat convert IN OUT.hdf5: any supported format → robomimic HDF5 (fs recorded).
 // trajcat resample IN OUT.hdf5 --fs F: the same, resampled to F Hz (DESIGN.md §4 rules).
 
+#include <algorithm>
 #include <cmath>
 #include <exception>
+#include <functional>
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -15,6 +19,7 @@
 #include "trajcat/core/message_text.h"
 #include "trajcat/core/output_guard.h"
 #include "trajcat/data/resample.h"
+#include "trajcat/data/robomimic_hdf5.h"
 
 namespace trajcat::cli {
 namespace {
@@ -36,8 +41,10 @@ void add_frames_option(CLI::App& cmd, std::string& frames) {
                  "(default all)");
 }
 
-data::Dataset select_frames(data::Dataset ds, const std::string& frames) {
-  if (frames.empty()) return ds;
+/// --frames BEGIN:END parsed: {begin, end} with end −1 for "to the last frame"; {0, −1} when
+/// empty (every frame).
+std::pair<int64_t, int64_t> parse_frames(const std::string& frames) {
+  if (frames.empty()) return {0, -1};
   const size_t colon = frames.find(':');
   int64_t begin = 0;
   int64_t end = -1;
@@ -56,8 +63,40 @@ data::Dataset select_frames(data::Dataset ds, const std::string& frames) {
   TRAJCAT_CHECK(ok && begin >= 0,
                 "--frames {}: expected BEGIN:END or BEGIN: with 0 <= BEGIN < END (frame indices)",
                 printable(frames));
-  for (data::Episode& e : ds.episodes) e = data::slice_frames(e, begin, end);
-  return ds;
+  return {begin, end};
+}
+
+/// What was written, for the closing line.
+struct Written {
+  size_t episodes = 0;
+  int64_t frames = 0;
+  int64_t action_dim = 0;
+  std::vector<double> rates;
+
+  void add(const data::Episode& e) {
+    ++episodes;
+    frames += e.num_frames();
+    action_dim = e.action_dim();
+    if (std::find(rates.begin(), rates.end(), e.fs) == rates.end()) rates.push_back(e.fs);
+  }
+};
+
+/// Streams the input through `transform` (frames, resampling) into the output file, episode by
+/// episode: the writer works while later data files are still decoding. Nothing is left at
+/// `output` on an error.
+Written convert_stream(const ConvertArgs& a,
+                       const std::function<data::Episode(data::Episode&&)>& transform) {
+  const auto [begin, end] = parse_frames(a.frames);
+  data::RobomimicWriter writer(a.output);
+  Written written;
+  a.load.stream(a.input, [&](data::Episode&& e) {
+    if (!a.frames.empty()) e = data::slice_frames(e, begin, end);
+    data::Episode out = transform(std::move(e));
+    writer.add(out);
+    written.add(out);
+  });
+  writer.commit();
+  return written;
 }
 
 /// The output may be neither the input nor an existing file of another kind.
@@ -66,11 +105,12 @@ void check_paths(const ConvertArgs& a) {
   data::check_output_path(a.output);
 }
 
-void report(const data::Dataset& ds, const std::string& output) {
+void report(Written w, const std::string& output) {
+  std::sort(w.rates.begin(), w.rates.end());
   std::string rates;
-  for (double r : ds.rates()) rates += fmt::format("{}{:g} Hz", rates.empty() ? "" : ", ", r);
-  fmt::print("wrote {} episodes, {} frames, action dim {}, {} → {}\n", ds.episodes.size(),
-             ds.num_frames(), ds.action_dim(), rates, output);
+  for (double r : w.rates) rates += fmt::format("{}{:g} Hz", rates.empty() ? "" : ", ", r);
+  fmt::print("wrote {} episodes, {} frames, action dim {}, {} → {}\n", w.episodes, w.frames,
+             w.action_dim, rates, output);
 }
 
 }  // namespace
@@ -87,9 +127,7 @@ void add_convert_command(CLI::App& app) {
   add_overwrite_flag(*cmd, args->overwrite);
   cmd->callback([args] {
     check_paths(*args);
-    data::Dataset ds = select_frames(args->load.load(args->input), args->frames);
-    data::save_dataset(ds, args->output);
-    report(ds, args->output);
+    report(convert_stream(*args, [](data::Episode&& e) { return std::move(e); }), args->output);
   });
 }
 
@@ -111,10 +149,9 @@ void add_resample_command(CLI::App& app) {
     TRAJCAT_CHECK(std::isfinite(args->target_fs) && args->target_fs > 0,
                   "--fs {}: the target rate must be a positive number of Hz", args->target_fs);
     check_paths(*args);
-    data::Dataset ds =
-        data::resample(select_frames(args->load.load(args->input), args->frames), args->target_fs);
-    data::save_dataset(ds, args->output);
-    report(ds, args->output);
+    const double fs = args->target_fs;
+    report(convert_stream(*args, [fs](data::Episode&& e) { return data::resample(e, fs); }),
+           args->output);
   });
 }
 

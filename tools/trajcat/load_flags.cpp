@@ -54,6 +54,17 @@ data::Dataset LoadFlags::load(const std::string& path, bool require_rate, bool c
   return ds;
 }
 
+data::Dataset LoadFlags::stream(const std::string& path, const data::EpisodeSink& sink) const {
+  std::vector<data::ActionKind> kinds;
+  return data::stream_dataset(path, options(), [&](data::Episode&& e) {
+    if (!action_kinds.empty()) {
+      if (kinds.empty()) kinds = parse_action_kinds(action_kinds, e.action_dim());
+      e.action_kinds = kinds;
+    }
+    sink(std::move(e));
+  });
+}
+
 std::vector<data::ActionKind> parse_action_kinds(const std::string& text, int64_t dim) {
   std::vector<data::ActionKind> kinds;
   size_t start = 0;

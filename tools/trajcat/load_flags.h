@@ -26,6 +26,8 @@ struct LoadFlags {
   /// load_dataset + the --action-kinds override.
   data::Dataset load(const std::string& path, bool require_rate = true,
                      bool check_finite = true) const;
+  /// stream_dataset + the --action-kinds override, episode by episode.
+  data::Dataset stream(const std::string& path, const data::EpisodeSink& sink) const;
 };
 
 /// Parses "delta*6,gripper" / "absolute,absolute,gripper" into one kind per dimension.

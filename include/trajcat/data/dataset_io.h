@@ -11,6 +11,7 @@
 ///   *.csv                                    → CSV (header row)
 /// Anything else is a trajcat::Error naming the path.
 
+#include <functional>
 #include <string>
 
 #include "trajcat/data/episode.h"
@@ -53,6 +54,18 @@ struct LoadOptions {
 /// Reads a dataset and validates it (Dataset::validate): non-finite actions, inconsistent
 /// dimensions and bad rates are errors naming file, episode and step.
 Dataset load_dataset(const std::string& path, const LoadOptions& options = {});
+
+/// Receives the episodes of a dataset read as a stream, in order.
+using EpisodeSink = std::function<void(Episode&&)>;
+
+/// Reads like load_dataset but hands each episode, validated (and its action dimension checked
+/// against the first's), to `sink` in order as soon as it is read, so the sink's work (writing
+/// it out) overlaps the reading of later ones: a LeRobot set's data files decode on
+/// LoadOptions::threads worker threads while the sink runs on the calling thread; other formats
+/// are read whole first. Returns the dataset's format and source with no episodes; an error
+/// (the reader's, the validation's or the sink's) stops the stream and is thrown.
+Dataset stream_dataset(const std::string& path, const LoadOptions& options,
+                       const EpisodeSink& sink);
 
 /// Throws trajcat::Error unless `path` is a writable robomimic HDF5 target (.hdf5/.h5 in an
 /// existing directory): lets commands fail before doing any work.

@@ -21,4 +21,11 @@ namespace trajcat::data {
 /// episode whose frame count disagrees with the metadata, or a wrong action width.
 Dataset read_lerobot(const std::string& dir, const LoadOptions& options);
 
+/// The same, handing each episode to `sink` in index order as soon as its data file is decoded
+/// (files decode on LoadOptions::threads worker threads ahead of the sink, which runs on the
+/// calling thread). Returns the format and source with no episodes. Episodes are not validated
+/// here (stream_dataset does that).
+Dataset read_lerobot_each(const std::string& dir, const LoadOptions& options,
+                          const EpisodeSink& sink);
+
 }  // namespace trajcat::data

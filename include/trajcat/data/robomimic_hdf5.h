@@ -12,6 +12,7 @@
 /// rate comes from LoadOptions::fs.
 /// Demos are ordered by their number (demo_2 before demo_10).
 
+#include <memory>
 #include <string>
 
 #include "trajcat/data/dataset_io.h"
@@ -39,5 +40,27 @@ Dataset read_hdf5_in_process(const std::string& path, const LoadOptions& options
 /// and named in the demo attribute trajcat_filled, which the reader honours. The source
 /// attribute is the source's file name (no directories of the writing machine).
 void write_robomimic_hdf5(const Dataset& dataset, const std::string& path);
+
+/// The same file written one episode at a time, for sources read as a stream
+/// (stream_dataset): add() validates an episode (and its action dimension against the first)
+/// and writes it as the next demo; commit() writes the /data attributes from the episodes added
+/// and renames the file onto `path`. Destroyed without commit() (an error on the way), it
+/// leaves nothing: `path` keeps what it held. Each call holds hdf5::library_lock() while it is
+/// inside libhdf5, so other HDF5 files may be read between calls. Throws trajcat::Error naming
+/// `path`.
+class RobomimicWriter {
+ public:
+  explicit RobomimicWriter(const std::string& path);
+  ~RobomimicWriter();
+  RobomimicWriter(const RobomimicWriter&) = delete;
+  RobomimicWriter& operator=(const RobomimicWriter&) = delete;
+
+  void add(const Episode& episode);
+  void commit();
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
 
 }  // namespace trajcat::data
