@@ -2,7 +2,8 @@
 //   build/bench/trajcat_load_bench            (bench/run_load_bench.sh prints the table)
 // Each iteration loads the whole set from disk (page cache warm after the first) through
 // load_dataset, i.e. format detection, decoding, and validation, with malloc tuned as the
-// trajcat programs tune it (core/malloc_tuning.h).
+// trajcat programs tune it (core/malloc_tuning.h). Rates are per wall-clock second (the LeRobot
+// reader decodes on worker threads, so the calling thread's CPU time says little).
 
 #include <benchmark/benchmark.h>
 
@@ -136,14 +137,14 @@ void BM_SaveG1Hdf5(benchmark::State& state) {
   fs::remove(out, ec);
 }
 
-BENCHMARK(BM_LeRobotG1)->Unit(benchmark::kMillisecond)->MinTime(2.0);
-BENCHMARK(BM_LeRobotG1OneThread)->Unit(benchmark::kMillisecond)->MinTime(2.0);
-BENCHMARK(BM_SaveG1Hdf5)->Unit(benchmark::kMillisecond)->MinTime(2.0);
-BENCHMARK(BM_Hdf5RobomimicG1)->Unit(benchmark::kMillisecond)->MinTime(2.0);
-BENCHMARK(BM_Hdf5RobomimicG1InProcess)->Unit(benchmark::kMillisecond)->MinTime(2.0);
-BENCHMARK(BM_Hdf5RobosuiteAll)->Unit(benchmark::kMillisecond)->MinTime(2.0);
-BENCHMARK(BM_Hdf5RobosuiteAllInProcess)->Unit(benchmark::kMillisecond)->MinTime(2.0);
-BENCHMARK(BM_ZarrPushT)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK(BM_LeRobotG1)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
+BENCHMARK(BM_LeRobotG1OneThread)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
+BENCHMARK(BM_SaveG1Hdf5)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
+BENCHMARK(BM_Hdf5RobomimicG1)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
+BENCHMARK(BM_Hdf5RobomimicG1InProcess)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
+BENCHMARK(BM_Hdf5RobosuiteAll)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
+BENCHMARK(BM_Hdf5RobosuiteAllInProcess)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
+BENCHMARK(BM_ZarrPushT)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
 
 }  // namespace
 
