@@ -6,6 +6,7 @@
 #include <exception>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -87,15 +88,19 @@ struct Written {
 Written convert_stream(const ConvertArgs& a,
                        const std::function<data::Episode(data::Episode&&)>& transform) {
   const auto [begin, end] = parse_frames(a.frames);
-  data::RobomimicWriter writer(a.output);
+  // Opened at the first episode: an HDF5 source is read whole first, in a forked reader, which
+  // then inherits no open output file.
+  std::optional<data::RobomimicWriter> writer;
   Written written;
   a.load.stream(a.input, [&](data::Episode&& e) {
     if (!a.frames.empty()) e = data::slice_frames(e, begin, end);
     data::Episode out = transform(std::move(e));
-    writer.add(out);
+    if (!writer) writer.emplace(a.output);
+    writer->add(out);
     written.add(out);
   });
-  writer.commit();
+  TRAJCAT_CHECK(writer.has_value(), "'{}': no episodes to write", a.input);
+  writer->commit();
   return written;
 }
 
