@@ -79,15 +79,15 @@ std::vector<Slot> prepare(torch::optim::AdamW& optimizer) {
     const auto& o = static_cast<AdamWOptions&>(group.options());
     for (const at::Tensor& p : group.params()) {
       if (!p.grad().defined() || p.numel() == 0) continue;
-      const std::string key = state_key(p);
-      if (state.find(key) == state.end()) {
+      auto it = state.find(state_key(p));
+      if (it == state.end()) {
         auto fresh = std::make_unique<AdamWParamState>();
         fresh->step(0);
         fresh->exp_avg(at::zeros_like(p, at::MemoryFormat::Preserve));
         fresh->exp_avg_sq(at::zeros_like(p, at::MemoryFormat::Preserve));
-        state[key] = std::move(fresh);
+        it = state.emplace(state_key(p), std::move(fresh)).first;
       }
-      auto& s = static_cast<AdamWParamState&>(*state[key]);
+      auto& s = static_cast<AdamWParamState&>(*it->second);
       s.step(s.step() + 1);
       const double beta1 = std::get<0>(o.betas()), beta2 = std::get<1>(o.betas());
       const double bias_correction1 = 1 - std::pow(beta1, static_cast<double>(s.step()));
