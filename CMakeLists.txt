@@ -66,9 +66,10 @@ if(TRAJCAT_WITH_TORCH)
     target_link_libraries(trajcat_nn PUBLIC ${TRAJCAT_GOMP_LIBRARY})
   endif()
   # at::parallel_for is an OpenMP region in ATen's header only when the file is built with
-  # OpenMP; without it the fused attention, RMSNorm and rotation kernels would run on one thread.
+  # OpenMP; without it the fused attention, RMSNorm and rotation kernels and the split inference
+  # products (nn/linear.h) would run on one thread.
   set_source_files_properties(src/nn/fused_attention.cpp src/nn/fused_rms_norm.cpp
-                              src/nn/fused_rotary.cpp PROPERTIES
+                              src/nn/fused_rotary.cpp src/nn/small_gemm.cpp PROPERTIES
                               COMPILE_OPTIONS -fopenmp SKIP_PRECOMPILE_HEADERS ON)
   # The fused AdamW step also needs sqrt without errno to vectorize its update loop.
   set_source_files_properties(src/nn/adamw_step.cpp PROPERTIES

@@ -94,20 +94,38 @@ double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-/// Multiply-adds ×2 of every matrix product in one forward pass of B chunks of N steps.
-double forward_flops(const CatConfig& c, int64_t B, int64_t N) {
+/// Multiply-adds ×2 of a stack of `layers` blocks over T tokens whose last block computes only
+/// R output rows (nn::Transformer::forward_rows: keys and values of all T, the rest of R).
+double stack_flops(const CatConfig& c, int64_t layers, double T, double R) {
+  const double d = static_cast<double>(c.d_model), f = static_cast<double>(c.ffn_mult);
+  const double full = 2.0 * T * (4.0 * d * d + 2.0 * f * d * d)  // qkv, out, FFN
+                      + 4.0 * T * T * d;                         // q·kᵀ and softmax·v
+  const double last =
+      2.0 * (T * 2.0 * d * d + R * (2.0 * d * d + 2.0 * f * d * d)) + 4.0 * R * T * d;
+  return static_cast<double>(layers - 1) * full + last;
+}
+
+/// Multiply-adds ×2 of every matrix product of the encoder and of the decoder for B chunks of N
+/// steps.
+struct ForwardFlops {
+  double encoder = 0, decoder = 0;
+  double total() const { return encoder + decoder; }
+};
+
+ForwardFlops forward_flops(const CatConfig& c, int64_t B, int64_t N) {
   const double d = static_cast<double>(c.d_model), K = static_cast<double>(c.num_latents);
-  const double T = K + static_cast<double>(N), f = static_cast<double>(c.ffn_mult);
+  const double n = static_cast<double>(N), T = K + n;
   const double D = static_cast<double>(c.action_dim);
   const double Dz = static_cast<double>(c.resolved_latent_dim());
-  const double layer = 2.0 * T * (4.0 * d * d + 2.0 * f * d * d)  // qkv, out, FFN
-                       + 4.0 * T * T * d;                         // q·kᵀ and softmax·v
-  const double layers = static_cast<double>(c.encoder_layers + c.decoder_layers) * layer;
   const double sinusoidal = 2.0 * (64.0 * d + d * d);  // one SinusoidalEmbedding call
-  double io = 2.0 * N * D * d + 2.0 * K * d * Dz + 2.0 * K * Dz * d + 2.0 * N * d * D;
-  if (c.query_time_embedding) io += N * sinusoidal;
-  if (c.freq_conditioning) io += 2.0 * sinusoidal;
-  return static_cast<double>(B) * (layers + io);
+  const double freq = c.freq_conditioning ? sinusoidal : 0.0;
+  ForwardFlops f;
+  f.encoder = stack_flops(c, c.encoder_layers, T, K) + 2.0 * n * D * d + 2.0 * K * d * Dz + freq;
+  f.decoder = stack_flops(c, c.decoder_layers, T, n) + 2.0 * K * Dz * d + 2.0 * n * d * D + freq +
+              (c.query_time_embedding ? n * sinusoidal : 0.0);
+  f.encoder *= static_cast<double>(B);
+  f.decoder *= static_cast<double>(B);
+  return f;
 }
 
 /// Best fp32 GEMM rate (GFLOP/s) of at::mm on square matrices with the current threads.
@@ -232,7 +250,7 @@ int main(int argc, char** argv) {
   Clock::time_point t0 = Clock::now();
   for (int64_t i = 0; i < a.steps; ++i) loss = trainer.step();
   const double step_s = seconds_since(t0) / static_cast<double>(a.steps);
-  const double flops = 3.0 * forward_flops(config, a.batch, a.n);  // backward ≈ 2× forward
+  const double flops = 3.0 * forward_flops(config, a.batch, a.n).total();  // backward ≈ 2× forward
   result["step_s"] = step_s;
   result["samples_per_s"] = static_cast<double>(a.batch) / step_s;
   result["train_gflop_per_step"] = flops / 1e9;
@@ -255,7 +273,7 @@ int main(int argc, char** argv) {
   for (int64_t i = 0; i < a.latency_iters; ++i) model->decode(z, fs1, a.n);
   const double decode_s = seconds_since(t0) / static_cast<double>(a.latency_iters);
   result["decode_b1_ms"] = decode_s * 1e3;
-  result["decode_b1_gflops"] = forward_flops(config, 1, a.n) / 2.0 / decode_s / 1e9;
+  result["decode_b1_gflops"] = forward_flops(config, 1, a.n).decoder / decode_s / 1e9;
   std::printf("%s\n", result.dump().c_str());
   return 0;
 }

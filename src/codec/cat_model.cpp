@@ -201,8 +201,8 @@ torch::Tensor CatModelImpl::encode(const torch::Tensor& actions, const torch::Te
   at::Tensor tokens = at::cat({registers_.unsqueeze(0).expand({B, K, -1}), x}, 1);
   if (config_.freq_conditioning) tokens = tokens + encoder_freq_(rate.log()).unsqueeze(1);
   if (config_.pos_encoding == PosEncoding::kFrope) rotary = action_rotary(config_, seconds);
-  at::Tensor out = encoder_(tokens, attention_mask, rotary);
-  at::Tensor z = nn::linear(to_latent_, encoder_norm_(out.narrow(1, 0, K)));  // [B, K, D_z]
+  at::Tensor registers = encoder_->forward_rows(tokens, 0, K, attention_mask, rotary);
+  at::Tensor z = nn::linear(to_latent_, encoder_norm_(registers));  // [B, K, D_z]
   if (config_.latent_norm == LatentNorm::kRms) {
     z = z * at::rsqrt(z.pow(2).mean(-1, /*keepdim=*/true) + kLatentEps);
   }
@@ -267,8 +267,8 @@ torch::Tensor CatModelImpl::decode_tokens(const torch::Tensor& latents,
   }
   at::Tensor tokens = at::cat({lat, queries}, 1);
   if (config_.freq_conditioning) tokens = tokens + decoder_freq_(rate.log()).unsqueeze(1);
-  at::Tensor out = decoder_(tokens, mask, rotary);
-  return nn::linear(action_out_, decoder_norm_(out.narrow(1, K, N)));
+  at::Tensor out = decoder_->forward_rows(tokens, K, N, mask, rotary);  // the queries' outputs
+  return nn::linear(action_out_, decoder_norm_(out));
 }
 
 CatOutput CatModelImpl::forward(const torch::Tensor& actions, const torch::Tensor& fs,

@@ -126,11 +126,10 @@ std::vector<Panel> study_panels(const AblationOptions& o, const std::vector<Abla
   std::vector<Panel> panels;
   for (const auto& study : o.studies) {
     const auto sr = study_rows(rows, study);
-    std::string order;
-    for (size_t i = 0; i < sr.size(); ++i)
-      order += fmt::format("{}{}={}", i ? ", " : "", i + 1, sr[i]->variant.label);
+    std::vector<std::pair<double, std::string>> ticks;
+    for (size_t i = 0; i < sr.size(); ++i) ticks.emplace_back(i + 1, sr[i]->variant.label);
     if (!o.recon_data.empty()) {
-      Panel p{study_title(study) + ": " + order, "variant", "held-out NMSE", false, true, {}};
+      Panel p{study_title(study), "variant", "held-out NMSE", false, true, {}, ticks};
       for (size_t k = 0; k < o.recon_rates.size(); ++k) {
         Series s{fmt::format("{:g} Hz", o.recon_rates[k]), {}, {}};
         for (size_t i = 0; i < sr.size(); ++i) {
@@ -142,7 +141,7 @@ std::vector<Panel> study_panels(const AblationOptions& o, const std::vector<Abla
       panels.push_back(p);
     }
     if (!o.tasks.empty()) {
-      Panel p{study_title(study) + ": " + order, "variant", "success (%)", false, false, {}};
+      Panel p{study_title(study), "variant", "success (%)", false, false, {}, ticks};
       std::map<std::string, Series> by_cell;
       for (size_t i = 0; i < sr.size(); ++i) {
         for (const auto& c : sr[i]->success) {

@@ -59,6 +59,11 @@ void check_arguments(const std::vector<Panel>& panels, int width, int height) {
                     "error bounds (expected none or one per point)",
                     p, panels[p].title, s.name, s.x.size(), s.low.size(), s.high.size());
     }
+    for (const auto& [x, label] : panels[p].x_ticks) {
+      TRAJCAT_CHECK(usable(x, panels[p].log_x),
+                    "line plot: panel {} ('{}') x tick '{}' is at {}, not a {} position", p,
+                    panels[p].title, label, x, panels[p].log_x ? "positive finite" : "finite");
+    }
   }
 }
 
@@ -156,6 +161,22 @@ std::string data_blocks(const std::vector<Panel>& panels) {
   return out;
 }
 
+/// Named x ticks and the padded x range they need, or gnuplot's own ticks.
+std::string x_tick_commands(const Panel& panel) {
+  if (panel.x_ticks.empty()) return "set xtics autofreq\n";
+  std::string out = "set xtics (";
+  double low = panel.x_ticks.front().first, high = low;
+  for (size_t i = 0; i < panel.x_ticks.size(); ++i) {
+    const auto& [x, label] = panel.x_ticks[i];
+    out += fmt::format("{}{} {:.17g}", i ? ", " : "", quoted(label), x);
+    low = std::min(low, x);
+    high = std::max(high, x);
+  }
+  const double pad =
+      panel.x_ticks.size() > 1 ? 0.5 * (high - low) / (panel.x_ticks.size() - 1) : 0.5;
+  return out + fmt::format(")\nset xrange [{:.17g}:{:.17g}]\n", low - pad, high + pad);
+}
+
 /// Panel `p`'s axes and its plot command; `column_width` in pixels sizes the legend's margin.
 std::string panel_commands(const Panel& panel, size_t p, int column_width,
                            std::map<std::string, int>& style) {
@@ -166,6 +187,7 @@ std::string panel_commands(const Panel& panel, size_t p, int column_width,
   out += "set format x '% h'\nset format y '% h'\n";
   if (panel.log_x) out += "set logscale x 10\nset format x '%g'\n";  // 1e-07, not 0.0000001
   if (panel.log_y) out += "set logscale y 10\nset format y '%g'\n";
+  out += x_tick_commands(panel);
   bool any_point = false;
   for (const Series& s : panel.series) any_point = any_point || has_point(s, panel);
   if (!any_point) out += "set xrange [1:10]\nset yrange [1:10]\n";  // empty axes, not an error

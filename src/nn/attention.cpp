@@ -112,9 +112,54 @@ torch::Tensor MultiHeadAttentionImpl::forward_with(const torch::Tensor& x,
   at::Tensor k = qk.select(0, 1).reshape({B * heads, L, h});
   at::Tensor v = qkv.select(0, 2).reshape({B * heads, L, h});
   const double scale = 1.0 / std::sqrt(static_cast<double>(h));
-  at::Tensor y = fused_attention_applies(q) ? fused_attention(q, k, v, context.bias, scale)
-                                            : unfused_attention(q, k, v, context.bias, scale);
+  at::Tensor y = fused_attention_applies(q, k) ? fused_attention(q, k, v, context.bias, scale)
+                                               : unfused_attention(q, k, v, context.bias, scale);
   return nn::linear(out_, y.view({B, heads, L, h}).transpose(1, 2).reshape({B, L, d}));
+}
+
+torch::Tensor MultiHeadAttentionImpl::forward_rows_with(const torch::Tensor& x,
+                                                        const AttentionContext& context,
+                                                        int64_t start, int64_t count) {
+  const int64_t d = options_.d_model();
+  const int64_t heads = options_.heads();
+  TRAJCAT_CHECK(x.dim() == 3 && x.size(2) == d, "attention: x must be [B, L, {}], got {}", d,
+                shape_of(x));
+  const int64_t B = x.size(0);
+  const int64_t L = x.size(1);
+  const int64_t h = d / heads;
+  TRAJCAT_CHECK(start >= 0 && count >= 1 && start + count <= L,
+                "attention: output rows [{}, {}) are not inside the {} tokens", start,
+                start + count, L);
+  if (start == 0 && count == L) return forward_with(x, context);
+  TRAJCAT_CHECK(context.batch == B && context.length == L && context.heads == heads,
+                "attention: context prepared for [{}, {}] with {} heads, x is {} with {} heads",
+                context.batch, context.length, context.heads, shape_of(x), heads);
+
+  // Keys and values of every token, queries of the wanted rows only: the rows of qkv's weight.
+  const at::Tensor& w = qkv_->weight;
+  const at::Tensor& b = qkv_->bias;
+  at::Tensor rows = x.narrow(1, start, count).contiguous();
+  at::Tensor q = nn::linear(rows, w.narrow(0, 0, d), b.narrow(0, 0, d))
+                     .view({B, count, heads, h})
+                     .transpose(1, 2);  // [B, heads, count, h]
+  at::Tensor kv = nn::linear(x, w.narrow(0, d, 2 * d), b.narrow(0, d, 2 * d))
+                      .view({B, L, 2, heads, h})
+                      .permute({2, 0, 3, 1, 4});  // [2, B, heads, L, h]
+  at::Tensor k = kv.select(0, 0);
+  if (context.rotary.defined()) {
+    const RotaryTable& t = context.rotary;
+    q = apply_rotation(q, RotaryTable{t.cos.narrow(2, start, count).contiguous(),
+                                      t.sin.narrow(2, start, count).contiguous()});
+    k = apply_rotation(k, t);
+  }
+  at::Tensor q3 = q.reshape({B * heads, count, h});
+  at::Tensor k3 = k.reshape({B * heads, L, h});
+  at::Tensor v3 = kv.select(0, 1).reshape({B * heads, L, h});
+  at::Tensor bias = context.bias.defined() ? context.bias.narrow(1, start, count) : at::Tensor();
+  const double scale = 1.0 / std::sqrt(static_cast<double>(h));
+  at::Tensor y = fused_attention_applies(q3, k3) ? fused_attention(q3, k3, v3, bias, scale)
+                                                 : unfused_attention(q3, k3, v3, bias, scale);
+  return nn::linear(out_, y.view({B, heads, count, h}).transpose(1, 2).reshape({B, count, d}));
 }
 
 }  // namespace trajcat::nn

@@ -30,14 +30,15 @@
 namespace trajcat::nn {
 namespace {
 
-/// One sequence's tensors: row-major [L, h] (q, k, v, y and their gradients), [L, L] (p, bias).
+/// One sequence's tensors, row-major: q, y, dq [Lq, h]; k, v, dk, dv [Lk, h]; p, bias [Lq, Lk].
 struct Matrix {
   const float* q;
   const float* k;
   const float* v;
   const float* bias;  // nullptr: none
   float* p;
-  int64_t L;
+  int64_t Lq;
+  int64_t Lk;
   int64_t h;
   float scale;
 };
@@ -146,45 +147,45 @@ TRAJCAT_INLINE void softmax_row(float* __restrict__ scores, float* __restrict__ 
 }
 
 /// p = softmax(scale · q kᵀ + bias) row by row, y = p v.
-/// Scratch: kt [h, Lp], qs [h], scores [Lp] (the padded width keeps every lane in a register
-/// block).
+/// Scratch: kt [h, Lkp], qs [h], scores [Lkp] (the padded width keeps every lane in a register
+/// block; Lkp = padded(Lk)).
 TRAJCAT_INLINE void forward_body(const Matrix& m, float* __restrict__ y, float* __restrict__ kt,
                                  float* __restrict__ qs, float* __restrict__ scores) {
-  const int64_t L = m.L, h = m.h, Lp = padded(L);
-  transpose_padded(m.k, kt, L, h);
-  for (int64_t i = 0; i < L; ++i) {
+  const int64_t Lq = m.Lq, Lk = m.Lk, h = m.h, Lkp = padded(Lk);
+  transpose_padded(m.k, kt, Lk, h);
+  for (int64_t i = 0; i < Lq; ++i) {
     for (int64_t c = 0; c < h; ++c) qs[c] = m.q[i * h + c] * m.scale;
-    weighted_rows(qs, 1, kt, Lp, h, scores, Lp, /*accumulate=*/false);
+    weighted_rows(qs, 1, kt, Lkp, h, scores, Lkp, /*accumulate=*/false);
     if (m.bias != nullptr) {
-      for (int64_t j = 0; j < L; ++j) scores[j] += m.bias[i * L + j];
+      for (int64_t j = 0; j < Lk; ++j) scores[j] += m.bias[i * Lk + j];
     }
-    float* __restrict__ row = m.p + i * L;
-    softmax_row(scores, row, L);
-    weighted_rows(row, 1, m.v, h, L, y + i * h, h, /*accumulate=*/false);
+    float* __restrict__ row = m.p + i * Lk;
+    softmax_row(scores, row, Lk);
+    weighted_rows(row, 1, m.v, h, Lk, y + i * h, h, /*accumulate=*/false);
   }
 }
 
-/// Gradients of forward_body: dq, dk, dv [L, h] (overwritten) from dy [L, h].
-/// Scratch: vt [h, Lp], ds [L, L], dp [Lp].
+/// Gradients of forward_body: dq [Lq, h], dk, dv [Lk, h] (overwritten) from dy [Lq, h].
+/// Scratch: vt [h, Lkp], ds [Lq, Lk], dp [Lkp].
 TRAJCAT_INLINE void backward_body(const Matrix& m, const float* __restrict__ dy,
                                   float* __restrict__ dq, float* __restrict__ dk,
                                   float* __restrict__ dv, float* __restrict__ vt,
                                   float* __restrict__ ds, float* __restrict__ dp) {
-  const int64_t L = m.L, h = m.h, Lp = padded(L);
-  transpose_padded(m.v, vt, L, h);
-  for (int64_t i = 0; i < L; ++i) {
-    const float* __restrict__ row = m.p + i * L;
-    float* __restrict__ dsi = ds + i * L;
+  const int64_t Lq = m.Lq, Lk = m.Lk, h = m.h, Lkp = padded(Lk);
+  transpose_padded(m.v, vt, Lk, h);
+  for (int64_t i = 0; i < Lq; ++i) {
+    const float* __restrict__ row = m.p + i * Lk;
+    float* __restrict__ dsi = ds + i * Lk;
     // dP row = dy_i vᵀ, then the softmax backward, with the score scale folded in.
-    weighted_rows(dy + i * h, 1, vt, Lp, h, dp, Lp, /*accumulate=*/false);
+    weighted_rows(dy + i * h, 1, vt, Lkp, h, dp, Lkp, /*accumulate=*/false);
     float dot = 0.0f;
-    for (int64_t j = 0; j < L; ++j) dot += row[j] * dp[j];
-    for (int64_t j = 0; j < L; ++j) dsi[j] = row[j] * (dp[j] - dot) * m.scale;
-    weighted_rows(dsi, 1, m.k, h, L, dq + i * h, h, /*accumulate=*/false);  // dq = dS k
+    for (int64_t j = 0; j < Lk; ++j) dot += row[j] * dp[j];
+    for (int64_t j = 0; j < Lk; ++j) dsi[j] = row[j] * (dp[j] - dot) * m.scale;
+    weighted_rows(dsi, 1, m.k, h, Lk, dq + i * h, h, /*accumulate=*/false);  // dq = dS k
   }
-  for (int64_t j = 0; j < L; ++j) {
-    weighted_rows(ds + j, L, m.q, h, L, dk + j * h, h, /*accumulate=*/false);  // dk = dSᵀ q
-    weighted_rows(m.p + j, L, dy, h, L, dv + j * h, h, /*accumulate=*/false);  // dv = Pᵀ dy
+  for (int64_t j = 0; j < Lk; ++j) {
+    weighted_rows(ds + j, Lk, m.q, h, Lq, dk + j * h, h, /*accumulate=*/false);  // dk = dSᵀ q
+    weighted_rows(m.p + j, Lk, dy, h, Lq, dv + j * h, h, /*accumulate=*/false);  // dv = Pᵀ dy
   }
 }
 
@@ -222,57 +223,59 @@ void backward_matrix(const Matrix& m, const float* dy, float* dq, float* dk, flo
 /// Contiguous float32 views of the inputs and the bias's per-matrix stride (0: shared).
 struct Inputs {
   at::Tensor q, k, v, bias;
-  int64_t M = 0, L = 0, h = 0, bias_stride = 0;
+  int64_t M = 0, Lq = 0, Lk = 0, h = 0, bias_stride = 0;
 };
 
 Inputs prepare(const at::Tensor& q, const at::Tensor& k, const at::Tensor& v,
                const at::Tensor& bias) {
-  TRAJCAT_CHECK(fused_attention_applies(q) && k.sizes() == q.sizes() && v.sizes() == q.sizes() &&
+  TRAJCAT_CHECK(fused_attention_applies(q, k) && k.dim() == 3 && k.size(0) == q.size(0) &&
+                    k.size(2) == q.size(2) && v.sizes() == k.sizes() &&
                     k.scalar_type() == at::kFloat && v.scalar_type() == at::kFloat && k.is_cpu() &&
                     v.is_cpu(),
-                "fused attention: q, k, v must be float32 CPU [M, L ≤ {}, h] of one shape, got "
-                "{}, {}, {}",
+                "fused attention: q must be float32 CPU [M, Lq ≤ {0}, h] and k, v [M, Lk ≤ {0}, "
+                "h] of one shape, got {1}, {2}, {3}",
                 kMaxFusedAttentionLength, shape_of(q), shape_of(k), shape_of(v));
-  Inputs in{q.contiguous(), k.contiguous(), v.contiguous(), at::Tensor(),
-            q.size(0),      q.size(1),      q.size(2),      0};
+  Inputs in{q.contiguous(), k.contiguous(), v.contiguous(),
+            at::Tensor(),   q.size(0),      q.size(1),
+            k.size(1),      q.size(2),      0};
   if (bias.defined() && bias.numel() > 0) {  // [0]: no bias (FusedAttentionFunction)
-    TRAJCAT_CHECK(bias.dim() == 3 && bias.size(1) == in.L && bias.size(2) == in.L &&
+    TRAJCAT_CHECK(bias.dim() == 3 && bias.size(1) == in.Lq && bias.size(2) == in.Lk &&
                       (bias.size(0) == 1 || bias.size(0) == in.M) &&
                       bias.scalar_type() == at::kFloat && bias.is_cpu(),
-                  "fused attention: bias must be float32 [1 or {}, {}, {}], got {}", in.M, in.L,
-                  in.L, shape_of(bias));
+                  "fused attention: bias must be float32 [1 or {}, {}, {}], got {}", in.M, in.Lq,
+                  in.Lk, shape_of(bias));
     in.bias = bias.contiguous();
-    in.bias_stride = bias.size(0) == 1 ? 0 : in.L * in.L;
+    in.bias_stride = bias.size(0) == 1 ? 0 : in.Lq * in.Lk;
   }
   return in;
 }
 
 /// Matrices per parallel task: about 100k multiply-adds each, so batch-1 calls stay inline.
 int64_t grain_size(const Inputs& in) {
-  return std::max<int64_t>(1, 100000 / std::max<int64_t>(1, in.L * in.L * in.h));
+  return std::max<int64_t>(1, 100000 / std::max<int64_t>(1, in.Lq * in.Lk * in.h));
 }
 
 Matrix matrix_at(const Inputs& in, const at::Tensor& p, int64_t m, float scale) {
-  const int64_t lh = in.L * in.h;
-  return {in.q.data_ptr<float>() + m * lh,
-          in.k.data_ptr<float>() + m * lh,
-          in.v.data_ptr<float>() + m * lh,
+  return {in.q.data_ptr<float>() + m * in.Lq * in.h,
+          in.k.data_ptr<float>() + m * in.Lk * in.h,
+          in.v.data_ptr<float>() + m * in.Lk * in.h,
           in.bias.defined() ? in.bias.data_ptr<float>() + m * in.bias_stride : nullptr,
-          p.data_ptr<float>() + m * in.L * in.L,
-          in.L,
+          p.data_ptr<float>() + m * in.Lq * in.Lk,
+          in.Lq,
+          in.Lk,
           in.h,
           scale};
 }
 
-/// Runs the forward kernel; returns y and fills p [M, L, L].
+/// Runs the forward kernel; returns y [M, Lq, h] and fills p [M, Lq, Lk].
 at::Tensor run_forward(const Inputs& in, const at::Tensor& p, float scale) {
-  at::Tensor y = at::empty({in.M, in.L, in.h}, in.q.options());
+  at::Tensor y = at::empty({in.M, in.Lq, in.h}, in.q.options());
   float* y_data = y.data_ptr<float>();
   at::parallel_for(0, in.M, grain_size(in), [&](int64_t begin, int64_t end) {
-    const size_t Lp = static_cast<size_t>(padded(in.L)), h = static_cast<size_t>(in.h);
-    std::vector<float> kt(Lp * h), qs(h), scores(Lp);
+    const size_t Lkp = static_cast<size_t>(padded(in.Lk)), h = static_cast<size_t>(in.h);
+    std::vector<float> kt(Lkp * h), qs(h), scores(Lkp);
     for (int64_t m = begin; m < end; ++m) {
-      forward_matrix(matrix_at(in, p, m, scale), y_data + m * in.L * in.h, kt.data(), qs.data(),
+      forward_matrix(matrix_at(in, p, m, scale), y_data + m * in.Lq * in.h, kt.data(), qs.data(),
                      scores.data());
     }
   });
@@ -285,7 +288,7 @@ class FusedAttentionFunction : public torch::autograd::Function<FusedAttentionFu
                             const at::Tensor& k, const at::Tensor& v, const at::Tensor& bias,
                             double scale) {
     Inputs in = prepare(q, k, v, bias);
-    at::Tensor p = at::empty({in.M, in.L, in.L}, in.q.options());
+    at::Tensor p = at::empty({in.M, in.Lq, in.Lk}, in.q.options());
     at::Tensor y = run_forward(in, p, static_cast<float>(scale));
     ctx->save_for_backward({in.q, in.k, in.v, p});
     ctx->saved_data["scale"] = scale;
@@ -300,15 +303,15 @@ class FusedAttentionFunction : public torch::autograd::Function<FusedAttentionFu
     const float scale = static_cast<float>(ctx->saved_data["scale"].toDouble());
     at::Tensor dy = grads[0].contiguous();
     at::Tensor dq = at::empty_like(in.q), dk = at::empty_like(in.k), dv = at::empty_like(in.v);
-    const int64_t lh = in.L * in.h;
+    const int64_t qh = in.Lq * in.h, kh = in.Lk * in.h;
     at::parallel_for(0, in.M, grain_size(in), [&](int64_t begin, int64_t end) {
-      const size_t Lp = static_cast<size_t>(padded(in.L));
-      std::vector<float> vt(Lp * static_cast<size_t>(in.h)), ds(static_cast<size_t>(in.L * in.L)),
-          dp(Lp);
+      const size_t Lkp = static_cast<size_t>(padded(in.Lk));
+      std::vector<float> vt(Lkp * static_cast<size_t>(in.h)),
+          ds(static_cast<size_t>(in.Lq * in.Lk)), dp(Lkp);
       for (int64_t m = begin; m < end; ++m) {
-        backward_matrix(matrix_at(in, p, m, scale), dy.data_ptr<float>() + m * lh,
-                        dq.data_ptr<float>() + m * lh, dk.data_ptr<float>() + m * lh,
-                        dv.data_ptr<float>() + m * lh, vt.data(), ds.data(), dp.data());
+        backward_matrix(matrix_at(in, p, m, scale), dy.data_ptr<float>() + m * qh,
+                        dq.data_ptr<float>() + m * qh, dk.data_ptr<float>() + m * kh,
+                        dv.data_ptr<float>() + m * kh, vt.data(), ds.data(), dp.data());
       }
     });
     return {dq, dk, dv, at::Tensor(), at::Tensor()};
@@ -322,10 +325,12 @@ bool fused_attention_enabled() {
 
 }  // namespace
 
-bool fused_attention_applies(const at::Tensor& q) {
-  return fused_attention_enabled() && q.defined() && q.dim() == 3 && q.is_cpu() &&
-         q.scalar_type() == at::kFloat && q.size(1) >= 1 && q.size(1) <= kMaxFusedAttentionLength &&
-         q.size(2) >= 1;
+bool fused_attention_applies(const at::Tensor& q, const at::Tensor& k) {
+  const auto fits = [](const at::Tensor& x) {
+    return x.defined() && x.dim() == 3 && x.is_cpu() && x.scalar_type() == at::kFloat &&
+           x.size(1) >= 1 && x.size(1) <= kMaxFusedAttentionLength && x.size(2) >= 1;
+  };
+  return fused_attention_enabled() && fits(q) && fits(k);
 }
 
 at::Tensor fused_attention(const at::Tensor& q, const at::Tensor& k, const at::Tensor& v,
@@ -337,7 +342,7 @@ at::Tensor fused_attention(const at::Tensor& q, const at::Tensor& k, const at::T
     return FusedAttentionFunction::apply(q, k, v, bias.defined() ? bias : at::empty({0}), scale);
   }
   Inputs in = prepare(q, k, v, bias);
-  at::Tensor p = at::empty({in.M, in.L, in.L}, in.q.options());
+  at::Tensor p = at::empty({in.M, in.Lq, in.Lk}, in.q.options());
   return run_forward(in, p, static_cast<float>(scale));
 }
 

@@ -15,16 +15,19 @@ namespace trajcat::nn {
 /// Longest sequence the fused kernel takes; longer ones use libtorch's bmm.
 constexpr int64_t kMaxFusedAttentionLength = 256;
 
-/// Whether fused_attention takes q: float32 on the CPU, 3-D, L ≤ kMaxFusedAttentionLength, and
-/// the environment variable TRAJCAT_UNFUSED_ATTENTION is not set to 1 (an escape hatch and an A/B
-/// switch for benchmarks, read once).
-bool fused_attention_applies(const at::Tensor& q);
+/// Whether fused_attention takes q and k: float32 on the CPU, 3-D, lengths ≤
+/// kMaxFusedAttentionLength, and the environment variable TRAJCAT_UNFUSED_ATTENTION is not set
+/// to 1 (an escape hatch and an A/B switch for benchmarks, read once).
+bool fused_attention_applies(const at::Tensor& q, const at::Tensor& k);
 
 /// y = softmax(scale · q kᵀ + bias) v.
-///   q, k, v: [M, L, h] float32 CPU tensors (any strides).
-///   bias:    undefined or additive [1 or M, L, L] float32 (−inf masks a key); not differentiated.
-/// Returns y [M, L, h]. Differentiable in q, k and v when grad mode is on and one of them
-/// requires grad (a custom autograd function that keeps the softmax probabilities, [M, L, L]).
+///   q:       [M, Lq, h] float32 CPU tensor (any strides): the query rows wanted;
+///   k, v:    [M, Lk, h], the keys and values (Lq = Lk for self-attention over all rows; fewer
+///            query rows when only some outputs are needed, e.g. a transformer's last layer);
+///   bias:    undefined or additive [1 or M, Lq, Lk] float32 (−inf masks a key); not
+///            differentiated.
+/// Returns y [M, Lq, h]. Differentiable in q, k and v when grad mode is on and one of them
+/// requires grad (a custom autograd function that keeps the softmax probabilities, [M, Lq, Lk]).
 /// Throws trajcat::Error on shapes or dtypes it does not take (check fused_attention_applies).
 at::Tensor fused_attention(const at::Tensor& q, const at::Tensor& k, const at::Tensor& v,
                            const at::Tensor& bias, double scale);

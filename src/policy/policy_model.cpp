@@ -146,8 +146,8 @@ torch::Tensor PolicyNetImpl::token_logits(const torch::Tensor& obs, const torch:
   torch::Tensor mask = at::ones({P + T, P + T}, at::kBool).tril();
   mask.narrow(0, 0, P).narrow(1, 0, P).fill_(true);
   const torch::Tensor x =
-      transformer_->forward(at::cat({prefix, stream}, 1) + rate, mask.unsqueeze(0));
-  return nn::linear(output_head_, output_norm_->forward(x.narrow(1, P, T)));
+      transformer_->forward_rows(at::cat({prefix, stream}, 1) + rate, P, T, mask.unsqueeze(0));
+  return nn::linear(output_head_, output_norm_->forward(x));
 }
 
 torch::Tensor PolicyNetImpl::forward(const PolicyConditioning& c, const torch::Tensor& x_tau,
@@ -161,9 +161,9 @@ torch::Tensor PolicyNetImpl::forward(const PolicyConditioning& c, const torch::T
   const torch::Tensor tau_emb = tau_embedding_->forward(tau.to(at::kFloat)).unsqueeze(1);
   const torch::Tensor target = nn::linear(target_projection_, x_tau) + tau_emb + c.target_position;
   torch::Tensor x = at::cat({c.prefix, tau_emb, target}, 1);
-  x = transformer_->forward(x + c.rate);
   const int64_t prefix = c.prefix.size(1) + 1;
-  return nn::linear(output_head_, output_norm_->forward(x.narrow(1, prefix, L)));
+  x = transformer_->forward_rows(x + c.rate, prefix, L);  // the targets' outputs only
+  return nn::linear(output_head_, output_norm_->forward(x));
 }
 
 }  // namespace trajcat::policy

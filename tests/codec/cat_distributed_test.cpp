@@ -86,7 +86,11 @@ TEST(CatDistributedTest, ThreeRanksWithUnevenShardsEqualOneRank) {
   testing::ScratchDir dir;
   train(options(dir, "one.ckpt", 10), 1, dir, "");
   train(options(dir, "three.ckpt", 10), 3, dir, "store");  // shards of 3, 3, 4 rows
-  EXPECT_LE(max_parameter_difference(dir.file("one.ckpt"), dir.file("three.ckpt")), 1e-5);
+  // Products of 3 or 4 rows round differently from products of 10, and 20 AdamW steps amplify
+  // that in the smallest gradients: 5.5e-6 with every row of the last blocks computed, 1.2e-5
+  // with nn::Transformer::forward_rows (its products have other shapes). Half the batch moves
+  // the parameters by more than 1e-3 (the two-rank test above).
+  EXPECT_LE(max_parameter_difference(dir.file("one.ckpt"), dir.file("three.ckpt")), 2e-5);
 }
 
 TEST(CatDistributedTest, ResumesAtAnotherWorldSize) {

@@ -123,6 +123,28 @@ TEST(LinePlotTest, ErrorBars) {
       << e;
 }
 
+TEST(LinePlotTest, NamedXTicksForCategoricalAxes) {
+  ScratchDir dir;
+  Panel p{
+      "positions", "variant", "NMSE", false, true, {}, {{1, "F-RoPE"}, {2, "it's"}, {3, "none"}}};
+  p.series.push_back({"30 Hz", {1, 2, 3}, {3e-4, 1e-3, 3e-3}});
+  Panel numeric{"numeric", "x", "y", false, false, {}};
+  numeric.series.push_back({"a", {0.5, 1.5}, {1, 2}});
+  const std::string script = line_plot_script("x.png", {p, numeric}, "", 640, 480);
+  EXPECT_NE(script.find("set xtics ('F-RoPE' 1, 'it''s' 2, 'none' 3)\nset xrange [0.5:3.5]\n"),
+            std::string::npos)
+      << script;
+  // The next panel gets gnuplot's own ticks back.
+  EXPECT_NE(script.find("set xtics autofreq\n", script.find("'numeric'")), std::string::npos)
+      << script;
+  write_line_plot_png(dir.file("ticks.png"), {p, numeric});
+  EXPECT_EQ(read_file(dir.file("ticks.png")).substr(1, 3), "PNG");
+
+  p.x_ticks[1].first = std::numeric_limits<double>::infinity();
+  const std::string e = testing::error_of([&] { line_plot_script("x.png", {p}, "", 640, 480); });
+  EXPECT_NE(e.find("x tick 'it's' is at inf, not a finite position"), std::string::npos) << e;
+}
+
 TEST(LinePlotTest, EscapesQuotesInNames) {
   EXPECT_EQ(gnuplot_quote("it's"), "'it''s'");
   EXPECT_EQ(gnuplot_quote("a\"b\\c`date`"), "'a\"b\\c`date`'");

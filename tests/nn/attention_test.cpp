@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <utility>
+#include <vector>
 
 #include <ATen/ATen.h>
 
@@ -122,6 +124,42 @@ TEST_F(AttentionTest, TransformerKeepsShapeAndTrains) {
   for (const auto& p : transformer->parameters()) with_grad += p.grad().defined() ? 1 : 0;
   EXPECT_EQ(with_grad, static_cast<int64_t>(transformer->parameters().size()));
   EXPECT_THROW(Transformer(TransformerOptions(16, 2, 0)), Error);
+}
+
+// forward_rows computes the last block for some rows only: the same values and parameter
+// gradients as narrowing the full output, with a causal mask, F-RoPE with inactive tokens, on
+// the fused (float32) and libtorch (float64) attention paths.
+TEST_F(AttentionTest, TransformerOutputRowsMatchTheNarrowedFullOutput) {
+  for (const auto dtype : {at::kFloat, at::kDouble}) {
+    Transformer transformer(TransformerOptions(16, 2, 3));
+    transformer->to(dtype);
+    const int64_t B = 3, L = 9;
+    at::Tensor x = at::randn({B, L, 16}, dtype);
+    at::Tensor mask = at::ones({L, L}, at::kBool).tril().unsqueeze(0);
+    mask.narrow(1, 0, 2).narrow(2, 0, 2).fill_(true);
+    RotaryPositions rotary;
+    rotary.seconds = (at::arange(L, dtype) / 30.0).unsqueeze(0).expand({B, L}).contiguous();
+    rotary.active = at::arange(L).ge(2).unsqueeze(0);
+    for (const auto& [start, count] : {std::pair<int64_t, int64_t>{0, 2}, {2, 7}, {4, 3}, {0, L}}) {
+      transformer->zero_grad();
+      at::Tensor full = transformer->forward(x, mask, rotary).narrow(1, start, count);
+      full.pow(2).sum().backward();
+      std::vector<at::Tensor> full_grads;
+      for (const auto& p : transformer->parameters()) full_grads.push_back(p.grad().clone());
+      transformer->zero_grad();
+      at::Tensor rows = transformer->forward_rows(x, start, count, mask, rotary);
+      ASSERT_EQ(rows.sizes(), full.sizes());
+      EXPECT_LT((rows - full).abs().max().item<double>(), 1e-5) << start << " " << count;
+      rows.pow(2).sum().backward();
+      const auto params = transformer->parameters();
+      for (size_t i = 0; i < params.size(); ++i) {
+        EXPECT_LT((params[i].grad() - full_grads[i]).abs().max().item<double>(), 1e-4)
+            << "parameter " << i << ", rows " << start << "+" << count;
+      }
+    }
+    EXPECT_THROW(transformer->forward_rows(x, 5, 5, mask, rotary), Error);
+    EXPECT_THROW(transformer->forward_rows(x, 0, 0, mask, rotary), Error);
+  }
 }
 
 TEST_F(AttentionTest, SinusoidalFeaturesUseLogSpacedPeriods) {

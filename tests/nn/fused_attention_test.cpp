@@ -33,7 +33,9 @@ at::Tensor causal_bias(int64_t L) {
 
 enum class Bias { kNone, kShared, kPerMatrix };
 
-class FusedAttentionTest : public ::testing::TestWithParam<std::tuple<int64_t, int64_t, Bias>> {
+/// (key length Lk, query rows Lq ≤ Lk: the last Lq rows of the self-attention, head dim, bias)
+class FusedAttentionTest
+    : public ::testing::TestWithParam<std::tuple<int64_t, int64_t, int64_t, Bias>> {
  protected:
   void SetUp() override {
     at::set_num_threads(2);
@@ -42,23 +44,23 @@ class FusedAttentionTest : public ::testing::TestWithParam<std::tuple<int64_t, i
 };
 
 TEST_P(FusedAttentionTest, MatchesBatchedProductsInValueAndGradient) {
-  const auto [L, h, bias_kind] = GetParam();
+  const auto [L, Lq, h, bias_kind] = GetParam();
   const int64_t M = 12;
-  at::Tensor q = at::randn({M, L, h}).requires_grad_();
+  at::Tensor q = at::randn({M, Lq, h}).requires_grad_();
   at::Tensor k = at::randn({M, L, h}).requires_grad_();
   at::Tensor v = at::randn({M, L, h}).requires_grad_();
   at::Tensor bias;
-  if (bias_kind == Bias::kShared) bias = causal_bias(L);
-  if (bias_kind == Bias::kPerMatrix) bias = at::randn({M, L, L}).clamp_(-2, 2);
+  if (bias_kind == Bias::kShared) bias = causal_bias(L).narrow(1, L - Lq, Lq);
+  if (bias_kind == Bias::kPerMatrix) bias = at::randn({M, Lq, L}).clamp_(-2, 2);
   const double scale = 1.0 / std::sqrt(static_cast<double>(h));
-  ASSERT_TRUE(fused_attention_applies(q));
+  ASSERT_TRUE(fused_attention_applies(q, k));
 
   at::Tensor y = fused_attention(q, k, v, bias, scale);
   at::Tensor y_ref = reference(q, k, v, bias, scale);
   ASSERT_EQ(y.sizes(), y_ref.sizes());
   EXPECT_LT((y - y_ref).abs().max().item<double>(), 1e-5);
 
-  at::Tensor dy = at::randn({M, L, h});
+  at::Tensor dy = at::randn({M, Lq, h});
   auto g = torch::autograd::grad({y}, {q, k, v}, {dy});
   auto g_ref = torch::autograd::grad({y_ref}, {q, k, v}, {dy});
   for (size_t i = 0; i < 3; ++i) {
@@ -70,13 +72,18 @@ TEST_P(FusedAttentionTest, MatchesBatchedProductsInValueAndGradient) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Shapes, FusedAttentionTest,
-                         ::testing::Values(std::make_tuple(1, 8, Bias::kNone),
-                                           std::make_tuple(5, 8, Bias::kShared),
-                                           std::make_tuple(20, 32, Bias::kNone),
-                                           std::make_tuple(20, 32, Bias::kShared),
-                                           std::make_tuple(21, 64, Bias::kPerMatrix),
-                                           std::make_tuple(54, 32, Bias::kShared),
-                                           std::make_tuple(70, 7, Bias::kPerMatrix)));
+                         ::testing::Values(std::make_tuple(1, 1, 8, Bias::kNone),
+                                           std::make_tuple(5, 5, 8, Bias::kShared),
+                                           std::make_tuple(20, 20, 32, Bias::kNone),
+                                           std::make_tuple(20, 20, 32, Bias::kShared),
+                                           std::make_tuple(21, 21, 64, Bias::kPerMatrix),
+                                           std::make_tuple(54, 54, 32, Bias::kShared),
+                                           std::make_tuple(70, 70, 7, Bias::kPerMatrix),
+                                           // fewer query rows than keys (a last layer)
+                                           std::make_tuple(20, 16, 32, Bias::kShared),
+                                           std::make_tuple(54, 4, 32, Bias::kNone),
+                                           std::make_tuple(13, 1, 8, Bias::kPerMatrix),
+                                           std::make_tuple(70, 9, 7, Bias::kShared)));
 
 TEST(FusedAttention, TakesNonContiguousInputsAndOneThread) {
   at::set_num_threads(1);
@@ -93,11 +100,20 @@ TEST(FusedAttention, TakesNonContiguousInputsAndOneThread) {
 }
 
 TEST(FusedAttention, LeavesWhatItDoesNotTakeToLibtorch) {
-  EXPECT_FALSE(fused_attention_applies(at::randn({2, 4, 8}, at::kDouble)));
-  EXPECT_FALSE(fused_attention_applies(at::randn({2, kMaxFusedAttentionLength + 1, 8})));
-  EXPECT_FALSE(fused_attention_applies(at::randn({4, 8})));
+  const at::Tensor k = at::randn({2, 4, 8});
+  EXPECT_FALSE(fused_attention_applies(at::randn({2, 4, 8}, at::kDouble), k));
+  EXPECT_FALSE(fused_attention_applies(at::randn({2, kMaxFusedAttentionLength + 1, 8}), k));
+  EXPECT_FALSE(fused_attention_applies(k, at::randn({2, kMaxFusedAttentionLength + 1, 8})));
+  EXPECT_FALSE(fused_attention_applies(at::randn({4, 8}), k));
+  // k and v must agree; so must the head dims and the bias's rows and columns.
   EXPECT_THROW(fused_attention(at::randn({2, 4, 8}), at::randn({2, 5, 8}), at::randn({2, 4, 8}),
                                at::Tensor(), 1.0),
+               Error);
+  EXPECT_THROW(fused_attention(at::randn({2, 4, 8}), at::randn({2, 5, 4}), at::randn({2, 5, 4}),
+                               at::Tensor(), 1.0),
+               Error);
+  EXPECT_THROW(fused_attention(at::randn({2, 3, 8}), at::randn({2, 4, 8}), at::randn({2, 4, 8}),
+                               at::zeros({1, 4, 4}), 1.0),
                Error);
   EXPECT_THROW(fused_attention(at::randn({2, 4, 8}), at::randn({2, 4, 8}), at::randn({2, 4, 8}),
                                at::zeros({3, 4, 4}), 1.0),

@@ -16,6 +16,7 @@
 /// `gnuplot` on PATH, or the environment variable TRAJCAT_GNUPLOT when set.
 
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace trajcat::eval {
@@ -37,6 +38,10 @@ struct Panel {
   bool log_x = false;  ///< log10 axes; points with a non-positive coordinate are skipped
   bool log_y = false;
   std::vector<Series> series;
+  /// Named x ticks (position, label), e.g. {{1, "F-RoPE"}, {2, "learned"}} for a categorical
+  /// axis; empty = numeric ticks chosen by gnuplot. With ticks the x range is padded by half a
+  /// tick step on both sides so end points are not drawn on the frame.
+  std::vector<std::pair<double, std::string>> x_ticks = {};
 };
 
 /// Writes `panels` as one PNG of `width` × `height` pixels, laid out in a grid of

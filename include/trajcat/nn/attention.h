@@ -53,6 +53,12 @@ class MultiHeadAttentionImpl : public torch::nn::Module {
   /// The same with a context from attention_context (for this x's batch, length and heads).
   torch::Tensor forward_with(const torch::Tensor& x, const AttentionContext& context);
 
+  /// Rows [start, start + count) of forward_with(x, context), [B, count, d_model], computed
+  /// without the other rows' queries, scores and output projection (every token still serves
+  /// as key and value). Throws trajcat::Error when the rows are not inside x's L tokens.
+  torch::Tensor forward_rows_with(const torch::Tensor& x, const AttentionContext& context,
+                                  int64_t start, int64_t count);
+
   const MultiHeadAttentionOptions& options() const { return options_; }
 
  private:

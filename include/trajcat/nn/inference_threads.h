@@ -11,8 +11,10 @@
 
 namespace trajcat::nn {
 
-/// Floating-point operations per matrix product below which one thread is used.
-inline constexpr double kSingleThreadFlops = 64e6;
+/// Floating-point operations per matrix product below which one thread is used: the small
+/// preset's batch-1 products (2.6–7 MFLOP) stay on one thread, the paper preset's (up to 42
+/// MFLOP, split over the threads by nn::linear) get them all.
+inline constexpr double kSingleThreadFlops = 16e6;
 
 /// While alive, OpenMP parallel regions started by this thread (libtorch's kernels, OpenBLAS)
 /// use one thread when `largest_product_flops` < kSingleThreadFlops; otherwise nothing changes.

@@ -36,6 +36,11 @@ class TransformerBlockImpl : public torch::nn::Module {
   /// The same with a context prepared once for all blocks (nn::attention_context).
   torch::Tensor forward_with(const torch::Tensor& x, const AttentionContext& context);
 
+  /// Rows [start, start + count) of forward_with, [B, count, d_model]: attention queries and
+  /// the FFN for those rows only (MultiHeadAttention::forward_rows_with).
+  torch::Tensor forward_rows_with(const torch::Tensor& x, const AttentionContext& context,
+                                  int64_t start, int64_t count);
+
  private:
   TransformerBlockOptions options_;
   RMSNorm attention_norm_{nullptr};
@@ -63,6 +68,14 @@ class TransformerImpl : public torch::nn::Module {
   /// The mask's additive bias and the rotary cos/sin table are computed once for all blocks.
   torch::Tensor forward(torch::Tensor x, const torch::Tensor& mask = {},
                         const RotaryPositions& rotary = {});
+
+  /// forward(x, mask, rotary).narrow(1, start, count), [B, count, d_model], for callers that
+  /// read only some output tokens (CAT's encoder its K registers, its decoder the N queries, a
+  /// policy its targets): the last block computes only those rows (the others are needed as
+  /// keys and values up to the last block, not after it). Same result up to float rounding.
+  /// Throws trajcat::Error when the rows are not inside x's L tokens.
+  torch::Tensor forward_rows(torch::Tensor x, int64_t start, int64_t count,
+                             const torch::Tensor& mask = {}, const RotaryPositions& rotary = {});
 
   const TransformerOptions& options() const { return options_; }
 
