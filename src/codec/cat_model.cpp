@@ -214,10 +214,14 @@ torch::Tensor CatModelImpl::decode(const torch::Tensor& latents, const torch::Te
   TRAJCAT_CHECK(n >= 1, "CAT decode: number of steps must be >= 1, got {}", n);
   check_latents(latents);
   at::Tensor rate = check_fs(fs, latents.size(0), "decode");
+  if (latents.size(0) == 1 && !at::GradMode::is_enabled()) {
+    return run_decoder(latents, *cached_decoder_inputs(n, rate));
+  }
   // Step times t / fs ascend strictly, so "s_j <= s_i" is "j <= i": one mask for the batch.
   const int64_t K = config_.num_latents;
-  return decode_tokens(latents, nn::step_seconds(n, rate), rate,
-                       decoder_step_mask(K, n, config_.decoder_mask, tensor_options()));
+  return run_decoder(
+      latents, decoder_inputs(nn::step_seconds(n, rate), rate,
+                              decoder_step_mask(K, n, config_.decoder_mask, tensor_options())));
 }
 
 torch::Tensor CatModelImpl::decode_at(const torch::Tensor& latents, const torch::Tensor& timestamps,
@@ -234,8 +238,9 @@ torch::Tensor CatModelImpl::decode_at(const torch::Tensor& latents, const torch:
   TRAJCAT_CHECK(seconds.isfinite().all().item<bool>(),
                 "CAT decode: timestamps must be finite seconds");
   at::Tensor rate = check_fs(fs, B, "decode");
-  return decode_tokens(latents, seconds, rate,
-                       decoder_attention_mask(config_.num_latents, seconds, config_.decoder_mask));
+  return run_decoder(latents, decoder_inputs(seconds, rate,
+                                             decoder_attention_mask(config_.num_latents, seconds,
+                                                                    config_.decoder_mask)));
 }
 
 void CatModelImpl::check_latents(const torch::Tensor& latents) const {
@@ -246,28 +251,42 @@ void CatModelImpl::check_latents(const torch::Tensor& latents) const {
                 "CAT decode: latents must be [B, {}, {}], got {}", K, Dz, nn::shape_of(latents));
 }
 
-torch::Tensor CatModelImpl::decode_tokens(const torch::Tensor& latents,
-                                          const torch::Tensor& seconds, const torch::Tensor& rate,
-                                          const torch::Tensor& mask) {
-  const int64_t K = config_.num_latents;
-  const int64_t B = latents.size(0);
+CatModelImpl::DecoderInputs CatModelImpl::decoder_inputs(const torch::Tensor& seconds,
+                                                         const torch::Tensor& rate,
+                                                         const torch::Tensor& mask) {
+  const int64_t B = seconds.size(0);
   const int64_t N = seconds.size(1);
-  std::optional<nn::InferenceThreads> threads;  // small inference calls: one thread
-  if (!at::GradMode::is_enabled()) threads.emplace(largest_product(config_, B, K + N));
-  at::Tensor lat =
-      nn::linear(from_latent_, latents.to(tensor_options())) + latent_slots_;  // [B, K, d]
+  DecoderInputs in;
+  in.steps = N;
+  in.mask = mask;
   at::Tensor queries = query_.expand({B, N, -1});
   if (config_.query_time_embedding) queries = queries + query_time_(seconds);
-  nn::RotaryPositions rotary;
   if (config_.pos_encoding == PosEncoding::kLearned) {
     at::Tensor steps = (seconds * rate.unsqueeze(1)).round().to(at::kLong);
     queries = queries + learned_positions(decoder_positions_, steps);
   } else if (config_.pos_encoding == PosEncoding::kFrope) {
-    rotary = action_rotary(config_, seconds);
+    in.rotary = action_rotary(config_, seconds);
   }
-  at::Tensor tokens = at::cat({lat, queries}, 1);
-  if (config_.freq_conditioning) tokens = tokens + decoder_freq_(rate.log()).unsqueeze(1);
-  at::Tensor out = decoder_->forward_rows(tokens, K, N, mask, rotary);  // the queries' outputs
+  if (config_.freq_conditioning) {  // every decoder token gets it: latents in run_decoder
+    in.rate_embedding = decoder_freq_(rate.log()).unsqueeze(1);
+    queries = queries + in.rate_embedding;
+  }
+  in.queries = queries;
+  return in;
+}
+
+torch::Tensor CatModelImpl::run_decoder(const torch::Tensor& latents, const DecoderInputs& inputs) {
+  const int64_t K = config_.num_latents;
+  const int64_t B = latents.size(0);
+  const int64_t N = inputs.steps;
+  std::optional<nn::InferenceThreads> threads;  // small inference calls: one thread
+  if (!at::GradMode::is_enabled()) threads.emplace(largest_product(config_, B, K + N));
+  at::Tensor lat =
+      nn::linear(from_latent_, latents.to(tensor_options())) + latent_slots_;  // [B, K, d]
+  if (inputs.rate_embedding.defined()) lat = lat + inputs.rate_embedding;
+  at::Tensor queries = inputs.queries.expand({B, N, -1});
+  at::Tensor out = decoder_->forward_rows(at::cat({lat, queries}, 1), K, N, inputs.mask,
+                                          inputs.rotary);  // the queries' outputs
   return nn::linear(action_out_, decoder_norm_(out));
 }
 

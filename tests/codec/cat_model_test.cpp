@@ -3,6 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
+#include <vector>
+
 #include <ATen/ATen.h>
 #include <torch/autograd.h>
 
@@ -154,6 +157,44 @@ TEST_F(CatModelTest, EveryAblationSwitchTrains) {
       if (p.grad().defined()) grad += p.grad().abs().sum().item<double>();
     }
     EXPECT_GT(grad, 0.0) << "switch " << i;
+  }
+}
+
+// Batch-1 decodes without grad reuse the inputs of the previous call (same n, rate and
+// weights): they equal the batched computation, follow a new rate or length, and a changed
+// weight is seen at the next call. Each position encoding and switch the inputs depend on.
+TEST_F(CatModelTest, CachedBatchOneDecodeInputsFollowRateLengthAndWeights) {
+  std::vector<std::function<void(CatConfig&)>> variants = {
+      [](CatConfig&) {},
+      [](CatConfig& c) { c.pos_encoding = PosEncoding::kLearned; },
+      [](CatConfig& c) { c.freq_conditioning = false; },
+      [](CatConfig& c) { c.query_time_embedding = false; },
+      [](CatConfig& c) { c.latent_span_s = 1.0; },
+  };
+  for (size_t i = 0; i < variants.size(); ++i) {
+    CatConfig c = tiny_config();
+    variants[i](c);
+    CatModel model(c);
+    at::Tensor z = at::randn({1, c.num_latents, kD});
+    // With grad mode on the inputs are computed every call (the reference figures).
+    const auto fresh = [&](double fs, int64_t n) {
+      return model->decode(z, at::tensor({fs}), n).detach();
+    };
+    at::Tensor a = fresh(20.0, 9), b = fresh(40.0, 9), c9 = fresh(20.0, 12);
+    at::NoGradGuard no_grad;
+    for (int repeat = 0; repeat < 2; ++repeat) {
+      EXPECT_TRUE(at::allclose(model->decode(z, at::tensor({20.0}), 9), a, 1e-6, 1e-6)) << i;
+    }
+    EXPECT_TRUE(at::allclose(model->decode(z, at::tensor({40.0}), 9), b, 1e-6, 1e-6)) << i;
+    EXPECT_TRUE(at::allclose(model->decode(z, at::tensor({20.0}), 12), c9, 1e-6, 1e-6)) << i;
+    // A weight the cached inputs depend on changes in place (as an optimizer step does).
+    model->named_parameters()["query"].add_(0.5);
+    at::Tensor after = model->decode(z, at::tensor({20.0}), 12);
+    EXPECT_FALSE(at::allclose(after, c9, 1e-3, 1e-3)) << i;
+    {
+      at::AutoGradMode grad(true);
+      EXPECT_TRUE(at::allclose(after, fresh(20.0, 12), 1e-6, 1e-6)) << i;
+    }
   }
 }
 

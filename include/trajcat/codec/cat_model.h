@@ -20,6 +20,10 @@
 /// trajcat::Error naming the argument, the expected and the actual shape or value.
 
 #include <cstdint>
+#include <memory>
+#include <mutex>
+#include <utility>
+#include <vector>
 
 #include <torch/nn/module.h>
 #include <torch/nn/modules/embedding.h>
@@ -77,10 +81,27 @@ class CatModelImpl : public torch::nn::Module {
  private:
   torch::Tensor check_fs(const torch::Tensor& fs, int64_t batch, const char* where) const;
   void check_latents(const torch::Tensor& latents) const;
-  /// The decoder on checked inputs: latents [B, K, D_z], seconds [B, N], rate [B] in the model's
-  /// dtype, mask bool [B or 1, K+N, K+N].
-  torch::Tensor decode_tokens(const torch::Tensor& latents, const torch::Tensor& seconds,
-                              const torch::Tensor& rate, const torch::Tensor& mask);
+  /// What the decoder needs besides the latents: everything that depends only on the step times,
+  /// the rate and the weights (src/codec/cat_decoder_inputs.cpp).
+  struct DecoderInputs {
+    torch::Tensor queries;         ///< [B or 1, N, d] query tokens, rate embedding included
+    torch::Tensor rate_embedding;  ///< [B or 1, 1, d] for the latent tokens; undefined = none
+    nn::RotaryPositions rotary;    ///< F-RoPE positions of [latents ; queries], or none
+    torch::Tensor mask;            ///< bool [B or 1, K+N, K+N]
+    int64_t steps = 0;             ///< N
+  };
+  /// seconds [B, N], rate [B] in the model's dtype, mask bool [B or 1, K+N, K+N].
+  DecoderInputs decoder_inputs(const torch::Tensor& seconds, const torch::Tensor& rate,
+                               const torch::Tensor& mask);
+  /// decode()'s inputs for one chunk of n steps at `fs` Hz, kept from the previous call when n,
+  /// fs and the weights they depend on are the same (a control loop decodes at one rate), with
+  /// the rotary table computed once. Only without grad mode (the cached tensors carry no graph).
+  std::shared_ptr<const DecoderInputs> cached_decoder_inputs(int64_t n, const torch::Tensor& rate);
+  /// The decoder on checked inputs: latents [B, K, D_z] → actions [B, N, D].
+  torch::Tensor run_decoder(const torch::Tensor& latents, const DecoderInputs& inputs);
+  /// (data pointer, version) of every parameter decoder_inputs reads: a changed weight changes
+  /// this list.
+  std::vector<std::pair<const void*, int64_t>> decoder_input_weights() const;
   /// Encoder positions [B, N] in seconds: the given timestamps relative to their first column,
   /// or step_seconds(n, rate) when undefined.
   torch::Tensor encoder_seconds(const torch::Tensor& timestamps, int64_t batch, int64_t n,
@@ -106,6 +127,15 @@ class CatModelImpl : public torch::nn::Module {
   nn::Transformer decoder_{nullptr};
   nn::RMSNorm decoder_norm_{nullptr};
   torch::nn::Linear action_out_{nullptr};
+  // cached_decoder_inputs: the last batch-1 inputs, their n, fs and weights.
+  struct DecoderInputCache {
+    int64_t n = 0;
+    double fs = 0;
+    std::vector<std::pair<const void*, int64_t>> weights;
+    std::shared_ptr<const DecoderInputs> inputs;
+  };
+  std::mutex decoder_cache_mutex_;
+  DecoderInputCache decoder_cache_;
 };
 TORCH_MODULE(CatModel);
 
