@@ -139,10 +139,13 @@ torch::Tensor MultiHeadAttentionImpl::forward_rows_with(const torch::Tensor& x,
   const at::Tensor& w = qkv_->weight;
   const at::Tensor& b = qkv_->bias;
   at::Tensor rows = x.narrow(1, start, count).contiguous();
-  at::Tensor q = nn::linear(rows, w.narrow(0, 0, d), b.narrow(0, 0, d))
+  const auto bias_rows = [&](int64_t first, int64_t n) {
+    return b.defined() ? b.narrow(0, first, n) : at::Tensor();
+  };
+  at::Tensor q = nn::linear(rows, w.narrow(0, 0, d), bias_rows(0, d))
                      .view({B, count, heads, h})
                      .transpose(1, 2);  // [B, heads, count, h]
-  at::Tensor kv = nn::linear(x, w.narrow(0, d, 2 * d), b.narrow(0, d, 2 * d))
+  at::Tensor kv = nn::linear(x, w.narrow(0, d, 2 * d), bias_rows(d, 2 * d))
                       .view({B, L, 2, heads, h})
                       .permute({2, 0, 3, 1, 4});  // [2, B, heads, L, h]
   at::Tensor k = kv.select(0, 0);
