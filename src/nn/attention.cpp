@@ -90,18 +90,25 @@ torch::Tensor MultiHeadAttentionImpl::forward(const torch::Tensor& x, const torc
       x, attention_context(mask, rotary, x.size(0), x.size(1), heads, d / heads, x.scalar_type()));
 }
 
-torch::Tensor MultiHeadAttentionImpl::forward_with(const torch::Tensor& x,
-                                                   const AttentionContext& context) {
+void MultiHeadAttentionImpl::check_prepared(const torch::Tensor& x,
+                                            const AttentionContext& context) const {
   const int64_t d = options_.d_model();
-  const int64_t heads = options_.heads();
   TRAJCAT_CHECK(x.dim() == 3 && x.size(2) == d, "attention: x must be [B, L, {}], got {}", d,
                 shape_of(x));
+  TRAJCAT_CHECK(context.batch == x.size(0) && context.length == x.size(1) &&
+                    context.heads == options_.heads(),
+                "attention: context prepared for [{}, {}] with {} heads, x is {} with {} heads",
+                context.batch, context.length, context.heads, shape_of(x), options_.heads());
+}
+
+torch::Tensor MultiHeadAttentionImpl::forward_with(const torch::Tensor& x,
+                                                   const AttentionContext& context) {
+  check_prepared(x, context);
+  const int64_t d = options_.d_model();
+  const int64_t heads = options_.heads();
   const int64_t B = x.size(0);
   const int64_t L = x.size(1);
   const int64_t h = d / heads;
-  TRAJCAT_CHECK(context.batch == B && context.length == L && context.heads == heads,
-                "attention: context prepared for [{}, {}] with {} heads, x is {} with {} heads",
-                context.batch, context.length, context.heads, shape_of(x), heads);
 
   // [B, L, 3d] → [3, B, heads, L, h]; queries and keys are rotated together in one pass.
   at::Tensor qkv = nn::linear(qkv_, x).view({B, L, 3, heads, h}).permute({2, 0, 3, 1, 4});
@@ -120,10 +127,9 @@ torch::Tensor MultiHeadAttentionImpl::forward_with(const torch::Tensor& x,
 torch::Tensor MultiHeadAttentionImpl::forward_rows_with(const torch::Tensor& x,
                                                         const AttentionContext& context,
                                                         int64_t start, int64_t count) {
+  check_prepared(x, context);
   const int64_t d = options_.d_model();
   const int64_t heads = options_.heads();
-  TRAJCAT_CHECK(x.dim() == 3 && x.size(2) == d, "attention: x must be [B, L, {}], got {}", d,
-                shape_of(x));
   const int64_t B = x.size(0);
   const int64_t L = x.size(1);
   const int64_t h = d / heads;
@@ -131,9 +137,6 @@ torch::Tensor MultiHeadAttentionImpl::forward_rows_with(const torch::Tensor& x,
                 "attention: output rows [{}, {}) are not inside the {} tokens", start,
                 start + count, L);
   if (start == 0 && count == L) return forward_with(x, context);
-  TRAJCAT_CHECK(context.batch == B && context.length == L && context.heads == heads,
-                "attention: context prepared for [{}, {}] with {} heads, x is {} with {} heads",
-                context.batch, context.length, context.heads, shape_of(x), heads);
 
   // Keys and values of every token, queries of the wanted rows only: the rows of qkv's weight.
   const at::Tensor& w = qkv_->weight;

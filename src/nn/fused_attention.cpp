@@ -11,21 +11,12 @@
 #include <torch/csrc/autograd/custom_function.h>
 
 #include "nn/kernel_switch.h"
+#include "nn/vector8.h"
 #include "trajcat/core/error.h"
 #include "trajcat/nn/shape.h"
 
-// The products are register-blocked axpys over 8-float vectors (GCC vector extensions) and the
-// softmax's exp is a polynomial on the same vectors, so nothing depends on -ffast-math. The
-// kernels are compiled twice, for AVX2 + FMA and for the baseline, and the first call picks by
-// what the CPU supports (__builtin_cpu_supports; GCC's target_clones "arch=" would test the CPU
-// model, not its features).
-#if defined(__GNUC__) && defined(__x86_64__)
-#define TRAJCAT_X86_DISPATCH 1
-#define TRAJCAT_INLINE inline __attribute__((always_inline))
-#else
-#define TRAJCAT_X86_DISPATCH 0
-#define TRAJCAT_INLINE inline
-#endif
+// The products are register-blocked axpys over 8-float vectors (nn/vector8.h) and the
+// softmax's exp is a polynomial on the same vectors, so nothing depends on -ffast-math.
 
 namespace trajcat::nn {
 namespace {
@@ -58,20 +49,10 @@ TRAJCAT_INLINE void transpose_padded(const float* __restrict__ src, float* __res
   }
 }
 
-// The helpers are always inlined, so their vector arguments never cross a call boundary.
-#pragma GCC diagnostic ignored "-Wpsabi"
-// Eight floats in one AVX register (GCC vector extensions; two SSE registers in the baseline
-// build), loaded and stored unaligned through memcpy.
-typedef float f8 __attribute__((vector_size(32)));
-typedef int32_t i8 __attribute__((vector_size(32)));
-
-TRAJCAT_INLINE f8 load8(const float* p) {
-  f8 v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
-
-TRAJCAT_INLINE void store8(float* p, f8 v) { std::memcpy(p, &v, sizeof v); }
+using simd::f8;
+using simd::i8;
+using simd::load8;
+using simd::store8;
 
 /// out[n] (+)= Σ_r w[r · ws] · x[r · xs + n] for n < 8·B, the sums held in B registers across
 /// r (B independent FMA chains).
@@ -199,10 +180,7 @@ __attribute__((target("avx2,fma"))) void backward_avx2(const Matrix& m, const fl
                                                        float* dp) {
   backward_body(m, dy, dq, dk, dv, vt, ds, dp);
 }
-bool cpu_has_avx2_fma() {
-  static const bool has = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-  return has;
-}
+using simd::cpu_has_avx2_fma;
 #endif
 
 void forward_matrix(const Matrix& m, float* y, float* kt, float* qs, float* scores) {

@@ -1,34 +1,21 @@
 #include "nn/small_gemm.h"
 
 #include <algorithm>
-#include <cstring>
+#include <vector>
 
 #include <ATen/ATen.h>
 #include <ATen/Parallel.h>
 
 #include "nn/kernel_switch.h"
+#include "nn/vector8.h"
 #include "trajcat/core/error.h"
 #include "trajcat/nn/shape.h"
-
-#if defined(__GNUC__) && defined(__x86_64__)
-#define TRAJCAT_X86_DISPATCH 1
-#define TRAJCAT_INLINE inline __attribute__((always_inline))
-#else
-#define TRAJCAT_X86_DISPATCH 0
-#define TRAJCAT_INLINE inline
-#endif
 
 namespace trajcat::nn {
 namespace {
 
-#pragma GCC diagnostic ignored "-Wpsabi"
-typedef float f8 __attribute__((vector_size(32)));
-
-TRAJCAT_INLINE f8 load8(const float* p) {
-  f8 v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
+using simd::f8;
+using simd::load8;
 
 TRAJCAT_INLINE float sum8(f8 v) {
   return ((v[0] + v[4]) + (v[1] + v[5])) + ((v[2] + v[6]) + (v[3] + v[7]));
@@ -86,10 +73,7 @@ __attribute__((target("avx2,fma"))) void product_avx2(const Operands& o, int64_t
                                                       int64_t n_end) {
   product_body(o, n_begin, n_end);
 }
-bool cpu_has_avx2_fma() {
-  static const bool has = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-  return has;
-}
+using simd::cpu_has_avx2_fma;
 #endif
 
 void product(const Operands& o, int64_t n_begin, int64_t n_end) {

@@ -62,6 +62,9 @@ class MultiHeadAttentionImpl : public torch::nn::Module {
   const MultiHeadAttentionOptions& options() const { return options_; }
 
  private:
+  /// Throws trajcat::Error unless x is [B, L, d_model] and context was prepared for it.
+  void check_prepared(const torch::Tensor& x, const AttentionContext& context) const;
+
   MultiHeadAttentionOptions options_;
   torch::nn::Linear qkv_{nullptr};
   torch::nn::Linear out_{nullptr};
