@@ -67,6 +67,17 @@ at::Tensor unfused_attention(const at::Tensor& q, const at::Tensor& k, const at:
   return at::bmm(at::softmax(scores, -1), v);  // [M, L, h]
 }
 
+/// softmax(q kᵀ / √h + bias) v for q [B·heads, rows, h] and k, v [B·heads, L, h] (the fused
+/// kernel where it applies), then the output projection: [B, rows, d_model].
+at::Tensor attend_and_project(const at::Tensor& q, const at::Tensor& k, const at::Tensor& v,
+                              const at::Tensor& bias, const torch::nn::Linear& out, int64_t B) {
+  const int64_t rows = q.size(1), h = q.size(2), heads = q.size(0) / B;
+  const double scale = 1.0 / std::sqrt(static_cast<double>(h));
+  at::Tensor y = fused_attention_applies(q, k) ? fused_attention(q, k, v, bias, scale)
+                                               : unfused_attention(q, k, v, bias, scale);
+  return nn::linear(out, y.view({B, heads, rows, h}).transpose(1, 2).reshape({B, rows, heads * h}));
+}
+
 }  // namespace
 
 MultiHeadAttentionImpl::MultiHeadAttentionImpl(const MultiHeadAttentionOptions& options)
@@ -118,10 +129,7 @@ torch::Tensor MultiHeadAttentionImpl::forward_with(const torch::Tensor& x,
   at::Tensor q = qk.select(0, 0).reshape({B * heads, L, h});
   at::Tensor k = qk.select(0, 1).reshape({B * heads, L, h});
   at::Tensor v = qkv.select(0, 2).reshape({B * heads, L, h});
-  const double scale = 1.0 / std::sqrt(static_cast<double>(h));
-  at::Tensor y = fused_attention_applies(q, k) ? fused_attention(q, k, v, context.bias, scale)
-                                               : unfused_attention(q, k, v, context.bias, scale);
-  return nn::linear(out_, y.view({B, heads, L, h}).transpose(1, 2).reshape({B, L, d}));
+  return attend_and_project(q, k, v, context.bias, out_, B);
 }
 
 torch::Tensor MultiHeadAttentionImpl::forward_rows_with(const torch::Tensor& x,
@@ -162,10 +170,7 @@ torch::Tensor MultiHeadAttentionImpl::forward_rows_with(const torch::Tensor& x,
   at::Tensor k3 = k.reshape({B * heads, L, h});
   at::Tensor v3 = kv.select(0, 1).reshape({B * heads, L, h});
   at::Tensor bias = context.bias.defined() ? context.bias.narrow(1, start, count) : at::Tensor();
-  const double scale = 1.0 / std::sqrt(static_cast<double>(h));
-  at::Tensor y = fused_attention_applies(q3, k3) ? fused_attention(q3, k3, v3, bias, scale)
-                                                 : unfused_attention(q3, k3, v3, bias, scale);
-  return nn::linear(out_, y.view({B, heads, count, h}).transpose(1, 2).reshape({B, count, d}));
+  return attend_and_project(q3, k3, v3, bias, out_, B);
 }
 
 }  // namespace trajcat::nn
