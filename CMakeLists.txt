@@ -65,6 +65,16 @@ if(TRAJCAT_WITH_TORCH)
   if(TRAJCAT_GOMP_LIBRARY)  # nn/inference_threads.cpp calls the OpenMP runtime libtorch uses
     target_link_libraries(trajcat_nn PUBLIC ${TRAJCAT_GOMP_LIBRARY})
   endif()
+  # oneDNN's GEMM for nn::linear (src/nn/onednn_gemm.h): libtorch links Debian's oneDNN already,
+  # libdnnl-dev adds its header.
+  find_package(dnnl CONFIG QUIET)
+  if(dnnl_FOUND)
+    target_link_libraries(trajcat_nn PRIVATE DNNL::dnnl)
+    set_property(SOURCE src/nn/onednn_gemm.cpp APPEND PROPERTY COMPILE_DEFINITIONS
+                 TRAJCAT_WITH_ONEDNN)
+  else()
+    message(STATUS "oneDNN not found (libdnnl-dev): nn::linear uses libtorch's BLAS")
+  endif()
   # at::parallel_for is an OpenMP region in ATen's header only when the file is built with
   # OpenMP; without it the fused attention, RMSNorm and rotation kernels and the split inference
   # products (nn/linear.h) would run on one thread.

@@ -4,7 +4,8 @@
 // prints one JSON object: training step time and samples/s (forward, loss, backward, gradient
 // clipping and AdamW, as train-tokenizer does), batch-1 encode and decode latency, the model's
 // analytic FLOPs per step and the GFLOP/s they give. --gemm adds the machine's fp32 GEMM peak
-// measured in the same process (at::mm on square matrices, best of several sizes);
+// measured in the same process on square matrices, best of several sizes, of at::mm
+// (libtorch's BLAS) and of nn::linear (trajcat's products, oneDNN);
 // --profile train|decode prints libtorch's per-op profile (self time, top ops) to stderr.
 
 #include <algorithm>
@@ -30,6 +31,7 @@
 #include "trajcat/codec/cat_model.h"
 #include "trajcat/core/malloc_tuning.h"
 #include "trajcat/nn/adamw_step.h"
+#include "trajcat/nn/linear.h"
 #include "trajcat/nn/trainer_scaffold.h"
 
 namespace {
@@ -128,16 +130,26 @@ ForwardFlops forward_flops(const CatConfig& c, int64_t B, int64_t N) {
   return f;
 }
 
-/// Best fp32 GEMM rate (GFLOP/s) of at::mm on square matrices with the current threads.
-double gemm_peak_gflops() {
+/// Best fp32 GEMM rate (GFLOP/s) on square matrices with the current threads, of at::mm
+/// (libtorch's BLAS, what the reference's products run on) or of nn::linear (trajcat's
+/// products: oneDNN where built in, src/nn/onednn_gemm.h).
+double gemm_peak_gflops(bool trajcat_linear) {
+  at::NoGradGuard no_grad;
   double best = 0.0;
   for (int64_t n : {256, 512, 768, 1024}) {
     at::Tensor a = at::randn({n, n}), b = at::randn({n, n}), c = at::empty({n, n});
-    at::mm_out(c, a, b);
+    const auto product = [&] {
+      if (trajcat_linear) {
+        c = trajcat::nn::linear(a, b, at::Tensor());
+      } else {
+        at::mm_out(c, a, b);
+      }
+    };
+    product();
     const int reps = n <= 512 ? 20 : 5;
     for (int round = 0; round < 3; ++round) {
       Clock::time_point t0 = Clock::now();
-      for (int r = 0; r < reps; ++r) at::mm_out(c, a, b);
+      for (int r = 0; r < reps; ++r) product();
       best = std::max(best, 2.0 * n * n * n * reps / seconds_since(t0) / 1e9);
     }
   }
@@ -238,7 +250,10 @@ int main(int argc, char** argv) {
                            {"N", a.n},
                            {"batch", a.batch},
                            {"threads", a.threads}};
-  if (a.gemm) result["gemm_peak_gflops"] = gemm_peak_gflops();
+  if (a.gemm) {
+    result["gemm_peak_gflops"] = gemm_peak_gflops(false);
+    result["linear_peak_gflops"] = gemm_peak_gflops(true);
+  }
 
   Trainer trainer(config, a.batch, a.n);
   int64_t params = 0;

@@ -12,8 +12,9 @@
 # and decode, bench/ref_encode_latency.py for encode), one right after the other, and reports
 # the median over rounds of each figure and of the per-round ratios (adjacent runs see about
 # the same load on shared cores). The fp32 GEMM peak is measured in each round by
-# trajcat_cat_speed --gemm (at::mm, best of 256..1024); trajcat's GFLOP/s counts the model's
-# matrix products analytically (training = 3 × forward). Every process runs with
+# trajcat_cat_speed --gemm (best of 256..1024), of libtorch's at::mm (the reference's products)
+# and of trajcat's nn::linear (oneDNN; the table's % of peak); trajcat's GFLOP/s counts the
+# model's matrix products analytically (training = 3 × forward). Every process runs with
 # OMP_WAIT_POLICY=passive under `nice`. Writes compare_reference.{csv,json} into --out
 # (default docs/results/perf/) and prints a Markdown table.
 set -euo pipefail

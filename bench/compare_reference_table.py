@@ -27,9 +27,14 @@ def main(raw_path, out_dir):
         if cfg not in order:
             order.append(cfg)
     med = statistics.median
-    peaks = [r['gemm_peak_gflops'] for (impl, _), rs in runs.items() if impl == 'trajcat'
-             for r in rs.values() if 'gemm_peak_gflops' in r]
-    peak = max(peaks) if peaks else float('nan')
+    def best(key):
+        values = [r[key] for (impl, _), rs in runs.items() if impl == 'trajcat'
+                  for r in rs.values() if key in r]
+        return max(values) if values else float('nan')
+
+    blas_peak = best('gemm_peak_gflops')  # at::mm: libtorch's BLAS, the reference's products
+    linear_peak = best('linear_peak_gflops')  # nn::linear: trajcat's products (oneDNN)
+    peak = linear_peak if linear_peak == linear_peak else blas_peak
     rows = []
     for cfg in order:
         t = runs[('trajcat', cfg)]
@@ -56,7 +61,8 @@ def main(raw_path, out_dir):
             'reference_decode_b1_ms': m(ref, 'decode_b1_ms'),
             'decode_time_ratio': ratio(t, ref, 'decode_b1_ms'),
             'trajcat_train_gflops': m(t, 'train_gflops'),
-            'gemm_peak_gflops': peak,
+            'gemm_peak_gflops': blas_peak,
+            'linear_peak_gflops': linear_peak,
             'trajcat_params': t[rounds[0]]['params'],
             'reference_params': int(ref[rounds[0]]['params']),
         }
@@ -74,7 +80,7 @@ def main(raw_path, out_dir):
 
     os.makedirs(out_dir, exist_ok=True)
     with open(os.path.join(out_dir, 'compare_reference.json'), 'w') as f:
-        json.dump({'gemm_peak_gflops': peak, 'rows': rows,
+        json.dump({'gemm_peak_gflops': blas_peak, 'linear_peak_gflops': linear_peak, 'rows': rows,
                    'raw': [l.rstrip('\n') for l in open(raw_path)]}, f, indent=1)
     keys = sorted({k for r in rows for k in r}, key=lambda k: (k != 'config', k))
     with open(os.path.join(out_dir, 'compare_reference.csv'), 'w', newline='') as f:
@@ -84,7 +90,8 @@ def main(raw_path, out_dir):
             w.writerow(r)
 
     has_base = any('baseline_samples_per_s' in r for r in rows)
-    print(f"fp32 GEMM peak (at::mm, 2 threads, best of 256..1024): {peak:.1f} GFLOP/s\n")
+    print(f"fp32 GEMM peak, 2 threads, best of 256..1024: libtorch's at::mm {blas_peak:.1f} "
+          f"GFLOP/s, trajcat's nn::linear {linear_peak:.1f} GFLOP/s (the % below)\n")
     head = '| config | training samples/s: trajcat / ref (ratio) | '
     head += 'encode b1 ms: trajcat / ref (ratio) | decode b1 ms: trajcat / ref (ratio) | '
     head += 'trajcat GFLOP/s (% of peak) |'

@@ -6,7 +6,7 @@ cd "$(dirname "$0")/.."
 
 PACKAGES=(
   build-essential cmake ninja-build ccache pkg-config git
-  libtorch-dev libopenblas0-openmp libgloo-dev
+  libtorch-dev libopenblas0-openmp libgloo-dev libdnnl-dev
   libmujoco-dev libqhull-dev libosmesa6-dev ffmpeg
   libavformat-dev libavcodec-dev libswscale-dev libavutil-dev
   libhdf5-dev libsnappy-dev libzstd-dev zlib1g-dev libblosc-dev liblz4-dev

@@ -55,6 +55,10 @@ trajcat_add_tests(sim DEPS trajcat_sim)
 trajcat_add_tests(fuzz DEPS trajcat_fuzz_targets)
 if(TARGET trajcat_codec)
   trajcat_add_tests(nn WHOLE DEPS trajcat_nn)
+  # The few-row product's AVX2 kernel too, where the CPU would pick the AVX-512 one.
+  add_test(NAME trajcat_nn_small_gemm_avx2_test COMMAND trajcat_nn_small_gemm_test)
+  set_tests_properties(trajcat_nn_small_gemm_avx2_test PROPERTIES LABELS unit
+                       ENVIRONMENT TRAJCAT_NO_AVX512=1)
   trajcat_add_tests(codec WHOLE DEPS trajcat_codec)
   trajcat_add_tests(policy WHOLE DEPS trajcat_eval)
   trajcat_add_tests(eval WHOLE DEPS trajcat_eval)

@@ -1,6 +1,7 @@
 #include "nn/small_gemm.h"
 
 #include <algorithm>
+#include <cstring>
 #include <vector>
 
 #include <ATen/ATen.h>
@@ -14,11 +15,30 @@
 namespace trajcat::nn {
 namespace {
 
-using simd::f8;
-using simd::load8;
+/// W floats as one GCC vector: 8 (one AVX register) or 16 (one AVX-512 register).
+template <int W>
+struct Lanes {
+  typedef float type __attribute__((vector_size(W * sizeof(float))));
+};
 
-TRAJCAT_INLINE float sum8(f8 v) {
-  return ((v[0] + v[4]) + (v[1] + v[5])) + ((v[2] + v[6]) + (v[3] + v[7]));
+template <int W>
+TRAJCAT_INLINE typename Lanes<W>::type load(const float* p) {
+  typename Lanes<W>::type v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+
+/// The lanes' sum, halving the vector until 8 lanes are left, then in a fixed tree.
+template <int W>
+TRAJCAT_INLINE float sum(typename Lanes<W>::type v) {
+  if constexpr (W == 16) {
+    typename Lanes<8>::type lo, hi;
+    std::memcpy(&lo, &v, sizeof lo);
+    std::memcpy(&hi, reinterpret_cast<const char*>(&v) + sizeof lo, sizeof hi);
+    return sum<8>(lo + hi);
+  } else {
+    return ((v[0] + v[4]) + (v[1] + v[5])) + ((v[2] + v[6]) + (v[3] + v[7]));
+  }
 }
 
 /// The operands of one product: x [rows, in], w [out, in], bias [out] or null, y [rows, out].
@@ -30,57 +50,73 @@ struct Operands {
   int64_t rows, in, out;
 };
 
-/// y[m, n] for m in [m0, m0 + MR), n in [n0, n0 + NR): MR × NR dot products over `in`.
-template <int MR, int NR>
+/// y[m, n] for m in [m0, m0 + MR), n in [n0, n0 + NR): MR × NR dot products over `in`, W lanes
+/// at a time.
+template <int W, int MR, int NR>
 TRAJCAT_INLINE void dot_block(const Operands& o, int64_t m0, int64_t n0) {
-  const int64_t in = o.in, vec_end = in / 8 * 8;
-  f8 acc[MR][NR] = {};
-  for (int64_t k = 0; k < vec_end; k += 8) {
-    f8 xv[MR], wv[NR];
-    for (int i = 0; i < MR; ++i) xv[i] = load8(o.x + (m0 + i) * in + k);
-    for (int j = 0; j < NR; ++j) wv[j] = load8(o.w + (n0 + j) * in + k);
+  using V = typename Lanes<W>::type;
+  const int64_t in = o.in, vec_end = in / W * W;
+  V acc[MR][NR] = {};
+  for (int64_t k = 0; k < vec_end; k += W) {
+    V xv[MR], wv[NR];
+    for (int i = 0; i < MR; ++i) xv[i] = load<W>(o.x + (m0 + i) * in + k);
+    for (int j = 0; j < NR; ++j) wv[j] = load<W>(o.w + (n0 + j) * in + k);
     for (int i = 0; i < MR; ++i) {
       for (int j = 0; j < NR; ++j) acc[i][j] += xv[i] * wv[j];
     }
   }
   for (int i = 0; i < MR; ++i) {
     for (int j = 0; j < NR; ++j) {
-      float s = sum8(acc[i][j]);
+      float s = sum<W>(acc[i][j]);
       for (int64_t k = vec_end; k < in; ++k) s += o.x[(m0 + i) * in + k] * o.w[(n0 + j) * in + k];
       o.y[(m0 + i) * o.out + n0 + j] = s + (o.bias != nullptr ? o.bias[n0 + j] : 0.0f);
     }
   }
 }
 
-/// Output features [n0, n0 + NR) for every row: blocks of 3 rows of x, then the tail rows.
-template <int NR>
+/// Output features [n0, n0 + NR) for every row: blocks of MR rows of x, then the tail rows.
+template <int W, int MR, int NR>
 TRAJCAT_INLINE void columns(const Operands& o, int64_t n0) {
   int64_t m = 0;
-  for (; m + 3 <= o.rows; m += 3) dot_block<3, NR>(o, m, n0);
-  for (; m < o.rows; ++m) dot_block<1, NR>(o, m, n0);
+  for (; m + MR <= o.rows; m += MR) dot_block<W, MR, NR>(o, m, n0);
+  for (; m < o.rows; ++m) dot_block<W, 1, NR>(o, m, n0);
 }
 
-/// Output features [n_begin, n_end): blocks of 3 weight rows × 3 rows of x (nine accumulators
-/// and six operands fill 15 of the 16 vector registers), then the tails.
+/// Output features [n_begin, n_end): blocks of NR weight rows × MR rows of x, then the tails.
+/// (MR × NR accumulators and MR + NR operands must fit the vector registers: 3 × 3 in the 16 of
+/// AVX2, 4 × 4 in the 32 of AVX-512.)
+template <int W, int MR, int NR>
 TRAJCAT_INLINE void product_body(const Operands& o, int64_t n_begin, int64_t n_end) {
   int64_t n = n_begin;
-  for (; n + 3 <= n_end; n += 3) columns<3>(o, n);
-  for (; n < n_end; ++n) columns<1>(o, n);
+  for (; n + NR <= n_end; n += NR) columns<W, MR, NR>(o, n);
+  for (; n < n_end; ++n) columns<W, MR, 1>(o, n);
 }
 
 #if TRAJCAT_X86_DISPATCH
+__attribute__((target("avx512f,avx512dq,avx512bw,avx512vl,avx2,fma"))) void product_avx512(
+    const Operands& o, int64_t n_begin, int64_t n_end) {
+  product_body<16, 4, 4>(o, n_begin, n_end);
+}
 __attribute__((target("avx2,fma"))) void product_avx2(const Operands& o, int64_t n_begin,
                                                       int64_t n_end) {
-  product_body(o, n_begin, n_end);
+  product_body<8, 3, 3>(o, n_begin, n_end);
 }
 using simd::cpu_has_avx2_fma;
+
+bool cpu_has_avx512() {
+  static const bool has = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
+                          __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512vl");
+  return has;
+}
 #endif
 
 void product(const Operands& o, int64_t n_begin, int64_t n_end) {
 #if TRAJCAT_X86_DISPATCH
+  static const bool avx512 = cpu_has_avx512() && !switched_off("TRAJCAT_NO_AVX512");
+  if (avx512) return product_avx512(o, n_begin, n_end);
   if (cpu_has_avx2_fma()) return product_avx2(o, n_begin, n_end);
 #endif
-  product_body(o, n_begin, n_end);
+  product_body<8, 3, 3>(o, n_begin, n_end);
 }
 
 bool cpu_float(const at::Tensor& t) {
@@ -118,8 +154,10 @@ at::Tensor small_linear(const at::Tensor& x, const at::Tensor& weight, const at:
                    x.numel() / in,
                    in,
                    out};
-  // Whole groups of 3 weight rows per thread; at::parallel_for runs one chunk per thread.
-  const int64_t groups = (out + 2) / 3;
+  // Whole groups of 12 weight rows per thread (whole blocks of 3 and of 4); at::parallel_for
+  // runs one chunk per thread.
+  constexpr int64_t kGroup = 12;
+  const int64_t groups = (out + kGroup - 1) / kGroup;
   const int64_t parts = std::max<int64_t>(1, std::min<int64_t>(threads, groups));
   if (parts == 1) {
     product(o, 0, out);
@@ -127,8 +165,8 @@ at::Tensor small_linear(const at::Tensor& x, const at::Tensor& weight, const at:
   }
   at::parallel_for(0, parts, 1, [&](int64_t begin, int64_t end) {
     for (int64_t p = begin; p < end; ++p) {
-      const int64_t first = std::min(out, groups * p / parts * 3);
-      const int64_t last = std::min(out, groups * (p + 1) / parts * 3);
+      const int64_t first = std::min(out, groups * p / parts * kGroup);
+      const int64_t last = std::min(out, groups * (p + 1) / parts * kGroup);
       product(o, first, last);
     }
   });

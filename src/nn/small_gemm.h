@@ -9,8 +9,9 @@
 /// (dot products over `in`, 8 lanes at a time, 3 × 3 accumulators), and the output features
 /// are split across threads. On one thread it is no faster than OpenBLAS (74–84 GFLOP/s
 /// against 71–72 at in ≥ 512, slower at in = 128), so nn::linear uses it only to split a
-/// product over threads. AVX2 + FMA and baseline versions, chosen at load time like the
-/// fused attention. Measured in docs/performance.md.
+/// product over threads. AVX-512 (16 lanes, 4 × 4 accumulators), AVX2 + FMA (8 lanes, 3 × 3)
+/// and baseline versions, chosen at the first call from the CPU's features like the fused
+/// attention (TRAJCAT_NO_AVX512=1 keeps the AVX2 one). Measured in docs/performance.md.
 
 #include <ATen/core/Tensor.h>
 

@@ -1,16 +1,22 @@
 #pragma once
-/// A torch::nn::Linear applied through at::linear: x [..., in] → [..., out].
+/// A torch::nn::Linear applied by trajcat's choice of product: x [..., in] → [..., out].
 ///
-/// libtorch 1.13's C++ module (torch::nn::functional::linear) runs a 3-D input as matmul and
-/// then adds the bias in a second pass; at::linear, which Python's nn.Linear calls, folds a
-/// contiguous 3-D input into one addmm. Same parameters, same result up to rounding.
+/// - Float32 on the CPU (training and inference): oneDNN's GEMM (src/nn/onednn_gemm.h), with
+///   its own backward, where the build found oneDNN. libtorch 1.13's CPU products run on
+///   OpenBLAS, whose Debian 12 build uses its AVX2 kernels on AVX-512 CPUs it does not know
+///   (Zen 4/5); oneDNN picks its kernels from the CPU's features. TRAJCAT_BLAS_LINEAR=1 turns
+///   it off.
+/// - Inference on few rows (no input requires grad, or grad mode off; at most 64 rows of x; at
+///   least kSplitLinearMinFlops; more than one thread): a BLAS runs a product with so few rows
+///   on one thread whatever the thread count, so trajcat's own product (src/nn/small_gemm.h)
+///   splits the output features over the threads instead. TRAJCAT_UNFUSED_LINEAR=1 turns it
+///   off.
+/// - Anything else (other dtypes and devices): at::linear, as Python's nn.Linear (libtorch's
+///   C++ module, torch::nn::functional::linear, runs a 3-D input as matmul plus a separate
+///   bias pass; at::linear folds it into one addmm).
 ///
-/// Inference on few rows (no input requires grad, or grad mode off; CPU float32; at most 64 rows
-/// of x; at least kSplitLinearMinFlops; more than one thread): OpenBLAS runs a product with so
-/// few rows on one thread whatever the thread count, so trajcat's own product
-/// (src/nn/small_gemm.h) splits the output features over the threads instead. Same result up
-/// to float rounding (another summation order). TRAJCAT_UNFUSED_LINEAR=1 turns it off (A/B switch,
-/// escape hatch). Measured in docs/performance.md.
+/// Same parameters, same result up to float rounding (other summation orders). Measured in
+/// docs/performance.md.
 
 #include <cstdint>
 
