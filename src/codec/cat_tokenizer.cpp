@@ -7,10 +7,16 @@
 #include <torch/csrc/autograd/grad_mode.h>
 
 #include "trajcat/core/error.h"
+#include "trajcat/nn/device.h"
 #include "trajcat/nn/shape.h"
 
 namespace trajcat::codec {
 namespace {
+
+/// `t` on `device` (undefined stays undefined).
+at::Tensor on(const at::Tensor& t, const c10::Device& device) {
+  return t.defined() ? t.to(device) : t;
+}
 
 at::Tensor rate_tensor(double fs, const char* where) {
   TRAJCAT_CHECK(std::isfinite(fs) && fs > 0, "{}: rate must be a positive number of Hz, got {}",
@@ -31,9 +37,14 @@ data::Array2f to_array(const at::Tensor& t) {
 
 }  // namespace
 
-CatTokenizer CatTokenizer::load(const std::string& path) {
-  return CatTokenizer(load_cat_checkpoint(path), path);
+CatTokenizer CatTokenizer::load(const std::string& path, const std::string& device) {
+  const c10::Device where = nn::parse_device(device);  // before the checkpoint is read
+  CatTokenizer tokenizer(load_cat_checkpoint(path), path);
+  tokenizer.model_->to(where);
+  return tokenizer;
 }
+
+c10::Device CatTokenizer::device() const { return nn::module_device(*model_); }
 
 CatTokenizer::CatTokenizer(LoadedCat loaded, std::string path)
     : loaded_(std::move(loaded)), path_(std::move(path)) {
@@ -76,7 +87,8 @@ at::Tensor CatTokenizer::encode_batch(const at::Tensor& actions, const at::Tenso
   torch::NoGradGuard no_grad;
   TRAJCAT_CHECK(actions.dim() == 3, "encode: actions should be [B, N, D], got {}",
                 nn::shape_of(actions));
-  return model_->encode(normalize(actions), fs, mask);
+  const c10::Device d = device();
+  return model_->encode(on(normalize(actions), d), on(fs, d), on(mask, d)).cpu();
 }
 
 at::Tensor CatTokenizer::encode(const data::Array2f& chunk, double fs) const {
@@ -93,7 +105,9 @@ at::Tensor CatTokenizer::encode_at_batch(const at::Tensor& actions, const at::Te
   torch::NoGradGuard no_grad;
   TRAJCAT_CHECK(actions.dim() == 3, "encode_at: actions should be [B, N, D], got {}",
                 nn::shape_of(actions));
-  return model_->encode_at(normalize(actions), timestamps, fs, mask);
+  const c10::Device d = device();
+  return model_->encode_at(on(normalize(actions), d), on(timestamps, d), on(fs, d), on(mask, d))
+      .cpu();
 }
 
 at::Tensor CatTokenizer::encode_at(const data::Array2f& chunk, const std::vector<double>& times,
@@ -119,7 +133,8 @@ at::Tensor CatTokenizer::decode_batch(const at::Tensor& latents, const at::Tenso
                                       int64_t n) const {
   torch::NoGradGuard no_grad;
   TRAJCAT_CHECK(n >= 1, "decode: N must be at least 1, got {}", n);
-  return denormalize(model_->decode(latents.to(at::kFloat), fs, n));
+  const c10::Device d = device();
+  return denormalize(model_->decode(on(latents.to(at::kFloat), d), on(fs, d), n));
 }
 
 data::Array2f CatTokenizer::decode(const at::Tensor& latents, double fs, int64_t n) const {
@@ -132,7 +147,9 @@ data::Array2f CatTokenizer::decode(const at::Tensor& latents, double fs, int64_t
 at::Tensor CatTokenizer::decode_at_batch(const at::Tensor& latents, const at::Tensor& timestamps,
                                          const at::Tensor& fs) const {
   torch::NoGradGuard no_grad;
-  return denormalize(model_->decode_at(latents.to(at::kFloat), timestamps, fs));
+  const c10::Device d = device();
+  return denormalize(
+      model_->decode_at(on(latents.to(at::kFloat), d), on(timestamps, d), on(fs, d)));
 }
 
 data::Array2f CatTokenizer::decode_at(const at::Tensor& latents,

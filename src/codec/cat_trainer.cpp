@@ -26,6 +26,7 @@
 #include "trajcat/data/rate_range_sampler.h"
 #include "trajcat/data/resample.h"
 #include "trajcat/nn/adamw_step.h"
+#include "trajcat/nn/device.h"
 #include "trajcat/nn/distributed.h"
 #include "trajcat/nn/lr_schedule.h"
 #include "trajcat/nn/trainer_scaffold.h"
@@ -220,6 +221,7 @@ void CatTrainOptions::validate(bool require_data) const {
   TRAJCAT_CHECK(val_every >= 1, "--val-every {}: must be at least 1", val_every);
   TRAJCAT_CHECK(stop_at >= 0, "--stop-at {}: must be ≥ 0", stop_at);
   TRAJCAT_CHECK(threads >= 0, "--threads {}: must be ≥ 0", threads);
+  nn::parse_device(device);
   TRAJCAT_CHECK(config_overrides.is_object(), "config overrides must be a JSON object");
 }
 
@@ -316,6 +318,9 @@ TrainingRun build_run(const CatTrainOptions& o, data::Dataset train) {
     run.average = nn::build_seeded(o.seed, [&] { return CatModel(run.config); });
     nn::copy_parameters(*run.model, *run.average);
   }
+  const c10::Device device = nn::parse_device(o.device);
+  run.model->to(device);  // built and seeded on the CPU, so every device starts alike
+  if (run.average) run.average->to(device);
   run.optimizer = std::make_unique<torch::optim::AdamW>(
       run.model->parameters(), torch::optim::AdamWOptions(o.lr).weight_decay(o.weight_decay));
   run.rates = uses_range(o) ? std::vector<double>() : train.rates();  // a range: fs_range
@@ -402,6 +407,7 @@ json train_step(const CatTrainOptions& o, nn::Distributed& dist, TrainingRun& ru
   const AugmentDraw draw{o.seed, run.step, o.batch, dist.shard(o.batch).first};
   if (o.augment_scale > 0) augment_scale(batch, o.augment_scale, draw);
   if (o.augment_shift > 0) augment_shift(batch, o.augment_shift, draw);
+  batch = to_device(batch, nn::module_device(*run.model));
   CatOutput out = run.model->forward(batch.actions, batch.fs, batch.mask, batch.times);
   CatLoss loss = cat_loss_shard(run.config, dist, o.batch, out.reconstruction, out.latents,
                                 batch.actions, batch.mask);

@@ -30,6 +30,11 @@ ChunkTensors to_tensors(const data::ChunkBatch& batch, const data::Normalizer& n
   return t;
 }
 
+ChunkTensors to_device(const ChunkTensors& t, const c10::Device& device) {
+  const auto move = [&](const at::Tensor& x) { return x.defined() ? x.to(device) : x; };
+  return {move(t.actions), move(t.mask), move(t.fs), move(t.times)};
+}
+
 std::vector<data::ChunkBatch> evaluation_batches(const data::Dataset& dataset,
                                                  const data::ChunkSpec& spec, int64_t stride,
                                                  int64_t batch_size) {

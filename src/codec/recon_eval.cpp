@@ -6,6 +6,7 @@
 
 #include "trajcat/codec/chunk_tensors.h"
 #include "trajcat/core/error.h"
+#include "trajcat/nn/device.h"
 
 namespace trajcat::codec {
 
@@ -42,7 +43,8 @@ ReconMetrics evaluate_reconstruction(CatModel& model, const data::Normalizer& no
   for (const data::ChunkBatch& batch : evaluation_batches(dataset, spec, stride, batch_size)) {
     ChunkTensors t = to_tensors(batch, normalizer);  // the model's input, as in training
     at::Tensor target = to_tensors(batch, affine).actions.to(at::kDouble);
-    at::Tensor recon = model->forward(t.actions, t.fs, t.mask, t.times).reconstruction;
+    const ChunkTensors on = to_device(t, nn::module_device(*model));  // the model's device
+    at::Tensor recon = model->forward(on.actions, on.fs, on.mask, on.times).reconstruction.cpu();
     at::Tensor pred = recon.to(at::kDouble);
     if (quantile && normalizer.options().clip) pred = pred.clamp(-1.0, 1.0);  // as denormalized
     at::Tensor real = t.mask.unsqueeze(-1).to(at::kDouble) * live;            // [B, N, D]

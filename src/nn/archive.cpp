@@ -29,7 +29,7 @@ torch::serialize::InputArchive read_archive(const std::string& bytes, const std:
   torch::serialize::InputArchive archive;
   try {
     std::istringstream in(bytes);
-    archive.load_from(in);
+    archive.load_from(in, c10::Device(c10::kCPU));  // GPU-written tensors too (nn/device.h)
   } catch (const c10::Error& e) {
     fail("checkpoint '{}': section '{}' is not a readable libtorch archive: {}", where, section,
          e.what_without_backtrace());

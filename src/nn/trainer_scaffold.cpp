@@ -11,6 +11,7 @@
 #include "trajcat/core/error.h"
 #include "trajcat/core/message_text.h"
 #include "trajcat/nn/archive.h"
+#include "trajcat/nn/device.h"
 
 namespace trajcat::nn {
 
@@ -113,6 +114,7 @@ void load_optimizer_state(const std::optional<std::string>& state,
     fail("checkpoint '{}': optimizer state does not match the model: {}", path,
          e.what_without_backtrace());
   }
+  move_optimizer_state_to_parameters(optimizer);  // read onto the CPU; the model may be on a GPU
 }
 
 TrainingLoop::TrainingLoop(Options options)

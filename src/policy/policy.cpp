@@ -11,14 +11,20 @@
 #include <torch/utils.h>
 
 #include "trajcat/core/error.h"
+#include "trajcat/nn/device.h"
 #include "trajcat/nn/inference_threads.h"
 #include "trajcat/policy/flow_matching.h"
 
 namespace trajcat::policy {
 
-Policy Policy::load(const std::string& path, uint64_t seed) {
-  return Policy(load_policy_checkpoint(path), seed);
+Policy Policy::load(const std::string& path, uint64_t seed, const std::string& device) {
+  const c10::Device where = nn::parse_device(device);  // before the checkpoint is read
+  Policy policy(load_policy_checkpoint(path), seed);
+  policy.loaded_.model->to(where);
+  return policy;
 }
+
+c10::Device Policy::device() const { return nn::module_device(*loaded_.model); }
 
 Policy::Policy(LoadedPolicy loaded, uint64_t seed)
     : loaded_(std::move(loaded)), generator_(at::detail::createCPUGenerator(seed)) {}
@@ -82,30 +88,33 @@ at::Tensor Policy::sample_targets(const std::vector<const ObservationMap*>& obs,
     task_ids.push_back(c.task_index(tasks[b]));
     noise.push_back(at::randn({1, L, c.target_dim}, *generators[b], at::kFloat));
   }
-  const at::Tensor o = model_input(obs);
-  const at::Tensor t = at::tensor(task_ids, at::kLong);
-  const at::Tensor rate = at::tensor(fs, at::kDouble).to(at::kFloat);
+  const c10::Device d = device();  // inputs and noise are made on the CPU (seeded there)
+  const at::Tensor o = model_input(obs).to(d);
+  const at::Tensor t = at::tensor(task_ids, at::kLong).to(d);
+  const at::Tensor rate = at::tensor(fs, at::kDouble).to(at::kFloat).to(d);
   PolicyNet& model = loaded_.model;
   // Observation, task, rate and position embeddings are computed once for all Euler steps.
   const PolicyConditioning conditioning = model->condition(o, t, rate, L);
   return euler_sample(
-      [&](const at::Tensor& x_tau, const at::Tensor& tau) {
-        return model->forward(conditioning, x_tau, tau);
-      },
-      at::cat(noise, 0), c.flow.sample_steps);
+             [&](const at::Tensor& x_tau, const at::Tensor& tau) {
+               return model->forward(conditioning, x_tau, tau);
+             },
+             at::cat(noise, 0).to(d), c.flow.sample_steps)
+      .cpu();
 }
 
 at::Tensor Policy::generate_tokens(const ObservationMap& obs, double fs, const std::string& task,
                                    at::Generator& generator) {
   const PolicyConfig& c = loaded_.config;
-  const at::Tensor o = model_input({&obs});
-  const at::Tensor t = at::tensor(std::vector<int64_t>{c.task_index(task)}, at::kLong);
-  const at::Tensor rate = at::tensor(std::vector<float>{static_cast<float>(fs)}, at::kFloat);
+  const c10::Device d = device();
+  const at::Tensor o = model_input({&obs}).to(d);
+  const at::Tensor t = at::tensor(std::vector<int64_t>{c.task_index(task)}, at::kLong).to(d);
+  const at::Tensor rate = at::tensor(std::vector<float>{static_cast<float>(fs)}, at::kFloat).to(d);
   PolicyNet& model = loaded_.model;
   std::vector<int64_t> stream = {model->start_token()};
   while (static_cast<int64_t>(stream.size()) <= c.target_tokens) {
-    const at::Tensor input = at::tensor(stream, at::kLong).unsqueeze(0);
-    at::Tensor logits = model->token_logits(o, t, rate, input)[0][-1].clone();  // [V + 1]
+    const at::Tensor input = at::tensor(stream, at::kLong).unsqueeze(0).to(d);
+    at::Tensor logits = model->token_logits(o, t, rate, input)[0][-1].cpu().clone();  // [V + 1]
     if (c.constrained_decoding) {
       loaded_.representation->mask_next_token({stream.begin() + 1, stream.end()}, fs, steps_for(fs),
                                               logits);

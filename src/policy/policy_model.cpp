@@ -143,7 +143,7 @@ torch::Tensor PolicyNetImpl::token_logits(const torch::Tensor& obs, const torch:
       token_embedding_->forward(ids) + index_embedding_->weight.narrow(0, 0, T).unsqueeze(0);
   const torch::Tensor rate = rate_embedding_->forward(at::log(fs.to(at::kFloat))).unsqueeze(1);
   // Causal on the stream; the prefix sees itself only, every stream token sees the prefix.
-  torch::Tensor mask = at::ones({P + T, P + T}, at::kBool).tril();
+  torch::Tensor mask = at::ones({P + T, P + T}, prefix.options().dtype(at::kBool)).tril();
   mask.narrow(0, 0, P).narrow(1, 0, P).fill_(true);
   const torch::Tensor x =
       transformer_->forward_rows(at::cat({prefix, stream}, 1) + rate, P, T, mask.unsqueeze(0));

@@ -18,6 +18,7 @@
 #include "trajcat/core/field_list.h"
 #include "trajcat/data/dataset_io.h"
 #include "trajcat/nn/adamw_step.h"
+#include "trajcat/nn/device.h"
 #include "trajcat/nn/distributed.h"
 #include "trajcat/nn/lr_schedule.h"
 #include "trajcat/nn/trainer_scaffold.h"
@@ -274,6 +275,16 @@ PolicyBatch next_batch(const PolicyTrainOptions& o, const Demonstrations& d,
   return b;
 }
 
+/// The batch on `device` (built on the CPU).
+PolicyBatch to_device(PolicyBatch b, const c10::Device& device) {
+  b.obs = b.obs.to(device);
+  b.task = b.task.to(device);
+  b.fs = b.fs.to(device);
+  b.targets.values = b.targets.values.to(device);
+  if (b.targets.mask.defined()) b.targets.mask = b.targets.mask.to(device);
+  return b;
+}
+
 /// The flow-matching loss of a batch at `step` (noise and τ of the global batch, seeded by
 /// seed and step, so every rank and a resumed run draw the same).
 at::Tensor flow_loss(const PolicyTrainOptions& o, const PolicyConfig& config, PolicyNet& model,
@@ -283,8 +294,12 @@ at::Tensor flow_loss(const PolicyTrainOptions& o, const PolicyConfig& config, Po
   std::vector<int64_t> global_shape(b.targets.values.sizes().begin(),
                                     b.targets.values.sizes().end());
   global_shape[0] = o.batch;  // noise and τ of the global batch, this rank's rows
-  const at::Tensor noise = at::randn(global_shape, gen, at::kFloat).narrow(0, b.first, b.rows);
-  const at::Tensor tau = sample_tau(o.batch, config.flow, gen).narrow(0, b.first, b.rows);
+  // Drawn on the CPU (seeded there), so every device trains on the same noise.
+  const c10::Device device = b.obs.device();
+  const at::Tensor noise =
+      at::randn(global_shape, gen, at::kFloat).narrow(0, b.first, b.rows).to(device);
+  const at::Tensor tau =
+      sample_tau(o.batch, config.flow, gen).narrow(0, b.first, b.rows).to(device);
   const at::Tensor x_tau = interpolate(b.targets.values, noise, tau);
   const at::Tensor u = velocity_target(b.targets.values, noise);
   const at::Tensor v = model->forward(b.obs, b.task, b.fs, x_tau, tau);
@@ -299,7 +314,7 @@ at::Tensor flow_loss(const PolicyTrainOptions& o, const PolicyConfig& config, Po
 at::Tensor token_loss(PolicyNet& model, const PolicyBatch& b, nn::Distributed& dist) {
   const at::Tensor ids = b.targets.values.squeeze(2).round().to(at::kLong);  // [B, L]
   const int64_t rows = ids.size(0), L = ids.size(1);
-  const at::Tensor start = at::full({rows, 1}, model->start_token(), at::kLong);
+  const at::Tensor start = at::full({rows, 1}, model->start_token(), ids.options());
   const at::Tensor input = at::cat({start, ids.narrow(1, 0, L - 1)}, 1);
   const at::Tensor logits = model->token_logits(b.obs, b.task, b.fs, input);  // [B, L, V + 1]
   const at::Tensor stop = ids.eq(model->stop_token()).to(at::kLong);
@@ -342,6 +357,7 @@ void PolicyTrainOptions::validate() const {
                 checkpoint_every);
   TRAJCAT_CHECK(stop_at >= 0, "--stop-at {}: must be ≥ 0", stop_at);
   TRAJCAT_CHECK(threads >= 0, "--threads {}: must be ≥ 0", threads);
+  nn::parse_device(device);
   TRAJCAT_CHECK(image_crop >= -1, "--image-crop {}: must be ≥ 0 (or -1 = 90 % of the frame)",
                 image_crop);
   TRAJCAT_CHECK(image_features >= 4 && image_features % 2 == 0,
@@ -391,7 +407,8 @@ json policy_step(const PolicyTrainOptions& o, const Trainee& t, nn::Distributed&
   const double lr = learning_rate(o, step);
   nn::set_learning_rate(t.optimizer, lr);
   const PolicyBatch batch =
-      next_batch(o, t.demos, t.representation, t.window_targets, t.config, step, dist);
+      to_device(next_batch(o, t.demos, t.representation, t.window_targets, t.config, step, dist),
+                nn::module_device(*t.model));
   const at::Tensor loss = t.config.autoregressive()
                               ? token_loss(t.model, batch, dist)
                               : flow_loss(o, t.config, t.model, batch, step, dist);
@@ -445,6 +462,8 @@ PolicyTrainResult train_policy(const PolicyTrainOptions& o) {
   const PolicyConfig config = policy_config(o, demos, *representation);
   PolicyNet model = nn::build_seeded(o.seed, [&] { return PolicyNet(config); });
   if (!o.init_encoders.empty()) init_image_encoders(o.init_encoders, config, model);
+  model->to(
+      nn::parse_device(o.device));  // built and seeded on the CPU, so every device starts alike
   torch::optim::AdamW optimizer(model->parameters(),
                                 torch::optim::AdamWOptions(o.lr).weight_decay(o.weight_decay));
   int64_t step = o.resume ? resume_policy(o, config, model, optimizer, sampler) : 0;

@@ -48,6 +48,26 @@ std::string make_dataset(const ScratchDir& dir) {
   return x;
 }
 
+TEST(HostileTorchCliTest, AnUnusableDeviceIsRefusedBeforeAnyWork) {
+  ScratchDir dir;
+  const std::string x = make_dataset(dir);
+  const std::string out = dir.file("out.ckpt");
+  // cuda:99: no CUDA in a CPU-only libtorch, fewer devices than that where there is.
+  for (const std::string device : {"gpu", "cuda:99"}) {
+    const std::string needle = device == "gpu" ? "not a device" : "CUDA";
+    expect_clean_error("train-tokenizer --data " + x + " --out " + out + " --device " + device,
+                       needle);
+    expect_clean_error(
+        "train-policy --data " + x + " --out " + out + " --repr raw --device " + device, needle);
+    expect_clean_error("encode --ckpt " + out + " --data " + x + " --out " + dir.file("z.json") +
+                           " --device " + device,
+                       needle);
+    expect_clean_error("eval --policy " + out + " --task lift --device " + device, needle);
+  }
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_FALSE(fs::exists(dir.file("out.metrics.jsonl")));
+}
+
 TEST(HostileTorchCliTest, TrainingNeverWritesOverItsData) {
   ScratchDir dir;
   const std::string x = make_dataset(dir);

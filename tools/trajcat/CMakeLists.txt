@@ -8,7 +8,8 @@ set(trajcat_torch_commands ${CMAKE_CURRENT_SOURCE_DIR}/train_tokenizer_command.c
                            ${CMAKE_CURRENT_SOURCE_DIR}/eval_command.cpp
                            ${CMAKE_CURRENT_SOURCE_DIR}/experiment_command.cpp
                            ${CMAKE_CURRENT_SOURCE_DIR}/training_checks.cpp
-                           ${CMAKE_CURRENT_SOURCE_DIR}/distributed_flags.cpp)
+                           ${CMAKE_CURRENT_SOURCE_DIR}/distributed_flags.cpp
+                           ${CMAKE_CURRENT_SOURCE_DIR}/device_flag.cpp)
 if(NOT TRAJCAT_WITH_TORCH)
   list(REMOVE_ITEM trajcat_cli_sources ${trajcat_torch_commands})
 endif()

@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "commands.h"
+#include "device_flag.h"
 #include "flag_checks.h"
 #include "sim_commands.h"
 #include "trajcat/core/atomic_file.h"
@@ -32,6 +33,7 @@ struct EvalArgs {
   eval::ClosedLoopOptions options;
   std::string json;
   int threads = 1;
+  std::string device = "cpu";
   bool overwrite = false;
   bool constrained_decoding = false;
   SimFlags sim;
@@ -42,7 +44,7 @@ eval::ClosedLoopReport evaluate(EvalArgs& a) {
                 "eval: give --policy (in process) or --server (through a policy server)");
   if (!a.policy.empty()) {
     at::set_num_threads(resolve_threads(a.threads));
-    policy::Policy policy = policy::Policy::load(a.policy, a.options.seed);
+    policy::Policy policy = policy::Policy::load(a.policy, a.options.seed, a.device);
     if (a.constrained_decoding) policy.set_constrained_decoding(true);
     return eval::evaluate_policy(policy, a.options);
   }
@@ -164,6 +166,7 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--threads", a->threads, "CPU threads for the policy (0: all cores)")
       ->capture_default_str()
       ->check(threads());
+  add_device_flag(*cmd, a->device);
   cmd->add_flag("--constrained-decoding", a->constrained_decoding,
                 "fast / vq policies: generate only well-formed token streams (as if trained "
                 "with --constrained-decoding)");

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "device_flag.h"
 #include "flag_checks.h"
 #include "list_flags.h"
 #include "load_flags.h"
@@ -40,6 +41,7 @@ struct TokenizerArgs {
   int64_t n = 0;
   int64_t stride = 0;
   int threads = 0;
+  std::string device = "cpu";
   std::string json_out;
   bool overwrite = false;
 };
@@ -85,7 +87,7 @@ void print_info(const std::string& path, const codec::CatTokenizer& cat) {
 }
 
 void encode_dataset(const TokenizerArgs& a) {
-  codec::CatTokenizer cat = codec::CatTokenizer::load(a.ckpt);
+  codec::CatTokenizer cat = codec::CatTokenizer::load(a.ckpt, a.device);
   data::Dataset ds = a.load.load(a.data);
   TRAJCAT_CHECK(ds.action_dim() == cat.action_dim(),
                 "'{}' has action dimension {}, the tokenizer '{}' was trained on {}", a.data,
@@ -134,7 +136,7 @@ void encode_dataset(const TokenizerArgs& a) {
 }
 
 void decode_latents(const TokenizerArgs& a) {
-  codec::CatTokenizer cat = codec::CatTokenizer::load(a.ckpt);
+  codec::CatTokenizer cat = codec::CatTokenizer::load(a.ckpt, a.device);
   json in;
   try {
     in = json::parse(read_file(a.latents));
@@ -188,7 +190,7 @@ void decode_latents(const TokenizerArgs& a) {
 }
 
 void eval_recon(const TokenizerArgs& a) {
-  codec::CatTokenizer cat = codec::CatTokenizer::load(a.ckpt);
+  codec::CatTokenizer cat = codec::CatTokenizer::load(a.ckpt, a.device);
   data::Dataset native = a.load.load(a.data);
   TRAJCAT_CHECK(native.action_dim() == cat.action_dim(),
                 "'{}' has action dimension {}, the tokenizer '{}' was trained on {}", a.data,
@@ -251,6 +253,7 @@ void add_tokenizer_commands(CLI::App& app) {
         ->check(count());
     cmd->add_option("--threads", a->threads, "CPU threads (0 or default: all cores)")
         ->check(threads());
+    add_device_flag(*cmd, a->device);
     a->load.add_to(*cmd);
     add_overwrite_flag(*cmd, a->overwrite);
     cmd->callback([a] {
@@ -272,6 +275,7 @@ void add_tokenizer_commands(CLI::App& app) {
         ->check(count(1, kMaxChunkSteps));
     cmd->add_option("--threads", a->threads, "CPU threads (0 or default: all cores)")
         ->check(threads());
+    add_device_flag(*cmd, a->device);
     add_overwrite_flag(*cmd, a->overwrite);
     cmd->callback([a] {
       check_output({"--out", a->out, FileKind::kCsv}, {a->ckpt, a->latents}, a->overwrite);
@@ -296,6 +300,7 @@ void add_tokenizer_commands(CLI::App& app) {
     cmd->add_option("--json", a->json_out, "write the metrics (incl. per-dimension MSE) as JSON");
     cmd->add_option("--threads", a->threads, "CPU threads (0 or default: all cores)")
         ->check(threads());
+    add_device_flag(*cmd, a->device);
     a->load.add_to(*cmd, "--input-fs");
     add_overwrite_flag(*cmd, a->overwrite);
     cmd->callback([a] {

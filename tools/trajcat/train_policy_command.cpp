@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "commands.h"
+#include "device_flag.h"
 #include "distributed_flags.h"
 #include "flag_checks.h"
 #include "list_flags.h"
@@ -92,6 +93,7 @@ void add_optimization_flags(CLI::App& cmd, policy::PolicyTrainOptions& o) {
       ->check(count());
   cmd.add_option("--seed", o.seed, "random seed")->capture_default_str();
   cmd.add_option("--threads", o.threads, "CPU threads (0 or default: all cores)")->check(threads());
+  add_device_flag(cmd, o.device);
   cmd.add_flag("--resume", o.resume, "continue from the checkpoint at --out");
   cmd.add_option("--stop-at", o.stop_at, "stop after this step, as if interrupted (then --resume)")
       ->check(count());

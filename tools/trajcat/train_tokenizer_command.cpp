@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "device_flag.h"
 #include "distributed_flags.h"
 #include "flag_checks.h"
 #include "list_flags.h"
@@ -172,6 +173,7 @@ void add_model_and_run_flags(CLI::App* cmd, TrainTokenizerArgs* a) {
   cmd->add_option("--seed", o.seed, "random seed")->capture_default_str();
   cmd->add_option("--threads", o.threads, "CPU threads (0 or default: all cores)")
       ->check(threads());
+  add_device_flag(*cmd, o.device);
   cmd->add_flag("--resume", o.resume, "continue from the checkpoint at --out");
   cmd->add_option("--stop-at", o.stop_at, "stop after this step, as if interrupted (then --resume)")
       ->check(count());

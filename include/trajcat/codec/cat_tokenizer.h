@@ -10,13 +10,16 @@
 ///   at::Tensor zj = cat.encode_at(log, times, 1000); // jittered steps at their own times
 ///
 /// All methods run without gradients in eval mode and throw trajcat::Error on bad arguments
-/// (rate ≤ 0, N = 0, wrong action or latent dimension, mismatched batch).
+/// (rate ≤ 0, N = 0, wrong action or latent dimension, mismatched batch). The model runs on the
+/// device given at load ("cpu" by default, nn/device.h); inputs may be on any device and every
+/// tensor returned is on the CPU.
 
 #include <cstdint>
 #include <string>
 #include <vector>
 
 #include <ATen/core/Tensor.h>
+#include <c10/core/Device.h>
 
 #include "trajcat/codec/cat_checkpoint.h"
 #include "trajcat/data/array.h"
@@ -25,7 +28,7 @@ namespace trajcat::codec {
 
 class CatTokenizer {
  public:
-  static CatTokenizer load(const std::string& path);
+  static CatTokenizer load(const std::string& path, const std::string& device = "cpu");
   explicit CatTokenizer(LoadedCat loaded, std::string path = "");
 
   const CatConfig& config() const { return loaded_.config; }
@@ -74,6 +77,8 @@ class CatTokenizer {
   at::Tensor denormalize(const at::Tensor& actions) const;
 
   CatModel& model() { return model_; }
+  /// Where the model runs.
+  c10::Device device() const;
 
  private:
   LoadedCat loaded_;

@@ -85,6 +85,9 @@ struct CatTrainOptions {
   double ema = 0.0;
   uint64_t seed = 0;
   int threads = 0;  ///< 0 = all cores
+  /// Where the model trains: "cpu", "cuda" or "cuda:N" (nn/device.h). Not part of a run's
+  /// identity: a run may resume on another device.
+  std::string device = "cpu";
   bool resume = false;
   int64_t checkpoint_every = 500;
   int64_t val_every = 250;

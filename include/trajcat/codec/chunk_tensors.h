@@ -6,6 +6,7 @@
 #include <vector>
 
 #include <ATen/core/Tensor.h>
+#include <c10/core/Device.h>
 
 #include "trajcat/data/chunk_sampler.h"
 #include "trajcat/data/normalizer.h"
@@ -21,8 +22,12 @@ struct ChunkTensors {
   at::Tensor times;
 };
 
-/// Normalizes a copy of the batch's actions with `normalizer` and wraps everything as tensors.
+/// Normalizes a copy of the batch's actions with `normalizer` and wraps everything as tensors
+/// (on the CPU).
 ChunkTensors to_tensors(const data::ChunkBatch& batch, const data::Normalizer& normalizer);
+
+/// The same tensors on `device` (no copy where they are there already).
+ChunkTensors to_device(const ChunkTensors& t, const c10::Device& device);
 
 /// Fixed evaluation chunks: in every episode, the full windows (no padding) starting at
 /// 0, stride, 2·stride, ...; an episode shorter than one window gives its single padded window.

@@ -14,8 +14,9 @@ std::string archive_bytes(const torch::nn::Module& module);
 /// The serialized archive of an optimizer's state.
 std::string archive_bytes(const torch::optim::Optimizer& optimizer);
 
-/// Parses archive bytes; a malformed archive is a trajcat::Error naming `where` (the checkpoint
-/// file) and `section`.
+/// Parses archive bytes, every tensor onto the CPU (an archive written from a GPU run too; move
+/// the module afterwards, nn/device.h); a malformed archive is a trajcat::Error naming `where`
+/// (the checkpoint file) and `section`.
 torch::serialize::InputArchive read_archive(const std::string& bytes, const std::string& where,
                                             const std::string& section);
 

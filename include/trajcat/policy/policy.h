@@ -20,6 +20,7 @@
 #include <vector>
 
 #include <ATen/core/Generator.h>
+#include <c10/core/Device.h>
 
 #include "trajcat/data/array.h"
 #include "trajcat/policy/observation.h"
@@ -29,8 +30,12 @@ namespace trajcat::policy {
 
 class Policy {
  public:
-  static Policy load(const std::string& path, uint64_t seed = 0);
+  /// The model runs on `device` ("cpu", "cuda" or "cuda:N", nn/device.h); observations,
+  /// noise (seeded, on the CPU) and the decoded actions stay on the CPU.
+  static Policy load(const std::string& path, uint64_t seed = 0, const std::string& device = "cpu");
   Policy(LoadedPolicy loaded, uint64_t seed);
+  /// Where the model runs.
+  c10::Device device() const;
 
   /// The chunk for the window starting now at control rate fs (Hz): [N, D] actions,
   /// N = round(fs · window_s). `task` selects the task embedding ("" for a one-task policy).

@@ -60,6 +60,9 @@ struct PolicyTrainOptions {
   bool constrained_decoding = false;  ///< fast / vq: only well-formed streams (in the config)
   uint64_t seed = 0;
   int threads = 0;  ///< 0 = all cores
+  /// Where the model trains: "cpu", "cuda" or "cuda:N" (nn/device.h). Not part of a run's
+  /// identity: a run may resume on another device.
+  std::string device = "cpu";
   bool resume = false;
   int64_t checkpoint_every = 500;
   int64_t stop_at = 0;  ///< stop after this step as if interrupted (0 = run to steps)

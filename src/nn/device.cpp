@@ -1,0 +1,77 @@
+#include "trajcat/nn/device.h"
+
+#include <optional>
+
+#include <torch/cuda.h>
+#include <torch/optim/adam.h>
+#include <torch/optim/adamw.h>
+
+#include "trajcat/core/error.h"
+#include "trajcat/core/message_text.h"
+
+namespace trajcat::nn {
+namespace {
+
+/// The state key libtorch 1.13's optimizers use for a parameter.
+std::string state_key(const at::Tensor& parameter) {
+  return c10::guts::to_string(parameter.unsafeGetTensorImpl());
+}
+
+/// Moves the moments of an Adam-family state to `device`; false if `state` is another kind.
+template <typename State>
+bool move_moments(torch::optim::OptimizerParamState& state, const c10::Device& device) {
+  auto* s = dynamic_cast<State*>(&state);
+  if (s == nullptr) return false;
+  if (s->exp_avg().defined()) s->exp_avg(s->exp_avg().to(device));
+  if (s->exp_avg_sq().defined()) s->exp_avg_sq(s->exp_avg_sq().to(device));
+  if (s->max_exp_avg_sq().defined()) s->max_exp_avg_sq(s->max_exp_avg_sq().to(device));
+  return true;
+}
+
+}  // namespace
+
+c10::Device parse_device(const std::string& name, const std::string& flag_name) {
+  const std::string flag = flag_name.empty() ? std::string() : flag_name + " ";
+  std::optional<c10::Device> device;
+  try {
+    device.emplace(name);
+  } catch (const c10::Error&) {
+    fail("{}'{}': not a device (expected cpu, cuda or cuda:N)", flag, printable(name, 80));
+  }
+  if (device->is_cpu()) return *device;
+  TRAJCAT_CHECK(device->is_cuda(), "{}'{}': trajcat runs on cpu or cuda devices only", flag,
+                printable(name, 80));
+  TRAJCAT_CHECK(torch::cuda::is_available(),
+                "{}{}: this libtorch cannot use CUDA (a CPU-only build, as Debian's "
+                "libtorch-dev, or no GPU visible); build against a CUDA libtorch "
+                "(-DCMAKE_PREFIX_PATH) on a machine with a GPU, or use --device cpu",
+                flag, printable(name, 80));
+  const int64_t count = static_cast<int64_t>(torch::cuda::device_count());
+  TRAJCAT_CHECK(!device->has_index() || device->index() < count,
+                "{}{}: only {} CUDA device(s) visible", flag, printable(name, 80), count);
+  return *device;
+}
+
+c10::Device module_device(const torch::nn::Module& module) {
+  const auto parameters = module.parameters();
+  return parameters.empty() ? c10::Device(c10::kCPU) : parameters.front().device();
+}
+
+void move_optimizer_state_to_parameters(torch::optim::Optimizer& optimizer) {
+  auto& states = optimizer.state();
+  for (const auto& group : optimizer.param_groups()) {
+    for (const auto& parameter : group.params()) {
+      auto it = states.find(state_key(parameter));
+      if (it == states.end()) continue;
+      const c10::Device device = parameter.device();
+      if (move_moments<torch::optim::AdamWParamState>(*it->second, device)) continue;
+      if (move_moments<torch::optim::AdamParamState>(*it->second, device)) continue;
+      TRAJCAT_CHECK(device.is_cpu(),
+                    "optimizer state: cannot move this optimizer's state to {} (Adam and AdamW "
+                    "only)",
+                    device.str());
+    }
+  }
+}
+
+}  // namespace trajcat::nn
