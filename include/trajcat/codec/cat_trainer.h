@@ -65,7 +65,7 @@ struct CatTrainOptions {
   /// ("" = all). Empty: held-out episodes come from `data`.
   std::vector<std::string> val_data;
   // Defaults: the measured G1 recipe (docs/results.md, docs/tokenizer.md "Defaults").
-  int64_t steps = 10000;
+  int64_t steps = 20000;
   int64_t batch = 64;
   double lr = 1e-3;
   double lr_min = 1e-5;
