@@ -4,7 +4,7 @@ file: python3 bench/compare_reference_table.py RAW OUT_DIR.
 RAW lines: `impl|round|config|payload`, payload a JSON object (trajcat, baseline) or the
 `key=value` line of ref_cat.py plus `encode_b1_ms=...` (reference). Figures are medians over
 rounds; ratios are medians of the per-round ratios."""
-import csv, json, os, statistics, sys
+import csv, json, math, os, statistics, sys
 
 
 def parse(payload):
@@ -34,7 +34,7 @@ def main(raw_path, out_dir):
 
     blas_peak = best('gemm_peak_gflops')  # at::mm: libtorch's BLAS, the reference's products
     linear_peak = best('linear_peak_gflops')  # nn::linear: trajcat's products (oneDNN)
-    peak = linear_peak if linear_peak == linear_peak else blas_peak
+    peak = blas_peak if math.isnan(linear_peak) else linear_peak
     rows = []
     for cfg in order:
         t = runs[('trajcat', cfg)]

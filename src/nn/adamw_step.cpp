@@ -8,7 +8,6 @@
 
 #include <ATen/ATen.h>
 #include <ATen/Parallel.h>
-#include <c10/util/string_utils.h>
 #include <torch/optim/adamw.h>
 
 // clip_grad.h uses torch::Tensor without including its definition: types.h first.
@@ -17,6 +16,7 @@
 #include <torch/nn/utils/clip_grad.h>
 
 #include "nn/kernel_switch.h"
+#include "nn/optimizer_state_key.h"
 
 namespace trajcat::nn {
 namespace {
@@ -46,8 +46,6 @@ bool is_plain_float(const at::Tensor& t) {
          t.layout() == at::kStrided;
 }
 
-std::string state_key(const at::Tensor& p) { return c10::guts::to_string(p.unsafeGetTensorImpl()); }
-
 /// Whether every parameter with a gradient (and its state, where it has one) can be fused.
 bool fusable(torch::optim::AdamW& optimizer) {
   auto& state = optimizer.state();
@@ -57,7 +55,7 @@ bool fusable(torch::optim::AdamW& optimizer) {
       const at::Tensor& g = p.grad();
       if (!g.defined()) continue;
       if (!is_plain_float(p) || !is_plain_float(g) || g.numel() != p.numel()) return false;
-      auto it = state.find(state_key(p));
+      auto it = state.find(optimizer_state_key(p));
       if (it == state.end()) continue;
       auto& s = static_cast<AdamWParamState&>(*it->second);
       if (!is_plain_float(s.exp_avg()) || !is_plain_float(s.exp_avg_sq()) ||
@@ -79,13 +77,13 @@ std::vector<Slot> prepare(torch::optim::AdamW& optimizer) {
     const auto& o = static_cast<AdamWOptions&>(group.options());
     for (const at::Tensor& p : group.params()) {
       if (!p.grad().defined() || p.numel() == 0) continue;
-      auto it = state.find(state_key(p));
+      auto it = state.find(optimizer_state_key(p));
       if (it == state.end()) {
         auto fresh = std::make_unique<AdamWParamState>();
         fresh->step(0);
         fresh->exp_avg(at::zeros_like(p, at::MemoryFormat::Preserve));
         fresh->exp_avg_sq(at::zeros_like(p, at::MemoryFormat::Preserve));
-        it = state.emplace(state_key(p), std::move(fresh)).first;
+        it = state.emplace(optimizer_state_key(p), std::move(fresh)).first;
       }
       auto& s = static_cast<AdamWParamState&>(*it->second);
       s.step(s.step() + 1);

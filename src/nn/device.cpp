@@ -3,24 +3,18 @@
 #include <optional>
 
 #include <torch/cuda.h>
-#include <torch/optim/adam.h>
 #include <torch/optim/adamw.h>
 
+#include "nn/optimizer_state_key.h"
 #include "trajcat/core/error.h"
 #include "trajcat/core/message_text.h"
 
 namespace trajcat::nn {
 namespace {
 
-/// The state key libtorch 1.13's optimizers use for a parameter.
-std::string state_key(const at::Tensor& parameter) {
-  return c10::guts::to_string(parameter.unsafeGetTensorImpl());
-}
-
-/// Moves the moments of an Adam-family state to `device`; false if `state` is another kind.
-template <typename State>
-bool move_moments(torch::optim::OptimizerParamState& state, const c10::Device& device) {
-  auto* s = dynamic_cast<State*>(&state);
+/// Moves AdamW's moments to `device`; false if `state` is another optimizer's.
+bool move_adamw_moments(torch::optim::OptimizerParamState& state, const c10::Device& device) {
+  auto* s = dynamic_cast<torch::optim::AdamWParamState*>(&state);
   if (s == nullptr) return false;
   if (s->exp_avg().defined()) s->exp_avg(s->exp_avg().to(device));
   if (s->exp_avg_sq().defined()) s->exp_avg_sq(s->exp_avg_sq().to(device));
@@ -61,14 +55,12 @@ void move_optimizer_state_to_parameters(torch::optim::Optimizer& optimizer) {
   auto& states = optimizer.state();
   for (const auto& group : optimizer.param_groups()) {
     for (const auto& parameter : group.params()) {
-      auto it = states.find(state_key(parameter));
+      auto it = states.find(optimizer_state_key(parameter));
       if (it == states.end()) continue;
       const c10::Device device = parameter.device();
-      if (move_moments<torch::optim::AdamWParamState>(*it->second, device)) continue;
-      if (move_moments<torch::optim::AdamParamState>(*it->second, device)) continue;
+      if (move_adamw_moments(*it->second, device)) continue;
       TRAJCAT_CHECK(device.is_cpu(),
-                    "optimizer state: cannot move this optimizer's state to {} (Adam and AdamW "
-                    "only)",
+                    "optimizer state: cannot move this optimizer's state to {} (AdamW only)",
                     device.str());
     }
   }

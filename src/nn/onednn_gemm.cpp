@@ -16,60 +16,52 @@
 namespace trajcat::nn {
 namespace {
 
+#ifdef TRAJCAT_WITH_ONEDNN
 bool cpu_float(const at::Tensor& t) {
   return t.defined() && t.is_cpu() && t.scalar_type() == at::kFloat && !t.is_sparse();
 }
+#endif
 
+/// c [m, n] = beta · c + op(a) · op(b) (row-major; op transposes where asked), every operand
+/// contiguous as stored (a [m, k] or [k, m], b [k, n] or [n, k]). Reached only where
+/// onednn_gemm_applies, which is false in a build without oneDNN.
+void gemm_into(at::Tensor& c, const at::Tensor& a, bool trans_a, const at::Tensor& b, bool trans_b,
+               float beta) {
+  const int64_t m = c.size(0), n = c.size(1), k = trans_a ? a.size(0) : a.size(1);
 #ifdef TRAJCAT_WITH_ONEDNN
-/// C [m, n] = beta · C + op(A) · op(B), row-major, op = transpose where asked; every operand
-/// contiguous in its stored layout (A [m, k] or [k, m], B [k, n] or [n, k]).
-void sgemm(bool trans_a, bool trans_b, int64_t m, int64_t n, int64_t k, const float* a,
-           const float* b, float beta, float* c) {
   const int64_t lda = trans_a ? m : k, ldb = trans_b ? k : n;
-  const dnnl_status_t status = dnnl_sgemm(trans_a ? 'T' : 'N', trans_b ? 'T' : 'N', m, n, k, 1.0f,
-                                          a, lda, b, ldb, beta, c, n);
+  const dnnl_status_t status =
+      dnnl_sgemm(trans_a ? 'T' : 'N', trans_b ? 'T' : 'N', m, n, k, 1.0f, a.data_ptr<float>(), lda,
+                 b.data_ptr<float>(), ldb, beta, c.data_ptr<float>(), n);
   TRAJCAT_CHECK(status == dnnl_success, "oneDNN sgemm [{} x {}] · [{} x {}] failed with status {}",
                 m, k, k, n, static_cast<int>(status));
-}
+#else
+  (void)b, (void)trans_b, (void)beta;
+  fail("oneDNN linear: trajcat was built without oneDNN ([{} x {}] · [{} x {}])", m, k, k, n);
 #endif
+}
 
 /// x [rows, in] · wᵀ [in, out] + bias, all contiguous; not differentiable.
 at::Tensor forward_product(const at::Tensor& x, const at::Tensor& w, const at::Tensor& bias) {
-  const int64_t rows = x.size(0), in = x.size(1), out = w.size(0);
-  at::Tensor y = at::empty({rows, out}, x.options());
+  at::Tensor y = at::empty({x.size(0), w.size(0)}, x.options());
   // Not bias.expand(...).contiguous(): with one row that is the bias itself, which beta = 1
   // would then overwrite.
-  if (bias.defined()) y.copy_(bias.expand({rows, out}));
-#ifdef TRAJCAT_WITH_ONEDNN
-  sgemm(false, true, rows, out, in, x.data_ptr<float>(), w.data_ptr<float>(),
-        bias.defined() ? 1.0f : 0.0f, y.data_ptr<float>());
-#else
-  y = at::addmm(y, x, w.t(), bias.defined() ? 1 : 0);
-#endif
+  if (bias.defined()) y.copy_(bias.expand(y.sizes()));
+  gemm_into(y, x, false, w, true, bias.defined() ? 1.0f : 0.0f);
   return y;
 }
 
 /// grad_y [rows, out] · w [out, in] → grad_x [rows, in].
 at::Tensor input_gradient(const at::Tensor& grad_y, const at::Tensor& w) {
   at::Tensor grad_x = at::empty({grad_y.size(0), w.size(1)}, grad_y.options());
-#ifdef TRAJCAT_WITH_ONEDNN
-  sgemm(false, false, grad_y.size(0), w.size(1), w.size(0), grad_y.data_ptr<float>(),
-        w.data_ptr<float>(), 0.0f, grad_x.data_ptr<float>());
-#else
-  at::mm_out(grad_x, grad_y, w);
-#endif
+  gemm_into(grad_x, grad_y, false, w, false, 0.0f);
   return grad_x;
 }
 
 /// grad_yᵀ [out, rows] · x [rows, in] → grad_w [out, in].
 at::Tensor weight_gradient(const at::Tensor& grad_y, const at::Tensor& x) {
   at::Tensor grad_w = at::empty({grad_y.size(1), x.size(1)}, x.options());
-#ifdef TRAJCAT_WITH_ONEDNN
-  sgemm(true, false, grad_y.size(1), x.size(1), x.size(0), grad_y.data_ptr<float>(),
-        x.data_ptr<float>(), 0.0f, grad_w.data_ptr<float>());
-#else
-  at::mm_out(grad_w, grad_y.t(), x);
-#endif
+  gemm_into(grad_w, grad_y, true, x, false, 0.0f);
   return grad_w;
 }
 

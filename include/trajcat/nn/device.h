@@ -20,9 +20,9 @@ c10::Device parse_device(const std::string& name, const std::string& flag = "--d
 /// The device of a module's first parameter (CPU for a module without parameters).
 c10::Device module_device(const torch::nn::Module& module);
 
-/// Moves an optimizer's per-parameter state (AdamW's and Adam's moments) to the device of the
-/// parameter it belongs to, as after loading the state from an archive read onto the CPU.
-/// Throws trajcat::Error for other optimizers whose state is off its parameters' device.
+/// Moves an optimizer's per-parameter state (AdamW's moments, the trainers' optimizer) to the
+/// device of the parameter it belongs to, as after loading the state from an archive read onto
+/// the CPU. Throws trajcat::Error for another optimizer's state on a parameter off the CPU.
 void move_optimizer_state_to_parameters(torch::optim::Optimizer& optimizer);
 
 }  // namespace trajcat::nn
