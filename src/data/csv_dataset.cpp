@@ -357,17 +357,18 @@ std::vector<double> episode_rates(const Table& table, const Layout& layout,
       // with stalls averages below 1 kHz); a regular one's must match its step within 1%.
       const double tolerance = timestamps[e].empty() ? 0.01 : 0.1;
       TRAJCAT_CHECK(options.fs == 0.0 || std::abs(options.fs - *recorded) <= tolerance * *recorded,
-                    "'{}' episode {}: the time column gives {} Hz{} but {} Hz was given (--fs)",
+                    "'{}' episode {}: the time column gives {} Hz{} but {} Hz was given ({})",
                     table.path, e, *recorded,
-                    timestamps[e].empty() ? "" : " on average (irregular steps)", options.fs);
+                    timestamps[e].empty() ? "" : " on average (irregular steps)", options.fs,
+                    options.rate_flag);
       rates[e] = options.fs > 0 ? options.fs : *recorded;
     } else if (options.fs > 0) {
       rates[e] = options.fs;
     } else {
       TRAJCAT_CHECK(!options.require_rate,
                     "'{}' records no rate (no time/timestamp column with two or more rows per "
-                    "episode): pass the rate with --fs <Hz>",
-                    table.path);
+                    "episode): pass the rate with {} <Hz>",
+                    table.path, options.rate_flag);
       rates[e] = 0.0;
     }
   }

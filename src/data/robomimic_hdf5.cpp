@@ -148,17 +148,17 @@ double resolve_rate(std::optional<double> recorded, const LoadOptions& options,
                   "{}: recorded rate fs = {} Hz is not a positive number", where, *recorded);
     if (options.fs > 0 && std::abs(options.fs - *recorded) > 1e-9 * *recorded) {
       fail(
-          "{}: the file records a rate of {} Hz but {} Hz was given (--fs); drop --fs, or "
+          "{}: the file records a rate of {} Hz but {} Hz was given ({}); drop {}, or "
           "resample after loading",
-          where, *recorded, options.fs);
+          where, *recorded, options.fs, options.rate_flag, options.rate_flag);
     }
     return *recorded;
   }
   if (options.fs > 0) return options.fs;
   TRAJCAT_CHECK(!options.require_rate,
                 "'{}' records no control rate (no fs attribute and no env_args "
-                "env_kwargs.control_freq): pass the rate with --fs <Hz>",
-                path);
+                "env_kwargs.control_freq): pass the rate with {} <Hz>",
+                path, options.rate_flag);
   return 0.0;
 }
 

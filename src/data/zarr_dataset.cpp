@@ -37,12 +37,13 @@ double resolve_rate(const std::string& dir, const LoadOptions& options) {
   double recorded = recorded_rate(dir);
   if (options.fs > 0) {
     TRAJCAT_CHECK(recorded == 0.0 || std::abs(recorded - options.fs) <= 1e-9 * recorded,
-                  "'{}': --fs {} Hz given but the store records fs {} Hz in .zattrs", dir,
-                  options.fs, recorded);
+                  "'{}': {} {} Hz given but the store records fs {} Hz in .zattrs", dir,
+                  options.rate_flag, options.fs, recorded);
     return options.fs;
   }
   if (recorded > 0) return recorded;
-  TRAJCAT_CHECK(!options.require_rate, "'{}': zarr store records no control rate; pass --fs", dir);
+  TRAJCAT_CHECK(!options.require_rate, "'{}': zarr store records no control rate; pass {} <Hz>",
+                dir, options.rate_flag);
   return 0.0;
 }
 

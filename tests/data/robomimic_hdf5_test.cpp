@@ -670,6 +670,11 @@ TEST(RobosuiteDemosTest, RateIsRequiredUnlessInspecting) {
   std::string message = error_of([&] { read_hdf5(path, {}); });
   EXPECT_NE(message.find("records no control rate"), std::string::npos) << message;
   EXPECT_NE(message.find("--fs"), std::string::npos) << message;
+  // A command whose --fs means something else names its own rate flag.
+  LoadOptions eval_recon;
+  eval_recon.rate_flag = "--input-fs";
+  message = error_of([&] { read_hdf5(path, eval_recon); });
+  EXPECT_NE(message.find("pass the rate with --input-fs <Hz>"), std::string::npos) << message;
   LoadOptions inspect;
   inspect.require_rate = false;
   Dataset ds = read_hdf5(path, inspect);

@@ -78,6 +78,7 @@ std::vector<std::string> path_labels(const std::vector<std::string>& paths) {
 data::Dataset load(const BenchCodecsArgs& a, const std::string& path) {
   data::LoadOptions o;
   o.fs = a.input_fs;
+  o.rate_flag = "--input-fs";
   o.action_key = a.action_key;
   o.load_observations = false;
   data::Dataset ds = data::load_dataset(path, o);

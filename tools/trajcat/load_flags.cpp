@@ -6,6 +6,7 @@
 namespace trajcat::cli {
 
 void LoadFlags::add_to(CLI::App& command, const std::string& fs_flag) {
+  this->fs_flag = fs_flag;
   command
       .add_option(fs_flag, fs,
                   "control rate in Hz of the input, for sources that record none "
@@ -31,6 +32,7 @@ void LoadFlags::add_to(CLI::App& command, const std::string& fs_flag) {
 data::LoadOptions LoadFlags::options() const {
   data::LoadOptions o;
   o.fs = fs;
+  o.rate_flag = fs_flag;
   o.episodes = data::EpisodeSelection::parse(episodes);
   o.action_key = action_key;
   o.load_observations = !no_obs;

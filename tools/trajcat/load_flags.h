@@ -19,6 +19,7 @@ struct LoadFlags {
   bool no_obs = false;
   bool no_images = false;
   std::vector<int64_t> video_size;  ///< {width, height} of decoded video frames, or empty
+  std::string fs_flag = "--fs";     ///< the rate flag's name (add_to), named by load errors
 
   /// Registers the flags on `command`. `fs_flag` names the rate flag ("--fs" or "--input-fs").
   void add_to(CLI::App& command, const std::string& fs_flag = "--fs");

@@ -32,6 +32,9 @@ struct LoadOptions {
   /// When false, a source without a recorded rate and no `fs` loads with fs = 0 (for inspect);
   /// otherwise that is an error asking for --fs.
   bool require_rate = true;
+  /// The command-line flag that sets `fs`, named by the errors that ask for a rate ("--fs";
+  /// "--input-fs" where --fs means the rates to evaluate at).
+  std::string rate_flag = "--fs";
   /// When false, NaN/Inf actions load as they are (for inspect, which counts them).
   bool check_finite = true;
   EpisodeSelection episodes;      ///< which episodes to load (default: all)
