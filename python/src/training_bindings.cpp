@@ -56,6 +56,8 @@ void set_option(codec::CatTrainOptions& o, const std::string& key, const py::han
     o.augment_shift = v.cast<double>();
   else if (key == "augment_scale")
     o.augment_scale = v.cast<double>();
+  else if (key == "augment_rotate")
+    o.augment_rotate = v.cast<double>();
   else if (key == "ema")
     o.ema = v.cast<double>();
   else if (key == "seed")
@@ -123,7 +125,7 @@ void register_training(py::module_& m) {
         py::arg("progress") = py::none(),
         R"(Trains a CAT tokenizer as `trajcat train-tokenizer` does (same defaults and options,
 with underscores: steps, batch, lr, preset, episodes, val_episodes, fs_mix, fs_range=(lo, hi),
-augment_scale, ema, seed, threads, resume, ...; set={...} for model fields).
+augment_scale, augment_rotate, ema, seed, threads, resume, ...; set={...} for model fields).
 
 progress(step, record) is called after every step with the metrics record; returning False
 stops the run. Ctrl-C stops it too: the checkpoint is written at that step (resume=True

@@ -214,6 +214,8 @@ void CatTrainOptions::validate(bool require_data) const {
                 "--augment-shift {}: must be ≥ 0", augment_shift);
   TRAJCAT_CHECK(std::isfinite(augment_scale) && augment_scale >= 0 && augment_scale <= 3,
                 "--augment-scale {}: the log-gain range must be in [0, 3]", augment_scale);
+  TRAJCAT_CHECK(std::isfinite(augment_rotate) && augment_rotate >= 0 && augment_rotate <= 1,
+                "--augment-rotate {}: a probability must be in [0, 1]", augment_rotate);
   TRAJCAT_CHECK(std::isfinite(ema) && ema >= 0 && ema < 1,
                 "--ema {}: the averaging decay must be in [0, 1) (0 = off)", ema);
   TRAJCAT_CHECK(checkpoint_every >= 1, "--checkpoint-every {}: must be at least 1",
@@ -236,6 +238,7 @@ json CatTrainOptions::to_json() const {
   if (!init.empty()) j["init"] = init;
   if (ema > 0) j["ema"] = ema;
   if (augment_scale > 0) j["augment_scale"] = augment_scale;
+  if (augment_rotate > 0) j["augment_rotate"] = augment_rotate;
   return j;
 }
 
@@ -406,6 +409,7 @@ json train_step(const CatTrainOptions& o, nn::Distributed& dist, TrainingRun& ru
   ChunkTensors batch = to_tensors(run.sampler->next_shard(o.batch, dist), run.normalizer);
   const AugmentDraw draw{o.seed, run.step, o.batch, dist.shard(o.batch).first};
   if (o.augment_scale > 0) augment_scale(batch, o.augment_scale, draw);
+  if (o.augment_rotate > 0) augment_rotate(batch, o.augment_rotate, draw);
   if (o.augment_shift > 0) augment_shift(batch, o.augment_shift, draw);
   batch = to_device(batch, nn::module_device(*run.model));
   CatOutput out = run.model->forward(batch.actions, batch.fs, batch.mask, batch.times);

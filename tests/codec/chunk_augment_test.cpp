@@ -65,14 +65,41 @@ TEST(ChunkAugmentTest, ScaleKeepsEachChunksMeanAndScalesItsMotionWithinTheRange)
   EXPECT_GT(gain.max().item<float>() / gain.min().item<float>(), 1.3f);  // they differ
 }
 
+TEST(ChunkAugmentTest, RotateTurnsSomeChunksMotionAndKeepsItsMeanAndEnergy) {
+  const ChunkTensors original = chunks(40);
+  ChunkTensors turned = chunks(40);
+  augment_rotate(turned, 0.5, {7, 3});
+  EXPECT_TRUE(real_mean(turned).allclose(real_mean(original), 1e-5, 1e-5));
+  const int64_t real_steps = 7;  // the shortest chunk's
+  const at::Tensor before = (original.actions - real_mean(original)).narrow(1, 0, real_steps);
+  const at::Tensor after = (turned.actions - real_mean(turned)).narrow(1, 0, real_steps);
+  int rotated = 0;
+  for (int64_t b = 0; b < 40; ++b) {
+    // after_b = before_b Qᵀ: recover Q by least squares and check it is orthogonal, and that
+    // the motion's energy at every step is kept (a rotation, not a gain).
+    const at::Tensor x = before[b], y = after[b];
+    const at::Tensor q = std::get<0>(at::linalg_lstsq(x, y)).transpose(0, 1);
+    EXPECT_TRUE(at::mm(q, q.transpose(0, 1)).allclose(at::eye(3), 1e-3, 1e-3)) << b;
+    EXPECT_TRUE(y.norm(2, 1).allclose(x.norm(2, 1), 1e-4, 1e-4)) << b;
+    if (!y.allclose(x, 1e-5, 1e-5)) ++rotated;
+  }
+  EXPECT_GT(rotated, 8);  // about half the chunks
+  EXPECT_LT(rotated, 32);
+  ChunkTensors none = chunks(40);
+  augment_rotate(none, 0.0, {7, 3});
+  EXPECT_TRUE(none.actions.allclose(original.actions, 1e-6, 1e-6));
+}
+
 TEST(ChunkAugmentTest, AShardGetsItsRowsOfTheGlobalDraw) {
   ChunkTensors whole = chunks(6);
   augment_scale(whole, 0.5, {11, 2});
+  augment_rotate(whole, 0.5, {11, 2});
   augment_shift(whole, 0.5, {11, 2});
   ChunkTensors shard = chunks(6);
   shard.actions = shard.actions.narrow(0, 2, 3).clone();
   shard.mask = shard.mask.narrow(0, 2, 3).clone();
   augment_scale(shard, 0.5, {11, 2, 6, 2});
+  augment_rotate(shard, 0.5, {11, 2, 6, 2});
   augment_shift(shard, 0.5, {11, 2, 6, 2});
   EXPECT_TRUE(shard.actions.allclose(whole.actions.narrow(0, 2, 3), 1e-6, 1e-6));
 }

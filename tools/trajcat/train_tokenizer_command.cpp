@@ -140,6 +140,10 @@ void add_schedule_flags(CLI::App* cmd, codec::CatTrainOptions& o) {
                   "random per-chunk gain exp(±value) on each training chunk's motion about its "
                   "mean (0 = off)")
       ->capture_default_str();
+  cmd->add_option("--augment-rotate", o.augment_rotate,
+                  "probability per training chunk of a random orthogonal mixing of its "
+                  "dimensions about its mean (0 = off)")
+      ->capture_default_str();
   cmd->add_option("--ema", o.ema,
                   "exponential moving average of the weights, decay per step in [0, 1) "
                   "(0 = off); the checkpoint holds the average")

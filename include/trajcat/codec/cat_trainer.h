@@ -79,6 +79,10 @@ struct CatTrainOptions {
   /// training chunk's motion about its mean before the shift (0 = off). 0.7: lower held-out
   /// error on G1 at every rate and on robosuite door at 10 and 20 Hz (docs/results.md).
   double augment_scale = 0.7;
+  /// Probability per training chunk that its motion is turned by a random orthogonal mixing of
+  /// its dimensions about its mean (codec/chunk_augment.h; after the gain, before the shift;
+  /// 0 = off).
+  double augment_rotate = 0.0;
   /// Exponential moving average of the weights, decay per step in [0, 1) (0 = off; warmed up
   /// by nn::average_decay). When on, validation and the checkpoint's "model" are the average
   /// and the checkpoint also keeps the optimizer's weights for --resume (codec/cat_checkpoint.h).

@@ -29,4 +29,12 @@ void augment_shift(ChunkTensors& batch, double shift, const AugmentDraw& draw);
 /// The mean of every chunk and dimension is kept.
 void augment_scale(ChunkTensors& batch, double log_range, const AugmentDraw& draw);
 
+/// With probability `probability` per chunk, turns the chunk's motion about its own mean over
+/// its real steps by a random orthogonal D × D matrix (uniform over O(D)): x_t' = mean +
+/// Q (x_t − mean) for every step. Other chunks are unchanged. Mixing the dimensions keeps every
+/// time course (a fixed basis such as the DCT codes a rotated chunk exactly as well) while
+/// breaking the correlations between dimensions the training tasks happen to have, so the codec
+/// cannot rely on them on a task that moves differently. D = 1 draws a sign.
+void augment_rotate(ChunkTensors& batch, double probability, const AugmentDraw& draw);
+
 }  // namespace trajcat::codec
