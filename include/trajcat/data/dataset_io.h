@@ -30,7 +30,7 @@ struct LoadOptions {
   /// column). 0 = none given. When the source records a rate and this differs, load fails.
   double fs = 0.0;
   /// When false, a source without a recorded rate and no `fs` loads with fs = 0 (for inspect);
-  /// otherwise that is an error asking for --fs.
+  /// otherwise that is an error asking for the rate (rate_flag).
   bool require_rate = true;
   /// The command-line flag that sets `fs`, named by the errors that ask for a rate ("--fs";
   /// "--input-fs" where --fs means the rates to evaluate at).
