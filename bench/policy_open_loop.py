@@ -3,10 +3,12 @@ from the demonstrated state? Separates "the head did not learn" from "what it le
 not survive closed loop" (a representation whose error integrates into position, a
 distribution shift).
 
-    /usr/bin/python3 bench/policy_open_loop.py POLICY.ckpt DEMOS.hdf5 FS [--execute E] [--json OUT]
+    /usr/bin/python3 bench/policy_open_loop.py POLICY.ckpt DEMOS.hdf5 FS [--execute E]
+        [--constrained-decoding] [--json OUT]
 
 For every 4th episode and a few start steps t (every 3 E steps until the demonstration
-ends), the policy acts on the recorded observation at t; its first E actions are compared
+ends), the policy acts on the recorded observation at t (a fast / vq policy greedily, or
+with --constrained-decoding only well-formed streams); its first E actions are compared
 with the recorded actions t .. t + E - 1 (E defaults to half a 1 s chunk, what closed-loop
 evaluation executes). Reports the MSE of those actions, the recorded actions' mean square,
 and per arm dimension the correlation between predicted and recorded displacement (the sum
@@ -42,13 +44,17 @@ def main():
     p.add_argument('demos')
     p.add_argument('fs', type=float)
     p.add_argument('--execute', type=int, default=0)
+    p.add_argument('--constrained-decoding', action='store_true')
     p.add_argument('--json')
     a = p.parse_args()
     policy = trajcat.Policy.load(a.policy, seed=0)
+    if a.constrained_decoding:
+        policy.constrained_decoding = True
     dataset = trajcat.load_dataset(a.demos)
     execute = a.execute or max(1, policy.steps_for(a.fs) // 2)
     pred, rec, undecodable = samples(policy, dataset, a.fs, execute)
     report = {'policy': a.policy, 'demos': a.demos, 'fs': a.fs, 'execute': execute,
+              'constrained_decoding': a.constrained_decoding,
               'samples': int(len(pred)), 'undecodable': undecodable,
               'action_mse': float(np.mean((pred - rec) ** 2)),
               'recorded_mean_square': float(np.mean(rec ** 2)), 'displacement': []}

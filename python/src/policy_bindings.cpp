@@ -63,6 +63,12 @@ void register_policy(py::module_& m) {
       .def("steps_for", &policy::Policy::steps_for, py::arg("fs"))
       .def_property_readonly("representation",
                              [](const policy::Policy& p) { return p.config().representation; })
+      .def_property(
+          "constrained_decoding",
+          [](const policy::Policy& p) { return p.config().constrained_decoding; },
+          &policy::Policy::set_constrained_decoding,
+          "fast / vq: generate only well-formed token streams (as `eval --constrained-decoding`); "
+          "setting it on a flow policy raises trajcat.Error")
       .def_property_readonly("action_dim",
                              [](const policy::Policy& p) { return p.config().action_dim; })
       .def_property_readonly("window_s",

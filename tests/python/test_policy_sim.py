@@ -57,3 +57,6 @@ def test_policy_acts_in_the_simulator(policy):
         p.act(bad, 10.0)
     with pytest.raises(trajcat.Error):
         p.act({k: v for k, v in obs.items() if k != "eef_pos"}, 10.0)
+    assert p.constrained_decoding is False
+    with pytest.raises(trajcat.Error, match="constrained decoding applies to fast and vq"):
+        p.constrained_decoding = True
