@@ -8,12 +8,13 @@ encoded and decoded at FS; per dimension the MSE against the recorded actions, t
 actions' variance over those windows, and their ratio (NMSE) are printed as CSV. DATA must
 be recorded at FS (resample it first otherwise). Needs the Python module (build/python) and
 numpy (Debian python3-numpy)."""
-import argparse, json, os, sys
+import argparse, os, sys
 
 import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), '..', 'build', 'python'))
 import trajcat  # noqa: E402
+from json_report import write_json  # noqa: E402
 
 
 def per_dimension(codec, dataset, fs, n):
@@ -48,9 +49,7 @@ def main():
         for r in rows:
             print(f"{path},{r['dim']},{r['mse']:.3e},{r['variance']:.3e},{r['nmse']}")
     if a.json:
-        with open(a.json + '.tmp', 'w') as f:
-            json.dump(report, f, indent=1)
-        os.replace(a.json + '.tmp', a.json)
+        write_json(a.json, report)
 
 
 if __name__ == '__main__':

@@ -20,6 +20,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), '..', 'build', 'python'))
 import trajcat  # noqa: E402
+from json_report import write_json  # noqa: E402
 
 
 def samples(policy, dataset, fs, execute):
@@ -66,9 +67,7 @@ def main():
             'recorded_rms': float(np.sqrt(np.mean(r_sum ** 2)))})
     print(json.dumps(report, indent=1))
     if a.json:
-        with open(a.json + '.tmp', 'w') as f:
-            json.dump(report, f, indent=1)
-        os.replace(a.json + '.tmp', a.json)
+        write_json(a.json, report)
 
 
 if __name__ == '__main__':
