@@ -13,11 +13,6 @@
 namespace trajcat::codec {
 namespace {
 
-/// `t` on `device` (undefined stays undefined).
-at::Tensor on(const at::Tensor& t, const c10::Device& device) {
-  return t.defined() ? t.to(device) : t;
-}
-
 at::Tensor rate_tensor(double fs, const char* where) {
   TRAJCAT_CHECK(std::isfinite(fs) && fs > 0, "{}: rate must be a positive number of Hz, got {}",
                 where, fs);
@@ -88,7 +83,9 @@ at::Tensor CatTokenizer::encode_batch(const at::Tensor& actions, const at::Tenso
   TRAJCAT_CHECK(actions.dim() == 3, "encode: actions should be [B, N, D], got {}",
                 nn::shape_of(actions));
   const c10::Device d = device();
-  return model_->encode(on(normalize(actions), d), on(fs, d), on(mask, d)).cpu();
+  return model_
+      ->encode(nn::to_device(normalize(actions), d), nn::to_device(fs, d), nn::to_device(mask, d))
+      .cpu();
 }
 
 at::Tensor CatTokenizer::encode(const data::Array2f& chunk, double fs) const {
@@ -106,7 +103,9 @@ at::Tensor CatTokenizer::encode_at_batch(const at::Tensor& actions, const at::Te
   TRAJCAT_CHECK(actions.dim() == 3, "encode_at: actions should be [B, N, D], got {}",
                 nn::shape_of(actions));
   const c10::Device d = device();
-  return model_->encode_at(on(normalize(actions), d), on(timestamps, d), on(fs, d), on(mask, d))
+  return model_
+      ->encode_at(nn::to_device(normalize(actions), d), nn::to_device(timestamps, d),
+                  nn::to_device(fs, d), nn::to_device(mask, d))
       .cpu();
 }
 
@@ -134,7 +133,8 @@ at::Tensor CatTokenizer::decode_batch(const at::Tensor& latents, const at::Tenso
   torch::NoGradGuard no_grad;
   TRAJCAT_CHECK(n >= 1, "decode: N must be at least 1, got {}", n);
   const c10::Device d = device();
-  return denormalize(model_->decode(on(latents.to(at::kFloat), d), on(fs, d), n));
+  return denormalize(
+      model_->decode(nn::to_device(latents.to(at::kFloat), d), nn::to_device(fs, d), n));
 }
 
 data::Array2f CatTokenizer::decode(const at::Tensor& latents, double fs, int64_t n) const {
@@ -148,8 +148,8 @@ at::Tensor CatTokenizer::decode_at_batch(const at::Tensor& latents, const at::Te
                                          const at::Tensor& fs) const {
   torch::NoGradGuard no_grad;
   const c10::Device d = device();
-  return denormalize(
-      model_->decode_at(on(latents.to(at::kFloat), d), on(timestamps, d), on(fs, d)));
+  return denormalize(model_->decode_at(nn::to_device(latents.to(at::kFloat), d),
+                                       nn::to_device(timestamps, d), nn::to_device(fs, d)));
 }
 
 data::Array2f CatTokenizer::decode_at(const at::Tensor& latents,

@@ -5,6 +5,7 @@
 #include <ATen/ATen.h>
 
 #include "trajcat/core/error.h"
+#include "trajcat/nn/device.h"
 
 namespace trajcat::codec {
 
@@ -31,8 +32,8 @@ ChunkTensors to_tensors(const data::ChunkBatch& batch, const data::Normalizer& n
 }
 
 ChunkTensors to_device(const ChunkTensors& t, const c10::Device& device) {
-  const auto move = [&](const at::Tensor& x) { return x.defined() ? x.to(device) : x; };
-  return {move(t.actions), move(t.mask), move(t.fs), move(t.times)};
+  return {nn::to_device(t.actions, device), nn::to_device(t.mask, device),
+          nn::to_device(t.fs, device), nn::to_device(t.times, device)};
 }
 
 std::vector<data::ChunkBatch> evaluation_batches(const data::Dataset& dataset,

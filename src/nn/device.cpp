@@ -22,6 +22,16 @@ bool move_adamw_moments(torch::optim::OptimizerParamState& state, const c10::Dev
   return true;
 }
 
+/// The device of the first parameter in parameters()' order (own parameters, then each child's,
+/// depth first), without collecting them all; nullopt for a module without parameters.
+std::optional<c10::Device> first_parameter_device(const torch::nn::Module& module) {
+  for (const auto& p : module.named_parameters(/*recurse=*/false)) return p.value().device();
+  for (const auto& child : module.children()) {
+    if (auto device = first_parameter_device(*child)) return device;
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 c10::Device parse_device(const std::string& name, const std::string& flag_name) {
@@ -46,9 +56,12 @@ c10::Device parse_device(const std::string& name, const std::string& flag_name) 
   return *device;
 }
 
+at::Tensor to_device(const at::Tensor& t, const c10::Device& device) {
+  return t.defined() ? t.to(device) : t;
+}
+
 c10::Device module_device(const torch::nn::Module& module) {
-  const auto parameters = module.parameters();
-  return parameters.empty() ? c10::Device(c10::kCPU) : parameters.front().device();
+  return first_parameter_device(module).value_or(c10::Device(c10::kCPU));
 }
 
 void move_optimizer_state_to_parameters(torch::optim::Optimizer& optimizer) {

@@ -281,7 +281,7 @@ PolicyBatch to_device(PolicyBatch b, const c10::Device& device) {
   b.task = b.task.to(device);
   b.fs = b.fs.to(device);
   b.targets.values = b.targets.values.to(device);
-  if (b.targets.mask.defined()) b.targets.mask = b.targets.mask.to(device);
+  b.targets.mask = nn::to_device(b.targets.mask, device);
   return b;
 }
 
@@ -462,8 +462,8 @@ PolicyTrainResult train_policy(const PolicyTrainOptions& o) {
   const PolicyConfig config = policy_config(o, demos, *representation);
   PolicyNet model = nn::build_seeded(o.seed, [&] { return PolicyNet(config); });
   if (!o.init_encoders.empty()) init_image_encoders(o.init_encoders, config, model);
-  model->to(
-      nn::parse_device(o.device));  // built and seeded on the CPU, so every device starts alike
+  // Built and seeded on the CPU, so every device starts alike.
+  model->to(nn::parse_device(o.device));
   torch::optim::AdamW optimizer(model->parameters(),
                                 torch::optim::AdamWOptions(o.lr).weight_decay(o.weight_decay));
   int64_t step = o.resume ? resume_policy(o, config, model, optimizer, sampler) : 0;

@@ -7,6 +7,8 @@
 #include <string>
 
 #include <torch/cuda.h>
+#include <torch/nn/modules/activation.h>
+#include <torch/nn/modules/container/sequential.h>
 #include <torch/nn/modules/linear.h>
 #include <torch/optim/adamw.h>
 #include <torch/serialize/input-archive.h>
@@ -29,6 +31,12 @@ std::string error_of(const std::string& name) {
 TEST(DeviceTest, CpuIsAlwaysThere) {
   EXPECT_TRUE(parse_device("cpu").is_cpu());
   EXPECT_TRUE(module_device(*torch::nn::Linear(3, 2)).is_cpu());
+  EXPECT_TRUE(module_device(*torch::nn::Sequential(torch::nn::ReLU(), torch::nn::Linear(3, 2)))
+                  .is_cpu());  // the root has no parameters of its own
+  EXPECT_TRUE(module_device(*torch::nn::Sequential(torch::nn::ReLU())).is_cpu());  // none at all
+  const at::Tensor t = at::ones({2});
+  EXPECT_TRUE(to_device(t, c10::kCPU).is_same(t));  // already there: no copy
+  EXPECT_FALSE(to_device(at::Tensor(), c10::kCPU).defined());
 }
 
 TEST(DeviceTest, NamesThatAreNotDevicesAreRefusedWithTheFlag) {

@@ -17,6 +17,9 @@ namespace trajcat::nn {
 /// build, no GPU visible, an index beyond the visible count).
 c10::Device parse_device(const std::string& name, const std::string& flag = "--device");
 
+/// `t` on `device`: an undefined tensor stays undefined, one already there is not copied.
+at::Tensor to_device(const at::Tensor& t, const c10::Device& device);
+
 /// The device of a module's first parameter (CPU for a module without parameters).
 c10::Device module_device(const torch::nn::Module& module);
 
