@@ -394,12 +394,12 @@ std::vector<SweepCell> sweep_cells(const FreqSweepOptions& o) {
   return cells;
 }
 
-void run_sweep_cell(const FreqSweepOptions& o, const SweepDemos& demos, const SweepCodecs& codecs,
-                    SweepCell& cell, SweepLog& log, bool one_thread) {
-  const std::string stem =
-      fmt::format("{}-{}-{}-seed{}", cell.task, rate_name(cell.fs), cell.method, cell.train_seed);
-  const std::string policy_path = train_cell_policy(o, demos, codecs, stem, cell, log, one_thread);
-  const ClosedLoopReport report = evaluate_cell(o, policy_path, stem, cell, log, one_thread);
+std::string sweep_cell_stem(const SweepCell& cell) {
+  return fmt::format("{}-{}-{}-seed{}", cell.task, rate_name(cell.fs), cell.method,
+                     cell.train_seed);
+}
+
+void record_cell_report(SweepCell& cell, const ClosedLoopReport& report) {
   cell.evaluated = true;
   cell.successes = report.successes;
   cell.episodes = report.episodes;
@@ -410,6 +410,14 @@ void run_sweep_cell(const FreqSweepOptions& o, const SweepDemos& demos, const Sw
   cell.failures = report.failures;
   cell.episode_success.clear();
   for (const auto& e : report.outcomes) cell.episode_success.push_back(e.success ? 1 : 0);
+}
+
+void run_sweep_cell(const FreqSweepOptions& o, const SweepDemos& demos, const SweepCodecs& codecs,
+                    SweepCell& cell, SweepLog& log, bool one_thread) {
+  const std::string stem = sweep_cell_stem(cell);
+  const std::string policy_path = train_cell_policy(o, demos, codecs, stem, cell, log, one_thread);
+  const ClosedLoopReport report = evaluate_cell(o, policy_path, stem, cell, log, one_thread);
+  record_cell_report(cell, report);
   log.note(fmt::format("{} {:g} Hz {} seed {}: {}/{} = {:.1f}%", cell.task, cell.fs, cell.method,
                        cell.train_seed, report.successes, report.episodes,
                        100 * report.success_rate));

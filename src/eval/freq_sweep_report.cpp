@@ -309,13 +309,19 @@ std::string outcomes_markdown(const SweepStatistics& stats) {
   return md;
 }
 
-std::string report_markdown(const FreqSweepOptions& o, const SweepStatistics& stats) {
-  const std::string budget = fmt::format(
-      "Success rate (%) over {} closed-loop episodes per policy, the mean over {} training "
-      "seed(s); {} demonstrations per task and rate; policies: preset {}, {} steps × batch {}; "
-      "tokenizer: preset {}, {} steps × batch {} on every task and rate.\n\n",
-      o.episodes, o.train_seeds, o.demos, o.policy_preset, o.policy_steps, o.policy_batch,
-      o.cat_preset, o.cat_steps, o.cat_batch);
+std::string report_markdown(const FreqSweepOptions& o, const SweepStatistics& stats,
+                            const std::string& budget_note) {
+  const std::string budget =
+      !budget_note.empty()
+          ? budget_note + "\n\n"
+          : fmt::format(
+                "Success rate (%) over {} closed-loop episodes per policy, the mean over {} "
+                "training "
+                "seed(s); {} demonstrations per task and rate; policies: preset {}, {} steps × "
+                "batch {}; "
+                "tokenizer: preset {}, {} steps × batch {} on every task and rate.\n\n",
+                o.episodes, o.train_seeds, o.demos, o.policy_preset, o.policy_steps, o.policy_batch,
+                o.cat_preset, o.cat_steps, o.cat_batch);
   std::string md = budget + sweep_table_markdown(stats.cells, o.tasks, o.rates, o.methods);
   md += "\n" + intervals_markdown(stats, o);
   const std::string h = hypotheses_markdown(stats);
@@ -335,7 +341,8 @@ std::string sweep_table_markdown(const std::vector<CellSummary>& cells,
   return md + average_row(success, tasks, rates, methods);
 }
 
-FreqSweepResult write_sweep_report(const FreqSweepOptions& o, const std::vector<SweepCell>& cells) {
+FreqSweepResult write_sweep_report(const FreqSweepOptions& o, const std::vector<SweepCell>& cells,
+                                   const SweepReportNotes& notes) {
   const fs::path out(o.out);
   FreqSweepResult result;
   result.cells = cells;
@@ -345,10 +352,12 @@ FreqSweepResult write_sweep_report(const FreqSweepOptions& o, const std::vector<
   result.summary_path = (out / "summary.csv").string();
   result.plot_path = (out / "success.png").string();
   result.log_path = (out / "commands.log").string();
-  write_file_atomic(result.table_path, report_markdown(o, result.statistics));
+  write_file_atomic(result.table_path,
+                    report_markdown(o, result.statistics, notes.budget_markdown));
   write_file_atomic(result.csv_path, cells_csv(cells));
   write_file_atomic(result.summary_path, summary_csv(result.statistics));
   json j = {{"options", o.to_json()}, {"cells", cells_json(cells)}};
+  if (!notes.sources.is_null()) j["sources"] = notes.sources;
   j.update(statistics_json(result.statistics));
   write_file_atomic((out / "sweep.json").string(), j.dump(2) + "\n");
   std::vector<Panel> panels = {success_panel(o, result.statistics, "average over tasks", o.tasks)};

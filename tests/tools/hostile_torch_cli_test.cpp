@@ -160,3 +160,27 @@ TEST(HostileTorchCliTest, ServingMistakesAreOneLineErrors) {
 
 }  // namespace
 }  // namespace trajcat
+
+namespace trajcat {
+namespace {
+
+TEST(HostileTorchCliTest, SweepMergeMistakesAreOneLineErrors) {
+  ScratchDir dir;
+  fs::create_directories(dir.file("empty"));
+  expect_clean_error(
+      "experiment sweep-merge --sweeps " + dir.file("none") + " --out " + dir.file("m"), "none");
+  expect_clean_error(
+      "experiment sweep-merge --sweeps " + dir.file("empty") + " --out " + dir.file("m"),
+      "empty/sweep.json");
+  write_file_atomic(dir.file("empty/sweep.json"), "{\"options\": 3}");
+  expect_clean_error(
+      "experiment sweep-merge --sweeps " + dir.file("empty") + " --out " + dir.file("m"),
+      "is not a freq-sweep report");
+  expect_clean_error("experiment sweep-merge --sweeps " + dir.file("empty") + " --out " +
+                         dir.file("empty/sweep.json"),
+                     "--out");
+  EXPECT_EQ(read_file(dir.file("empty/sweep.json")), "{\"options\": 3}");
+}
+
+}  // namespace
+}  // namespace trajcat

@@ -13,6 +13,7 @@
 #include "trajcat/core/output_guard.h"
 #include "trajcat/eval/ablation.h"
 #include "trajcat/eval/freq_sweep.h"
+#include "trajcat/eval/sweep_merge.h"
 
 namespace trajcat::cli {
 namespace {
@@ -58,6 +59,16 @@ void add_shared_flags(CLI::App* cmd, const SharedFlags& f) {
       ->capture_default_str()
       ->check(count(1, kMaxThreads));
   cmd->add_flag("--quiet", f.quiet, "no progress output");
+}
+
+/// The report's files, then one line per hypothesis test.
+void print_hypotheses(const eval::FreqSweepResult& r) {
+  fmt::print("{} policies → {}, {}, {}, {} (commands: {})\n", r.cells.size(), r.table_path,
+             r.csv_path, r.summary_path, r.plot_path, r.log_path);
+  for (const auto& t : r.statistics.tests) {
+    fmt::print("{} {}: {:+.1f} points ({:+.1f} to {:+.1f}): {}\n", t.hypothesis, t.task,
+               100 * t.estimate, 100 * t.ci.low, 100 * t.ci.high, t.verdict);
+  }
 }
 
 void add_freq_sweep(CLI::App* experiment) {
@@ -107,12 +118,7 @@ void add_freq_sweep(CLI::App* experiment) {
     o->rates = parse_number_list(*rates, "--fs");
     o->methods = parse_string_list(*methods);
     eval::FreqSweepResult r = eval::run_freq_sweep(*o);
-    fmt::print("freq-sweep: {} policies → {}, {}, {}, {} (commands: {})\n", r.cells.size(),
-               r.table_path, r.csv_path, r.summary_path, r.plot_path, r.log_path);
-    for (const auto& t : r.statistics.tests) {
-      fmt::print("{} {}: {:+.1f} points ({:+.1f} to {:+.1f}): {}\n", t.hypothesis, t.task,
-                 100 * t.estimate, 100 * t.ci.low, 100 * t.ci.high, t.verdict);
-    }
+    print_hypotheses(r);
   });
 }
 
@@ -175,6 +181,28 @@ void add_ablate(CLI::App* experiment) {
   });
 }
 
+void add_sweep_merge(CLI::App* experiment) {
+  auto o = std::make_shared<eval::SweepMergeOptions>();
+  CLI::App* cmd = experiment->add_subcommand(
+      "sweep-merge",
+      "One report (table, intervals, H1/H2 over every task, plot) from freq-sweep runs made in "
+      "pieces, one task per piece; nothing is trained again");
+  cmd->add_option("--sweeps", o->sweeps, "freq-sweep output directories")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  cmd->add_option("--out", o->out, "output directory of the merged report")->required();
+  cmd->add_option("--bootstrap", o->bootstrap, "bootstrap resamples for the intervals")
+      ->capture_default_str()
+      ->check(count(100, 10000000));
+  cmd->add_option("--seed", o->seed, "bootstrap seed")->capture_default_str();
+  cmd->add_flag("--quiet", o->quiet, "print only the hypotheses");
+  cmd->callback([o] {
+    check_output_directory("--out", o->out, o->sweeps);
+    const eval::FreqSweepResult r = eval::merge_sweeps(*o);
+    print_hypotheses(r);
+  });
+}
+
 }  // namespace
 
 void add_experiment_command(CLI::App& app) {
@@ -182,6 +210,7 @@ void add_experiment_command(CLI::App& app) {
   experiment->require_subcommand(1);
   add_freq_sweep(experiment);
   add_ablate(experiment);
+  add_sweep_merge(experiment);
 }
 
 }  // namespace trajcat::cli

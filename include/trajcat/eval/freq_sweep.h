@@ -42,6 +42,8 @@ struct CatTrainOptions;  // codec/cat_trainer.h
 
 namespace trajcat::eval {
 
+struct ClosedLoopReport;  // eval/closed_loop.h
+
 struct FreqSweepOptions {
   std::vector<std::string> tasks = {"lift", "stack", "peg-insert"};
   std::vector<double> rates = {10, 16.7, 25, 50};
@@ -182,6 +184,14 @@ SweepCodecs fit_sweep_codecs(const FreqSweepOptions& options, const SweepDemos& 
 /// One cell for every (task, rate, method, training seed), in table order, not yet run.
 std::vector<SweepCell> sweep_cells(const FreqSweepOptions& options);
 
+/// "<task>-<fs>hz-<method>-seed<k>": the name of a cell's policy (policies/<stem>.ckpt) and of
+/// its evaluation (eval/<stem>.json), fs printed with {:g} (16.7 → "16.7hz").
+std::string sweep_cell_stem(const SweepCell& cell);
+
+/// Fills the cell's results (evaluated, counts, rate, Wilson interval, time to success,
+/// failures, per-episode success) from its closed-loop report.
+void record_cell_report(SweepCell& cell, const ClosedLoopReport& report);
+
 /// Stages 3 and 4 for one cell: its policy trained on the demonstrations of its task and rate
 /// (resumed, or skipped when finished), then evaluated in closed loop at its rate (a report
 /// with `episodes` episodes on disk is reused). Fills the cell's results. With `one_thread`
@@ -200,8 +210,15 @@ void run_sweep_cells(const FreqSweepOptions& options, const SweepDemos& demos,
 /// success), results.csv (one row per policy), summary.csv (one row per task, rate and method),
 /// sweep.json (options, cells, summary, hypotheses) and success.png (mean success against rate
 /// with its interval, averaged over tasks, then one panel per task).
+/// What a report made from several sweeps says instead of one budget line (eval/sweep_merge.h).
+struct SweepReportNotes {
+  std::string budget_markdown;  ///< replaces table.md's budget line when not empty
+  nlohmann::json sources;       ///< written to sweep.json as "sources" when not null
+};
+
 FreqSweepResult write_sweep_report(const FreqSweepOptions& options,
-                                   const std::vector<SweepCell>& cells);
+                                   const std::vector<SweepCell>& cells,
+                                   const SweepReportNotes& notes = {});
 
 /// The Table-3-shaped markdown: one row per task, two columns (methods) per rate, then
 /// the per-task average; a last row of per-rate averages. Success in % (the mean over training
