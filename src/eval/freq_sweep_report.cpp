@@ -309,20 +309,21 @@ std::string outcomes_markdown(const SweepStatistics& stats) {
   return md;
 }
 
+/// The budget line of one sweep's table.md.
+std::string budget_markdown(const FreqSweepOptions& o) {
+  return fmt::format(
+      "Success rate (%) over {} closed-loop episodes per policy, the mean over {} training "
+      "seed(s); {} demonstrations per task and rate; policies: preset {}, {} steps × batch {}; "
+      "tokenizer: preset {}, {} steps × batch {} on every task and rate.",
+      o.episodes, o.train_seeds, o.demos, o.policy_preset, o.policy_steps, o.policy_batch,
+      o.cat_preset, o.cat_steps, o.cat_batch);
+}
+
+/// table.md; `budget_note` (sweep-merge's table of sources) replaces the budget line.
 std::string report_markdown(const FreqSweepOptions& o, const SweepStatistics& stats,
                             const std::string& budget_note) {
-  const std::string budget =
-      !budget_note.empty()
-          ? budget_note + "\n\n"
-          : fmt::format(
-                "Success rate (%) over {} closed-loop episodes per policy, the mean over {} "
-                "training "
-                "seed(s); {} demonstrations per task and rate; policies: preset {}, {} steps × "
-                "batch {}; "
-                "tokenizer: preset {}, {} steps × batch {} on every task and rate.\n\n",
-                o.episodes, o.train_seeds, o.demos, o.policy_preset, o.policy_steps, o.policy_batch,
-                o.cat_preset, o.cat_steps, o.cat_batch);
-  std::string md = budget + sweep_table_markdown(stats.cells, o.tasks, o.rates, o.methods);
+  std::string md = (budget_note.empty() ? budget_markdown(o) : budget_note) + "\n\n";
+  md += sweep_table_markdown(stats.cells, o.tasks, o.rates, o.methods);
   md += "\n" + intervals_markdown(stats, o);
   const std::string h = hypotheses_markdown(stats);
   if (!h.empty()) md += "\n" + h;

@@ -195,7 +195,7 @@ void add_sweep_merge(CLI::App* experiment) {
       ->capture_default_str()
       ->check(count(100, 10000000));
   cmd->add_option("--seed", o->seed, "bootstrap seed")->capture_default_str();
-  cmd->add_flag("--quiet", o->quiet, "print only the hypotheses");
+  cmd->add_flag("--quiet", o->quiet, "do not echo the merge command");
   cmd->callback([o] {
     check_output_directory("--out", o->out, o->sweeps);
     const eval::FreqSweepResult r = eval::merge_sweeps(*o);

@@ -205,17 +205,18 @@ void run_sweep_cell(const FreqSweepOptions& options, const SweepDemos& demos,
 void run_sweep_cells(const FreqSweepOptions& options, const SweepDemos& demos,
                      const SweepCodecs& codecs, std::vector<SweepCell>& cells, SweepLog& log);
 
-/// Stage 5: under out, each written atomically: table.md (a line stating the budget,
-/// sweep_table_markdown of the seed means, the intervals, H1 and H2, failures and time to
-/// success), results.csv (one row per policy), summary.csv (one row per task, rate and method),
-/// sweep.json (options, cells, summary, hypotheses) and success.png (mean success against rate
-/// with its interval, averaged over tasks, then one panel per task).
 /// What a report made from several sweeps says instead of one budget line (eval/sweep_merge.h).
 struct SweepReportNotes {
   std::string budget_markdown;  ///< replaces table.md's budget line when not empty
   nlohmann::json sources;       ///< written to sweep.json as "sources" when not null
 };
 
+/// Stage 5: under out, each written atomically: table.md (a line stating the budget,
+/// sweep_table_markdown of the seed means, the intervals, H1 and H2, failures and time to
+/// success), results.csv (one row per policy), summary.csv (one row per task, rate and method),
+/// sweep.json (options, cells, summary, hypotheses) and success.png (mean success against rate
+/// with its interval, averaged over tasks, then one panel per task). `notes` (sweep-merge):
+/// its budget table replaces the budget line, its sources go into sweep.json.
 FreqSweepResult write_sweep_report(const FreqSweepOptions& options,
                                    const std::vector<SweepCell>& cells,
                                    const SweepReportNotes& notes = {});
