@@ -7,8 +7,8 @@ episode fails (a grasp closed beside the cube, an offset never corrected).
 
 Prints one CSV line per prediction: seed, prediction, the object − end-effector offset (m, the
 observation NAME − `eef_pos`; NAME defaults to `cube_pos`, stack's carried cube is
-`cube_a_pos`), the gripper opening (m), the first predicted action, and the smallest gripper
-command of the executed part (below 0 = a close was commanded). An
+`cube_a_pos`), the gripper opening (m), the first predicted action, and the largest gripper
+command of the executed part (controller.h: −1 fully open, +1 closed). An
 undecodable token stream is printed as such and the last action is held, as `trajcat eval`
 does. Needs the Python module (build/python) and numpy (Debian python3-numpy)."""
 import argparse, os, sys
@@ -43,7 +43,7 @@ def trace(policy, env, fs, seed, predictions, obj):
         offset = obs[obj] - obs['eef_pos']
         print(','.join([str(seed), str(k)] + [f'{x:.3f}' for x in offset] +
                        [f"{obs['gripper_opening'][0]:.3f}"] + [f'{x:.2f}' for x in chunk[0]] +
-                       [f'{chunk[:execute, -1].min():.2f}', note]))
+                       [f'{chunk[:execute, -1].max():.2f}', note]))
         if done:
             break
 
@@ -60,7 +60,7 @@ def main():
     policy = trajcat.Policy.load(a.policy, seed=0)
     env = trajcat.sim.make(a.task, fs=a.fs)
     print('seed,prediction,dx,dy,dz,gripper_opening,' +
-          ','.join(f'a0_{i}' for i in range(7)) + ',min_gripper,note')
+          ','.join(f'a0_{i}' for i in range(7)) + ',max_gripper,note')
     for seed in (int(s) for s in a.seeds.split(',')):
         trace(policy, env, a.fs, seed, a.predictions, a.object)
 
