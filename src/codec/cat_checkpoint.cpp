@@ -15,11 +15,13 @@ namespace trajcat::codec {
 void save_cat_checkpoint(const std::string& path, const CatConfig& config,
                          const data::Normalizer& normalizer, CatModel& model,
                          torch::optim::Optimizer* optimizer, const nlohmann::json& training,
-                         const torch::nn::Module* training_model) {
+                         const torch::nn::Module* training_model,
+                         const data::RateUnits& rate_units) {
   CheckpointWriter writer;
   writer.put_json("format", {{"kind", "trajcat.cat"}, {"version", 1}});
   writer.put_json("config", config.to_json());
   writer.put_json("normalizer", normalizer.to_json());
+  if (!rate_units.identity()) writer.put_json("rate_units", rate_units.to_json());
   writer.put_json("training", training);
   writer.put_blob("model", nn::archive_bytes(*model));
   if (optimizer) writer.put_blob("optimizer", nn::archive_bytes(*optimizer));
@@ -70,6 +72,18 @@ LoadedCat read_cat_checkpoint(const CheckpointReader& reader, const std::string&
   TRAJCAT_CHECK(loaded.normalizer.dim() == loaded.config.action_dim,
                 "checkpoint '{}': normalizer has {} dimensions, config action_dim {}", path,
                 loaded.normalizer.dim(), loaded.config.action_dim);
+  if (reader.has(prefix + "rate_units")) {
+    try {
+      loaded.rate_units = data::RateUnits::from_json(reader.json(prefix + "rate_units"));
+    } catch (const Error& e) {
+      fail("checkpoint '{}': bad section '{}rate_units': {}", path, prefix, e.what());
+    }
+    TRAJCAT_CHECK(loaded.rate_units.identity() ||
+                      static_cast<int64_t>(loaded.rate_units.per_second_dims().size()) ==
+                          loaded.config.action_dim,
+                  "checkpoint '{}': rate units have {} dimensions, config action_dim {}", path,
+                  loaded.rate_units.per_second_dims().size(), loaded.config.action_dim);
+  }
   loaded.training =
       reader.has(prefix + "training") ? reader.json(prefix + "training") : nlohmann::json::object();
   loaded.model = read_model(reader, prefix, "model", loaded.config);

@@ -255,6 +255,9 @@ void CatCodec::save_state(CheckpointWriter& writer) const {
   writer.put_json("cat.options", options_.to_json());
   writer.put_json("cat.config", tokenizer_->config().to_json());
   writer.put_json("cat.normalizer", tokenizer_->normalizer().to_json());
+  if (!tokenizer_->rate_units().identity()) {
+    writer.put_json("cat.rate_units", tokenizer_->rate_units().to_json());
+  }
   writer.put_json("cat.training", tokenizer_->training());
   writer.put_blob("cat.model", model_bytes(tokenizer_->model()));
 }

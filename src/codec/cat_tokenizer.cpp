@@ -77,6 +77,44 @@ at::Tensor CatTokenizer::denormalize(const at::Tensor& actions) const {
   return out;
 }
 
+namespace {
+
+/// Applies `convert(rows, fs)` to each chunk b of values [B, N, D] (CPU, contiguous float).
+template <class Convert>
+void per_chunk(at::Tensor& values, const at::Tensor& fs, Convert convert) {
+  TRAJCAT_CHECK(values.dim() == 3, "actions should be [B, N, D], got {}", nn::shape_of(values));
+  TRAJCAT_CHECK(fs.dim() == 1 && fs.size(0) == values.size(0),
+                "rates {} do not match a batch of {} chunks", nn::shape_of(fs), values.size(0));
+  const at::Tensor rates = fs.to(at::kDouble).cpu().contiguous();
+  const int64_t rows = values.size(1), dim = values.size(2);
+  float* data = values.data_ptr<float>();
+  for (int64_t b = 0; b < values.size(0); ++b) {
+    convert(data + b * rows * dim, rows, dim, rates.data_ptr<double>()[b]);
+  }
+}
+
+}  // namespace
+
+at::Tensor CatTokenizer::to_model_units(const at::Tensor& actions, const at::Tensor& fs) const {
+  at::Tensor out = actions.to(at::kFloat).contiguous().cpu().clone();
+  const data::RateUnits& units = loaded_.rate_units;
+  if (!units.identity()) {
+    per_chunk(out, fs,
+              [&](float* v, int64_t n, int64_t d, double f) { units.to_rate_free(v, n, d, f); });
+  }
+  return normalize(out);
+}
+
+at::Tensor CatTokenizer::from_model_units(const at::Tensor& values, const at::Tensor& fs) const {
+  at::Tensor out = denormalize(values);
+  const data::RateUnits& units = loaded_.rate_units;
+  if (!units.identity()) {
+    per_chunk(out, fs,
+              [&](float* v, int64_t n, int64_t d, double f) { units.from_rate_free(v, n, d, f); });
+  }
+  return out;
+}
+
 at::Tensor CatTokenizer::encode_batch(const at::Tensor& actions, const at::Tensor& fs,
                                       const at::Tensor& mask) const {
   torch::NoGradGuard no_grad;
@@ -84,7 +122,8 @@ at::Tensor CatTokenizer::encode_batch(const at::Tensor& actions, const at::Tenso
                 nn::shape_of(actions));
   const c10::Device d = device();
   return model_
-      ->encode(nn::to_device(normalize(actions), d), nn::to_device(fs, d), nn::to_device(mask, d))
+      ->encode(nn::to_device(to_model_units(actions, fs), d), nn::to_device(fs, d),
+               nn::to_device(mask, d))
       .cpu();
 }
 
@@ -104,7 +143,7 @@ at::Tensor CatTokenizer::encode_at_batch(const at::Tensor& actions, const at::Te
                 nn::shape_of(actions));
   const c10::Device d = device();
   return model_
-      ->encode_at(nn::to_device(normalize(actions), d), nn::to_device(timestamps, d),
+      ->encode_at(nn::to_device(to_model_units(actions, fs), d), nn::to_device(timestamps, d),
                   nn::to_device(fs, d), nn::to_device(mask, d))
       .cpu();
 }
@@ -133,8 +172,8 @@ at::Tensor CatTokenizer::decode_batch(const at::Tensor& latents, const at::Tenso
   torch::NoGradGuard no_grad;
   TRAJCAT_CHECK(n >= 1, "decode: N must be at least 1, got {}", n);
   const c10::Device d = device();
-  return denormalize(
-      model_->decode(nn::to_device(latents.to(at::kFloat), d), nn::to_device(fs, d), n));
+  return from_model_units(
+      model_->decode(nn::to_device(latents.to(at::kFloat), d), nn::to_device(fs, d), n), fs);
 }
 
 data::Array2f CatTokenizer::decode(const at::Tensor& latents, double fs, int64_t n) const {
@@ -148,8 +187,9 @@ at::Tensor CatTokenizer::decode_at_batch(const at::Tensor& latents, const at::Te
                                          const at::Tensor& fs) const {
   torch::NoGradGuard no_grad;
   const c10::Device d = device();
-  return denormalize(model_->decode_at(nn::to_device(latents.to(at::kFloat), d),
-                                       nn::to_device(timestamps, d), nn::to_device(fs, d)));
+  return from_model_units(model_->decode_at(nn::to_device(latents.to(at::kFloat), d),
+                                            nn::to_device(timestamps, d), nn::to_device(fs, d)),
+                          fs);
 }
 
 data::Array2f CatTokenizer::decode_at(const at::Tensor& latents,

@@ -122,13 +122,33 @@ class BatchSource {
   std::optional<data::RateRangeSampler> range_;
 };
 
-/// The normalizer of a fresh run: fitted on the training actions (with fs_range, on the
-/// episodes resampled to the range's ends and geometric middle).
-data::Normalizer fit_normalizer(const CatTrainOptions& o, const data::Dataset& train) {
-  if (!uses_range(o)) return data::Normalizer::fit(train);
+/// The rate units of a fresh run: per-second delta dimensions with --delta-units second.
+data::RateUnits fresh_rate_units(const CatTrainOptions& o, const data::Dataset& train) {
+  if (o.delta_units != "second") return {};
+  const data::Episode& first = train.episodes.front();
+  return data::RateUnits::per_second(first.action_kinds, first.action_dim());
+}
+
+/// The normalizer of a fresh run: fitted on the training actions in `units` at their own rates
+/// (with fs_range, on the episodes resampled to the range's ends and geometric middle).
+data::Normalizer fit_normalizer(const CatTrainOptions& o, const data::Dataset& train,
+                                const data::RateUnits& units) {
+  if (!uses_range(o)) {
+    if (units.identity()) return data::Normalizer::fit(train);
+    std::vector<data::Array2f> scaled;
+    for (const auto& e : train.episodes) {
+      scaled.push_back(e.actions);
+      units.to_rate_free(scaled.back().values.data(), e.num_frames(), e.action_dim(), e.fs);
+    }
+    std::vector<const data::Array2f*> arrays;
+    for (const auto& a : scaled) arrays.push_back(&a);
+    return data::Normalizer::fit(arrays);
+  }
   data::Dataset spread;
   for (double fs : {o.fs_range_low, std::sqrt(o.fs_range_low * o.fs_range_high), o.fs_range_high}) {
-    for (const auto& e : train.episodes) spread.episodes.push_back(data::resample(e, fs));
+    for (const auto& e : train.episodes) {
+      spread.episodes.push_back(units.to_rate_free(data::resample(e, fs)));
+    }
   }
   return data::Normalizer::fit(spread);
 }
@@ -198,6 +218,8 @@ void CatTrainOptions::validate(bool require_data) const {
     TRAJCAT_CHECK(chunk == 0, "--fs-range needs a window in seconds (--window), not --chunk");
   }
   TRAJCAT_CHECK(!fs_range_per_batch || fs_range_low > 0, "--fs-range-per-batch needs --fs-range");
+  TRAJCAT_CHECK(delta_units == "step" || delta_units == "second",
+                "--delta-units '{}': expected 'step' or 'second'", delta_units);
   for (double fs : val_fs) {
     TRAJCAT_CHECK(std::isfinite(fs) && fs > 0, "--val-fs: rate {} Hz is not a positive number", fs);
   }
@@ -239,6 +261,7 @@ json CatTrainOptions::to_json() const {
   if (ema > 0) j["ema"] = ema;
   if (augment_scale > 0) j["augment_scale"] = augment_scale;
   if (augment_rotate > 0) j["augment_rotate"] = augment_rotate;
+  if (delta_units != "step") j["delta_units"] = delta_units;
   return j;
 }
 
@@ -296,8 +319,9 @@ LoadedCat load_init(const CatTrainOptions& o, int64_t action_dim) {
 struct TrainingRun {
   CatConfig config;
   data::Normalizer normalizer;
-  CatModel model{nullptr};    ///< the weights the optimizer updates
-  CatModel average{nullptr};  ///< their moving average (options.ema), or null
+  data::RateUnits rate_units;  ///< the units the normalizer applies to
+  CatModel model{nullptr};     ///< the weights the optimizer updates
+  CatModel average{nullptr};   ///< their moving average (options.ema), or null
   std::unique_ptr<torch::optim::AdamW> optimizer;
   std::unique_ptr<BatchSource> sampler;
   std::vector<double> rates;  ///< recorded training rates (empty with fs_range)
@@ -314,7 +338,8 @@ TrainingRun build_run(const CatTrainOptions& o, data::Dataset train) {
   if (!o.init.empty()) init = load_init(o, action_dim);
   run.from_init = init.has_value();
   run.config = init ? init->config : build_config(o, action_dim);
-  run.normalizer = init ? init->normalizer : fit_normalizer(o, train);
+  run.rate_units = init ? init->rate_units : fresh_rate_units(o, train);
+  run.normalizer = init ? init->normalizer : fit_normalizer(o, train, run.rate_units);
   run.model = nn::build_seeded(o.seed, [&] { return CatModel(run.config); });
   if (init) nn::copy_parameters(*init->model, *run.model);
   if (o.ema > 0) {
@@ -353,6 +378,7 @@ void resume_run(const CatTrainOptions& o, const json& identity, TrainingRun& run
   run.sampler->set_state(point.sampler_state);
   run.step = point.step;
   run.normalizer = loaded.normalizer;
+  run.rate_units = loaded.rate_units;
   if (!o.quiet) spdlog::info("resumed '{}' at step {}", o.out, run.step);
 }
 
@@ -388,7 +414,8 @@ json validate_run(const CatTrainOptions& o, TrainingRun& run, const data::Datase
     const int64_t n = spec.steps_at(fs);
     per_rate.push_back(
         evaluate_reconstruction(used_model(run), run.normalizer, at, spec,
-                                o.val_stride > 0 ? o.val_stride : std::max<int64_t>(1, n / 2)));
+                                o.val_stride > 0 ? o.val_stride : std::max<int64_t>(1, n / 2),
+                                /*batch_size=*/256, run.rate_units));
   }
   return validation_json(per_rate);
 }
@@ -406,7 +433,8 @@ json train_step(const CatTrainOptions& o, nn::Distributed& dist, TrainingRun& ru
   const double lr = cat_learning_rate(o, run.step);
   nn::set_learning_rate(*run.optimizer, lr);
   // Every rank draws the global batch and keeps its shard (all of it at world size 1).
-  ChunkTensors batch = to_tensors(run.sampler->next_shard(o.batch, dist), run.normalizer);
+  ChunkTensors batch =
+      to_tensors(run.sampler->next_shard(o.batch, dist), run.normalizer, run.rate_units);
   const AugmentDraw draw{o.seed, run.step, o.batch, dist.shard(o.batch).first};
   if (o.augment_scale > 0) augment_scale(batch, o.augment_scale, draw);
   if (o.augment_rotate > 0) augment_rotate(batch, o.augment_rotate, draw);
@@ -478,7 +506,7 @@ CatTrainResult run_training(const CatTrainOptions& o, data::Dataset train, const
     if ((save || stop) && dist->is_main()) {
       save_cat_checkpoint(o.out, run.config, run.normalizer, used_model(run), run.optimizer.get(),
                           training_json(o, identity, run, last_val),
-                          run.average ? run.model.get() : nullptr);
+                          run.average ? run.model.get() : nullptr, run.rate_units);
     }
     if (validate || save || stop) dist->wait_for_main();  // rank 0 validated/saved
     if (stop) break;

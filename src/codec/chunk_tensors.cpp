@@ -9,12 +9,20 @@
 
 namespace trajcat::codec {
 
-ChunkTensors to_tensors(const data::ChunkBatch& batch, const data::Normalizer& normalizer) {
+ChunkTensors to_tensors(const data::ChunkBatch& batch, const data::Normalizer& normalizer,
+                        const data::RateUnits& units) {
   TRAJCAT_CHECK(batch.batch >= 1, "empty chunk batch");
   ChunkTensors t;
   t.actions = at::from_blob(const_cast<float*>(batch.actions.data()),
                             {batch.batch, batch.steps, batch.dim}, at::kFloat)
                   .clone();
+  if (!units.identity()) {
+    float* values = t.actions.data_ptr<float>();
+    for (int64_t b = 0; b < batch.batch; ++b) {
+      units.to_rate_free(values + b * batch.steps * batch.dim, batch.steps, batch.dim,
+                         batch.fs[static_cast<size_t>(b)]);
+    }
+  }
   normalizer.normalize(t.actions.data_ptr<float>(), batch.batch * batch.steps);
   t.mask =
       at::from_blob(const_cast<uint8_t*>(batch.mask.data()), {batch.batch, batch.steps}, at::kByte)

@@ -23,7 +23,8 @@ nlohmann::json ReconMetrics::to_json() const {
 
 ReconMetrics evaluate_reconstruction(CatModel& model, const data::Normalizer& normalizer,
                                      const data::Dataset& dataset, const data::ChunkSpec& spec,
-                                     int64_t stride, int64_t batch_size) {
+                                     int64_t stride, int64_t batch_size,
+                                     const data::RateUnits& units) {
   torch::NoGradGuard no_grad;
   const bool was_training = model->is_training();
   model->eval();
@@ -41,8 +42,8 @@ ReconMetrics evaluate_reconstruction(CatModel& model, const data::Normalizer& no
   at::Tensor live = at::empty({D}, at::kDouble);  // 0 on constant dims (denormalized exactly)
   for (int64_t d = 0; d < D; ++d) live[d] = scale[static_cast<size_t>(d)] > 0 ? 1.0 : 0.0;
   for (const data::ChunkBatch& batch : evaluation_batches(dataset, spec, stride, batch_size)) {
-    ChunkTensors t = to_tensors(batch, normalizer);  // the model's input, as in training
-    at::Tensor target = to_tensors(batch, affine).actions.to(at::kDouble);
+    ChunkTensors t = to_tensors(batch, normalizer, units);  // the model's input, as in training
+    at::Tensor target = to_tensors(batch, affine, units).actions.to(at::kDouble);
     const ChunkTensors on = to_device(t, nn::module_device(*model));  // the model's device
     at::Tensor recon = model->forward(on.actions, on.fs, on.mask, on.times).reconstruction.cpu();
     at::Tensor pred = recon.to(at::kDouble);
@@ -54,6 +55,10 @@ ReconMetrics evaluate_reconstruction(CatModel& model, const data::Normalizer& no
     sq_clipped += ((pred - target_clipped) * real).pow(2).sum().item<double>();
     at::Tensor decoded = recon.to(at::kFloat).contiguous().clone();
     normalizer.denormalize(decoded.data_ptr<float>(), batch.batch * batch.steps);
+    for (int64_t b = 0; b < batch.batch && !units.identity(); ++b) {
+      units.from_rate_free(decoded.data_ptr<float>() + b * batch.steps * batch.dim, batch.steps,
+                           batch.dim, batch.fs[static_cast<size_t>(b)]);
+    }
     at::Tensor raw = at::from_blob(const_cast<float*>(batch.actions.data()),
                                    {batch.batch, batch.steps, batch.dim}, at::kFloat);
     at::Tensor abs_err =

@@ -107,7 +107,8 @@ std::vector<std::pair<double, double>> reconstruction_stage(const AblationOption
   json results = json::array();
   for (double fs : o.recon_rates) {
     const codec::ReconMetrics m = codec::evaluate_reconstruction(
-        cat.model(), cat.normalizer(), data::resample(test, fs), spec, /*stride=*/1);
+        cat.model(), cat.normalizer(), data::resample(test, fs), spec, /*stride=*/1,
+        /*batch_size=*/256, cat.rate_units());
     out.emplace_back(fs, m.nmse);
     results.push_back(m.to_json());
   }

@@ -161,6 +161,7 @@ codec::CatTrainOptions sweep_tokenizer_options(const FreqSweepOptions& o,
   co.preset = o.cat_preset;
   codec::use_default_rate_range(co);
   co.config_overrides = o.cat_overrides;
+  co.delta_units = o.cat_delta_units;
   co.steps = o.cat_steps;
   co.batch = o.cat_batch;
   co.lr = o.cat_lr;
@@ -200,6 +201,8 @@ void FreqSweepOptions::validate() const {
   TRAJCAT_CHECK(cat_steps >= 1 && policy_steps >= 1, "freq-sweep: steps must be ≥ 1");
   TRAJCAT_CHECK(cat_batch >= 1 && policy_batch >= 1, "freq-sweep: batch sizes must be ≥ 1");
   TRAJCAT_CHECK(jobs >= 1, "--jobs {}: expected at least 1", jobs);
+  TRAJCAT_CHECK(cat_delta_units == "step" || cat_delta_units == "second",
+                "--cat-delta-units '{}': expected 'step' or 'second'", cat_delta_units);
 }
 
 json FreqSweepOptions::to_json() const {
@@ -217,6 +220,7 @@ json FreqSweepOptions::to_json() const {
           {"cat_batch", cat_batch},
           {"cat_lr", cat_lr},
           {"cat_overrides", cat_overrides},
+          {"cat_delta_units", cat_delta_units},
           {"vq_steps", vq_steps},
           {"policy_preset", policy_preset},
           {"policy_steps", policy_steps},
@@ -257,9 +261,9 @@ void SweepLog::note(const std::string& line) {
 void check_sweep_settings(const FreqSweepOptions& o) {
   const json all = o.to_json();
   json settings = json::object();
-  for (const char* key :
-       {"demos", "seed", "cat_preset", "cat_steps", "cat_batch", "cat_lr", "cat_overrides",
-        "vq_steps", "policy_preset", "policy_steps", "policy_batch", "policy_lr"}) {
+  for (const char* key : {"demos", "seed", "cat_preset", "cat_steps", "cat_batch", "cat_lr",
+                          "cat_overrides", "cat_delta_units", "vq_steps", "policy_preset",
+                          "policy_steps", "policy_batch", "policy_lr"}) {
     settings[key] = all.at(key);
   }
   const std::string path = (fs::path(o.out) / "settings.json").string();
@@ -327,9 +331,10 @@ std::string train_sweep_tokenizer(const FreqSweepOptions& o, const SweepDemos& d
   codec::CatTrainOptions co = sweep_tokenizer_options(o, files, path);
   const std::string cmd = fmt::format(
       "trajcat train-tokenizer --data {} --out {} --preset {}{} --steps {} --batch {} --lr {:g} "
-      "--seed {}",
+      "--seed {}{}",
       fmt::join(files, " "), path, o.cat_preset, set_flags(o.cat_overrides), o.cat_steps,
-      o.cat_batch, co.lr, o.seed);
+      o.cat_batch, co.lr, o.seed,
+      co.delta_units == "step" ? "" : " --delta-units " + co.delta_units);
   if (still_to_train(path, o.cat_steps, cmd, log, co.resume)) codec::train_cat(co);
   return path;
 }

@@ -108,6 +108,11 @@ void add_freq_sweep(CLI::App* experiment) {
   add_shared_flags(cmd, {o->seed, o->cat_preset, o->cat_steps, o->cat_batch, o->policy_preset,
                          o->policy_steps, o->policy_batch, o->threads, o->jobs, o->quiet});
   cmd->add_option("--cat-lr", o->cat_lr, "tokenizer peak learning rate")->capture_default_str();
+  cmd->add_option("--cat-delta-units", o->cat_delta_units,
+                  "tokenizer's delta units: step (as recorded) or second (one scale at every "
+                  "rate; train-tokenizer --delta-units)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"step", "second"}));
   cmd->add_option("--vq-steps", o->vq_steps, "steps of the shared VQ codec (0 = its default)")
       ->capture_default_str()
       ->check(count(0));

@@ -133,6 +133,11 @@ void add_schedule_flags(CLI::App* cmd, codec::CatTrainOptions& o) {
       ->capture_default_str()
       ->check(count(0));
   cmd->add_option("--weight-decay", o.weight_decay, "AdamW weight decay")->capture_default_str();
+  cmd->add_option("--delta-units", o.delta_units,
+                  "units of delta action dimensions before the normalizer: step (as recorded) "
+                  "or second (divided by the step: one scale at every rate)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"step", "second"}));
   cmd->add_option("--augment-shift", o.augment_shift,
                   "random per-chunk offset (normalized units, ±value) added to training chunks")
       ->capture_default_str();

@@ -2,7 +2,9 @@
 /// A trained CAT tokenizer for inference: encode action chunks in the data's own units at any
 /// control rate into K continuous latent tokens, decode latents back at any rate, length or
 /// explicit timestamps. Normalization with the checkpoint's statistics happens inside, so
-/// callers always see actions in the units of their dataset.
+/// callers always see actions in the units of their dataset: delta dimensions are first put in
+/// per-second units at the chunk's rate when the checkpoint says so (data/rate_units.h; the
+/// nominal fs for encode_at / decode_at), then normalized, and the way back on decode.
 ///
 ///   CatTokenizer cat = CatTokenizer::load("cat.ckpt");
 ///   at::Tensor z = cat.encode(chunk, 30.0);          // chunk [N, D] at 30 Hz → z [K, D_z]
@@ -33,6 +35,8 @@ class CatTokenizer {
 
   const CatConfig& config() const { return loaded_.config; }
   const data::Normalizer& normalizer() const { return loaded_.normalizer; }
+  /// The units the normalizer applies to (identity: as recorded).
+  const data::RateUnits& rate_units() const { return loaded_.rate_units; }
   const nlohmann::json& training() const { return loaded_.training; }
   int64_t parameter_count() const { return loaded_.parameter_count; }
   int64_t num_latents() const { return loaded_.config.num_latents; }
@@ -72,9 +76,14 @@ class CatTokenizer {
   at::Tensor decode_at_batch(const at::Tensor& latents, const at::Tensor& timestamps,
                              const at::Tensor& fs) const;
 
-  /// In-place (de)normalization of a float tensor [..., D] with the checkpoint's statistics.
+  /// (De)normalization of a float tensor [..., D] with the checkpoint's statistics alone (no
+  /// rate units), into a new CPU tensor.
   at::Tensor normalize(const at::Tensor& actions) const;
   at::Tensor denormalize(const at::Tensor& actions) const;
+  /// Actions [B, N, D] in data units at rates fs [B] → the model's input: rate units, then the
+  /// normalizer (a new CPU tensor). from_model_units is the inverse.
+  at::Tensor to_model_units(const at::Tensor& actions, const at::Tensor& fs) const;
+  at::Tensor from_model_units(const at::Tensor& values, const at::Tensor& fs) const;
 
   CatModel& model() { return model_; }
   /// Where the model runs.

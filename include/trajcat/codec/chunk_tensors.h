@@ -10,6 +10,7 @@
 
 #include "trajcat/data/chunk_sampler.h"
 #include "trajcat/data/normalizer.h"
+#include "trajcat/data/rate_units.h"
 
 namespace trajcat::codec {
 
@@ -22,9 +23,11 @@ struct ChunkTensors {
   at::Tensor times;
 };
 
-/// Normalizes a copy of the batch's actions with `normalizer` and wraps everything as tensors
-/// (on the CPU).
-ChunkTensors to_tensors(const data::ChunkBatch& batch, const data::Normalizer& normalizer);
+/// Puts a copy of the batch's actions in `units` at each chunk's rate (data/rate_units.h; the
+/// identity leaves them as recorded), normalizes it with `normalizer` and wraps everything as
+/// tensors (on the CPU).
+ChunkTensors to_tensors(const data::ChunkBatch& batch, const data::Normalizer& normalizer,
+                        const data::RateUnits& units = {});
 
 /// The same tensors on `device` (no copy where they are there already).
 ChunkTensors to_device(const ChunkTensors& t, const c10::Device& device);

@@ -10,6 +10,9 @@
 /// reproduced exactly and count 0). nmse_clipped compares with the recorded actions clipped to
 /// [−1, 1] instead (the pre-unclipped figure; equal to nmse for mean_std). mae and max_abs are
 /// in the data's own units (the decoded actions denormalized against the raw actions).
+/// With rate units (a tokenizer that stores delta dimensions per second, data/rate_units.h) the
+/// normalized figures are in those units: a delta dimension's error counts × fs before the
+/// normalizer's scale, as the model sees it; mae and max_abs stay in recorded units.
 
 #include <cstdint>
 #include <vector>
@@ -19,6 +22,7 @@
 #include "trajcat/codec/cat_model.h"
 #include "trajcat/data/chunk_sampler.h"
 #include "trajcat/data/normalizer.h"
+#include "trajcat/data/rate_units.h"
 
 namespace trajcat::codec {
 
@@ -34,9 +38,11 @@ struct ReconMetrics {
   nlohmann::json to_json() const;
 };
 
-/// Evaluates `model` (switched to eval mode, no gradients) on `dataset`.
+/// Evaluates `model` (switched to eval mode, no gradients) on `dataset`; `units` are the
+/// tokenizer's rate units (identity: actions as recorded).
 ReconMetrics evaluate_reconstruction(CatModel& model, const data::Normalizer& normalizer,
                                      const data::Dataset& dataset, const data::ChunkSpec& spec,
-                                     int64_t stride, int64_t batch_size = 256);
+                                     int64_t stride, int64_t batch_size = 256,
+                                     const data::RateUnits& units = {});
 
 }  // namespace trajcat::codec

@@ -62,6 +62,8 @@ struct FreqSweepOptions {
   /// CatConfig fields set on the tokenizer over the recipe, e.g. {"num_latents": 2}
   /// (`experiment ablate`); empty = none.
   nlohmann::json cat_overrides = nlohmann::json::object();
+  /// The tokenizer's delta units (CatTrainOptions::delta_units): "step" or "second".
+  std::string cat_delta_units = "step";
   /// The shared VQ codec's optimizer steps (0 = the codec's default); FAST and VQ otherwise
   /// use their default options.
   int64_t vq_steps = 0;
