@@ -11,7 +11,9 @@
 #include <nlohmann/json.hpp>
 
 #include "support/test_support.h"
+#include "trajcat/codec/cat_trainer.h"
 #include "trajcat/core/atomic_file.h"
+#include "trajcat/core/error.h"
 #include "trajcat/eval/closed_loop.h"
 
 namespace trajcat::eval {
@@ -85,6 +87,23 @@ TEST(FreqSweep, TinyEndToEndAndResume) {
   const std::string e = testing::error_of([&] { run_freq_sweep(longer); });
   EXPECT_NE(e.find("holds a sweep made with policy_steps 20, not 40"), std::string::npos) << e;
   EXPECT_EQ(fs::last_write_time(fs::path(o.out) / "policies/lift-10hz-raw-seed0.ckpt"), before);
+  // So would a tokenizer in other delta units.
+  FreqSweepOptions units = o;
+  units.cat_delta_units = "second";
+  const std::string eu = testing::error_of([&] { run_freq_sweep(units); });
+  EXPECT_NE(eu.find("cat_delta_units \"step\", not \"second\""), std::string::npos) << eu;
+}
+
+TEST(FreqSweep, TokenizerDeltaUnitsReachTheTokenizer) {
+  FreqSweepOptions o;
+  o.tasks = {"lift"};
+  o.out = "unused";
+  EXPECT_EQ(sweep_tokenizer_options(o, {"d.hdf5"}, "cat.ckpt").delta_units, "step");
+  o.cat_delta_units = "second";
+  EXPECT_EQ(sweep_tokenizer_options(o, {"d.hdf5"}, "cat.ckpt").delta_units, "second");
+  o.validate();
+  o.cat_delta_units = "minute";
+  EXPECT_THROW(o.validate(), Error);
 }
 
 TEST(FreqSweep, DiscreteCodecMethods) {
