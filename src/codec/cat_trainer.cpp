@@ -126,6 +126,14 @@ class BatchSource {
 data::RateUnits fresh_rate_units(const CatTrainOptions& o, const data::Dataset& train) {
   if (o.delta_units != "second") return {};
   const data::Episode& first = train.episodes.front();
+  for (const auto& e : train.episodes) {
+    for (int64_t d = 0; d < first.action_dim(); ++d) {
+      TRAJCAT_CHECK(e.kind(d) == first.kind(d),
+                    "--delta-units second: {} has action kind '{}' in dimension {}, {} has '{}'",
+                    e.where(), data::to_string(e.kind(d)), d, first.where(),
+                    data::to_string(first.kind(d)));
+    }
+  }
   return data::RateUnits::per_second(first.action_kinds, first.action_dim());
 }
 

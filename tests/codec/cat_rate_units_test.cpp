@@ -131,6 +131,14 @@ TEST(CatRateUnitsTest, StepUnitsWriteNoSectionAndBadUnitsAreErrors) {
   bad.delta_units = "minute";
   EXPECT_THROW(bad.validate(false), Error);
 
+  // Per-second units need one set of kinds: an episode whose dimension 0 is absolute is named.
+  data::Dataset mixed = delta_dataset({20.0}, 6);
+  mixed.episodes[1].action_kinds[0] = K::kAbsolute;
+  mixed.episodes[1].source = "mixed.hdf5";
+  CatTrainOptions second = tiny(dir, "mixed.ckpt", "second");
+  const std::string e = testing::error_of([&] { train_cat(second, mixed); });
+  EXPECT_NE(e.find("mixed.hdf5 episode 1"), std::string::npos) << e;
+
   // Rate units for another action dimension than the config's: refused on load, file named.
   const std::string path = dir.file("mismatch.ckpt");
   CatModel model = step.model;
