@@ -41,6 +41,7 @@ FreqSweepOptions sweep_options(const AblationOptions& o, const AblationVariant& 
   so.cat_steps = o.cat_steps;
   so.cat_batch = o.cat_batch;
   so.cat_overrides = v.overrides;
+  so.cat_delta_units = o.cat_delta_units;
   so.policy_preset = o.policy_preset;
   so.policy_steps = o.policy_steps;
   so.policy_batch = o.policy_batch;
@@ -59,9 +60,10 @@ std::string train_recon_tokenizer(const AblationOptions& o, const AblationVarian
   co.input_fs = o.recon_input_fs;
   const std::string cmd = fmt::format(
       "trajcat train-tokenizer --data {} --episodes {} --preset {}{} --steps {} --batch {} "
-      "--seed {} --out {}",
+      "--seed {}{} --out {}",
       fmt::join(o.recon_data, " "), o.recon_train_episodes, o.cat_preset, set_flags(v.overrides),
-      o.cat_steps, o.cat_batch, o.seed, co.out);
+      o.cat_steps, o.cat_batch, o.seed,
+      co.delta_units == "step" ? "" : " --delta-units " + co.delta_units, co.out);
   if (still_to_train(co.out, o.cat_steps, cmd, log, co.resume)) codec::train_cat(co);
   return co.out;
 }
@@ -174,6 +176,8 @@ void AblationOptions::validate() const {
   TRAJCAT_CHECK(recon_data.empty() || !recon_rates.empty(), "--recon-fs: no rates");
   if (!tasks.empty()) sweep_options(*this, ablation_variants({}).front()).validate();
   TRAJCAT_CHECK(cat_steps >= 1 && cat_batch >= 1, "experiment ablate: tokenizer budget < 1");
+  TRAJCAT_CHECK(cat_delta_units == "step" || cat_delta_units == "second",
+                "--cat-delta-units '{}': expected 'step' or 'second'", cat_delta_units);
 }
 
 json AblationOptions::to_json() const {
@@ -192,6 +196,7 @@ json AblationOptions::to_json() const {
           {"cat_preset", cat_preset},
           {"cat_steps", cat_steps},
           {"cat_batch", cat_batch},
+          {"cat_delta_units", cat_delta_units},
           {"policy_preset", policy_preset},
           {"policy_steps", policy_steps},
           {"policy_batch", policy_batch},

@@ -112,6 +112,13 @@ TEST(Ablation, RefusesNothingToMeasure) {
   o = tiny(dir);
   o.studies = {"width"};
   EXPECT_NE(testing::error_of([&] { run_ablation(o); }).find("unknown study"), std::string::npos);
+  o = tiny(dir);
+  o.cat_delta_units = "minute";
+  EXPECT_NE(testing::error_of([&] { run_ablation(o); }).find("--cat-delta-units 'minute'"),
+            std::string::npos);
+  o.cat_delta_units = "second";
+  EXPECT_NO_THROW(o.validate());
+  EXPECT_EQ(o.to_json()["cat_delta_units"], "second");
 }
 
 }  // namespace

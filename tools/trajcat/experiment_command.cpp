@@ -25,6 +25,7 @@ struct SharedFlags {
   std::string& cat_preset;
   int64_t& cat_steps;
   int64_t& cat_batch;
+  std::string& cat_delta_units;
   std::string& policy_preset;
   int64_t& policy_steps;
   int64_t& policy_batch;
@@ -43,6 +44,11 @@ void add_shared_flags(CLI::App* cmd, const SharedFlags& f) {
   cmd->add_option("--cat-batch", f.cat_batch, "tokenizer batch")
       ->capture_default_str()
       ->check(count(1, 1000000));
+  cmd->add_option("--cat-delta-units", f.cat_delta_units,
+                  "tokenizer's delta units: step (as recorded) or second (one scale at every "
+                  "rate; train-tokenizer --delta-units)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"step", "second"}));
   cmd->add_option("--policy-preset", f.policy_preset, "policy preset: tiny | small | base")
       ->capture_default_str();
   cmd->add_option("--policy-steps", f.policy_steps, "steps per policy")
@@ -105,14 +111,10 @@ void add_freq_sweep(CLI::App* experiment) {
       ->capture_default_str()
       ->check(count(100, 10000000));
   cmd->add_option("--out", o->out, "output directory (rerun to resume)")->required();
-  add_shared_flags(cmd, {o->seed, o->cat_preset, o->cat_steps, o->cat_batch, o->policy_preset,
-                         o->policy_steps, o->policy_batch, o->threads, o->jobs, o->quiet});
+  add_shared_flags(
+      cmd, {o->seed, o->cat_preset, o->cat_steps, o->cat_batch, o->cat_delta_units,
+            o->policy_preset, o->policy_steps, o->policy_batch, o->threads, o->jobs, o->quiet});
   cmd->add_option("--cat-lr", o->cat_lr, "tokenizer peak learning rate")->capture_default_str();
-  cmd->add_option("--cat-delta-units", o->cat_delta_units,
-                  "tokenizer's delta units: step (as recorded) or second (one scale at every "
-                  "rate; train-tokenizer --delta-units)")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"step", "second"}));
   cmd->add_option("--vq-steps", o->vq_steps, "steps of the shared VQ codec (0 = its default)")
       ->capture_default_str()
       ->check(count(0));
@@ -172,8 +174,9 @@ void add_ablate(CLI::App* experiment) {
       ->check(name_list());
   cmd->add_option("--out", o->out, "output directory (rerun to resume)")->required();
   add_ablate_measures(cmd, *o, *recon_rates, *tasks, *rates);
-  add_shared_flags(cmd, {o->seed, o->cat_preset, o->cat_steps, o->cat_batch, o->policy_preset,
-                         o->policy_steps, o->policy_batch, o->threads, o->jobs, o->quiet});
+  add_shared_flags(
+      cmd, {o->seed, o->cat_preset, o->cat_steps, o->cat_batch, o->cat_delta_units,
+            o->policy_preset, o->policy_steps, o->policy_batch, o->threads, o->jobs, o->quiet});
   cmd->callback([o, studies, recon_rates, tasks, rates] {
     check_output_directory("--out", o->out, o->recon_data);
     o->studies = parse_string_list(*studies);
