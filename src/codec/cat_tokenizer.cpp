@@ -79,39 +79,31 @@ at::Tensor CatTokenizer::denormalize(const at::Tensor& actions) const {
 
 namespace {
 
-/// Applies `convert(rows, fs)` to each chunk b of values [B, N, D] (CPU, contiguous float).
-template <class Convert>
-void per_chunk(at::Tensor& values, const at::Tensor& fs, Convert convert) {
+/// The rates [B] of a batch of chunks values [B, N, D], as contiguous CPU floats.
+at::Tensor chunk_rates(const at::Tensor& values, const at::Tensor& fs) {
   TRAJCAT_CHECK(values.dim() == 3, "actions should be [B, N, D], got {}", nn::shape_of(values));
   TRAJCAT_CHECK(fs.dim() == 1 && fs.size(0) == values.size(0),
                 "rates {} do not match a batch of {} chunks", nn::shape_of(fs), values.size(0));
-  const at::Tensor rates = fs.to(at::kDouble).cpu().contiguous();
-  const int64_t rows = values.size(1), dim = values.size(2);
-  float* data = values.data_ptr<float>();
-  for (int64_t b = 0; b < values.size(0); ++b) {
-    convert(data + b * rows * dim, rows, dim, rates.data_ptr<double>()[b]);
-  }
+  return fs.to(at::kFloat).cpu().contiguous();
 }
 
 }  // namespace
 
 at::Tensor CatTokenizer::to_model_units(const at::Tensor& actions, const at::Tensor& fs) const {
-  at::Tensor out = actions.to(at::kFloat).contiguous().cpu().clone();
   const data::RateUnits& units = loaded_.rate_units;
-  if (!units.identity()) {
-    per_chunk(out, fs,
-              [&](float* v, int64_t n, int64_t d, double f) { units.to_rate_free(v, n, d, f); });
-  }
+  if (units.identity()) return normalize(actions);
+  at::Tensor out = actions.to(at::kFloat).contiguous().cpu().clone();
+  units.chunks_to_rate_free(out.data_ptr<float>(), out.size(0), out.size(1), out.size(2),
+                            chunk_rates(out, fs).data_ptr<float>());
   return normalize(out);
 }
 
 at::Tensor CatTokenizer::from_model_units(const at::Tensor& values, const at::Tensor& fs) const {
   at::Tensor out = denormalize(values);
   const data::RateUnits& units = loaded_.rate_units;
-  if (!units.identity()) {
-    per_chunk(out, fs,
-              [&](float* v, int64_t n, int64_t d, double f) { units.from_rate_free(v, n, d, f); });
-  }
+  if (units.identity()) return out;
+  units.chunks_from_rate_free(out.data_ptr<float>(), out.size(0), out.size(1), out.size(2),
+                              chunk_rates(out, fs).data_ptr<float>());
   return out;
 }
 

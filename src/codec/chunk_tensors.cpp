@@ -16,13 +16,8 @@ ChunkTensors to_tensors(const data::ChunkBatch& batch, const data::Normalizer& n
   t.actions = at::from_blob(const_cast<float*>(batch.actions.data()),
                             {batch.batch, batch.steps, batch.dim}, at::kFloat)
                   .clone();
-  if (!units.identity()) {
-    float* values = t.actions.data_ptr<float>();
-    for (int64_t b = 0; b < batch.batch; ++b) {
-      units.to_rate_free(values + b * batch.steps * batch.dim, batch.steps, batch.dim,
-                         batch.fs[static_cast<size_t>(b)]);
-    }
-  }
+  units.chunks_to_rate_free(t.actions.data_ptr<float>(), batch.batch, batch.steps, batch.dim,
+                            batch.fs.data());
   normalizer.normalize(t.actions.data_ptr<float>(), batch.batch * batch.steps);
   t.mask =
       at::from_blob(const_cast<uint8_t*>(batch.mask.data()), {batch.batch, batch.steps}, at::kByte)

@@ -55,10 +55,8 @@ ReconMetrics evaluate_reconstruction(CatModel& model, const data::Normalizer& no
     sq_clipped += ((pred - target_clipped) * real).pow(2).sum().item<double>();
     at::Tensor decoded = recon.to(at::kFloat).contiguous().clone();
     normalizer.denormalize(decoded.data_ptr<float>(), batch.batch * batch.steps);
-    for (int64_t b = 0; b < batch.batch && !units.identity(); ++b) {
-      units.from_rate_free(decoded.data_ptr<float>() + b * batch.steps * batch.dim, batch.steps,
-                           batch.dim, batch.fs[static_cast<size_t>(b)]);
-    }
+    units.chunks_from_rate_free(decoded.data_ptr<float>(), batch.batch, batch.steps, batch.dim,
+                                batch.fs.data());
     at::Tensor raw = at::from_blob(const_cast<float*>(batch.actions.data()),
                                    {batch.batch, batch.steps, batch.dim}, at::kFloat);
     at::Tensor abs_err =

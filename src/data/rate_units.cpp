@@ -27,11 +27,10 @@ bool RateUnits::identity() const {
   return std::none_of(per_second_.begin(), per_second_.end(), [](bool b) { return b; });
 }
 
-void RateUnits::scale(float* values, int64_t rows, int64_t dim, double factor,
-                      const char* what) const {
+void RateUnits::scale(float* values, int64_t rows, int64_t dim, double factor) const {
   if (identity()) return;
   TRAJCAT_CHECK(dim == static_cast<int64_t>(per_second_.size()),
-                "{}: values have {} action dimensions, the rate units {}", what, dim,
+                "rate units: values have {} action dimensions, the rate units {}", dim,
                 per_second_.size());
   const auto f = static_cast<float>(factor);
   for (int64_t r = 0; r < rows; ++r) {
@@ -44,12 +43,24 @@ void RateUnits::scale(float* values, int64_t rows, int64_t dim, double factor,
 
 void RateUnits::to_rate_free(float* values, int64_t rows, int64_t dim, double fs) const {
   TRAJCAT_CHECK(std::isfinite(fs) && fs > 0, "rate units: impossible rate {} Hz", fs);
-  scale(values, rows, dim, fs, "rate units");
+  scale(values, rows, dim, fs);
 }
 
 void RateUnits::from_rate_free(float* values, int64_t rows, int64_t dim, double fs) const {
   TRAJCAT_CHECK(std::isfinite(fs) && fs > 0, "rate units: impossible rate {} Hz", fs);
-  scale(values, rows, dim, 1.0 / fs, "rate units");
+  scale(values, rows, dim, 1.0 / fs);
+}
+
+void RateUnits::chunks_to_rate_free(float* values, int64_t chunks, int64_t steps, int64_t dim,
+                                    const float* fs) const {
+  if (identity()) return;
+  for (int64_t b = 0; b < chunks; ++b) to_rate_free(values + b * steps * dim, steps, dim, fs[b]);
+}
+
+void RateUnits::chunks_from_rate_free(float* values, int64_t chunks, int64_t steps, int64_t dim,
+                                      const float* fs) const {
+  if (identity()) return;
+  for (int64_t b = 0; b < chunks; ++b) from_rate_free(values + b * steps * dim, steps, dim, fs[b]);
 }
 
 Episode RateUnits::to_rate_free(Episode episode) const {

@@ -43,6 +43,12 @@ class RateUnits {
   void to_rate_free(float* values, int64_t rows, int64_t dim, double fs) const;
   /// The inverse: per-second dims ÷ fs.
   void from_rate_free(float* values, int64_t rows, int64_t dim, double fs) const;
+  /// The same on a batch of `chunks` contiguous chunks of `steps` rows each ([chunks, steps,
+  /// dim]), chunk b recorded at fs[b] Hz.
+  void chunks_to_rate_free(float* values, int64_t chunks, int64_t steps, int64_t dim,
+                           const float* fs) const;
+  void chunks_from_rate_free(float* values, int64_t chunks, int64_t steps, int64_t dim,
+                             const float* fs) const;
   /// `episode` with its actions in rate-free units at its own rate.
   Episode to_rate_free(Episode episode) const;
 
@@ -52,7 +58,7 @@ class RateUnits {
   static RateUnits from_json(const nlohmann::json& json);
 
  private:
-  void scale(float* values, int64_t rows, int64_t dim, double factor, const char* what) const;
+  void scale(float* values, int64_t rows, int64_t dim, double factor) const;
 
   std::vector<bool> per_second_;
 };
