@@ -67,7 +67,12 @@ if(TRAJCAT_WITH_TORCH)
   endif()
   # oneDNN's GEMM for nn::linear (src/nn/onednn_gemm.h): libtorch links Debian's oneDNN already,
   # libdnnl-dev adds its header.
-  find_package(dnnl CONFIG QUIET)
+  # Debian's dnnl-config.cmake requires OpenCL (its GPU runtime) and fails the configuration
+  # without it, so it is only asked for when OpenCL is there (ocl-icd-opencl-dev).
+  find_package(OpenCL QUIET)
+  if(OpenCL_FOUND)
+    find_package(dnnl CONFIG QUIET)
+  endif()
   if(dnnl_FOUND)
     target_link_libraries(trajcat_nn PRIVATE DNNL::dnnl)
     set_property(SOURCE src/nn/onednn_gemm.cpp APPEND PROPERTY COMPILE_DEFINITIONS

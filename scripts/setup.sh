@@ -7,6 +7,8 @@ cd "$(dirname "$0")/.."
 PACKAGES=(
   build-essential cmake ninja-build ccache pkg-config git
   libtorch-dev libopenblas0-openmp libgloo-dev libdnnl-dev
+  # Debian's oneDNN is built with its OpenCL GPU runtime: its CMake config needs the OpenCL headers
+  ocl-icd-opencl-dev
   libmujoco-dev libqhull-dev libosmesa6-dev ffmpeg
   libavformat-dev libavcodec-dev libswscale-dev libavutil-dev
   libhdf5-dev libsnappy-dev libzstd-dev zlib1g-dev libblosc-dev liblz4-dev
