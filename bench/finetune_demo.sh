@@ -3,6 +3,8 @@
 # on held-out data of that task (docs/results.md, "Pretrain on many tasks, fine-tune on one"):
 #   bash bench/finetune_demo.sh
 #   PRETRAINED=out/results/robosuite-anchored/cat.ckpt STEPS=500 bash bench/finetune_demo.sh
+# UNITS: the delta units of the tokenizers trained here (second, the default, or step: the
+# docs/results.md runs of 2026-12 and before); fine-tuning keeps PRETRAINED's own.
 # Tasks: the shared robosuite demos. Pretraining sees lift, stack, nut-assembly and pick-place
 # (PRETRAINED: reuse a tokenizer trained so; else trained here for PRETRAIN_STEPS). The door demo
 # (261 frames at 20 Hz, never seen in pretraining) is split in time: frames 0-173 to fine-tune
@@ -22,6 +24,7 @@ PRETRAIN_STEPS=${PRETRAIN_STEPS:-2000}
 STEPS=${STEPS:-500}
 FINETUNE_LR=${FINETUNE_LR:-3e-4}
 THREADS=${THREADS:-1}
+UNITS=${UNITS:-second}
 export OMP_WAIT_POLICY=passive
 mkdir -p "$OUT"
 
@@ -35,7 +38,7 @@ if [ -z "$PRETRAINED" ]; then
   rm -f "$PRETRAINED"
   $T train-tokenizer --data "$D/lift/demo.hdf5" "$D/stack/demo.hdf5" \
     "$D/nut-assembly/demo.hdf5" "$D/pick-place/demo.hdf5" --fs 20 "${common[@]}" \
-    --steps "$PRETRAIN_STEPS" --val-every "$PRETRAIN_STEPS" --out "$PRETRAINED"
+    --steps "$PRETRAIN_STEPS" --val-every "$PRETRAIN_STEPS" --delta-units "$UNITS" --out "$PRETRAINED"
 fi
 rm -f "$OUT/finetuned.ckpt" "$OUT/scratch.ckpt"
 start=$(date +%s)
@@ -43,7 +46,7 @@ $T train-tokenizer --data "$OUT/door-tune.hdf5" --init "$PRETRAINED" --lr "$FINE
   "${common[@]}" --steps "$STEPS" --val-every "$STEPS" --out "$OUT/finetuned.ckpt"
 middle=$(date +%s)
 $T train-tokenizer --data "$OUT/door-tune.hdf5" "${common[@]}" --steps "$STEPS" \
-  --val-every "$STEPS" --out "$OUT/scratch.ckpt"
+  --val-every "$STEPS" --delta-units "$UNITS" --out "$OUT/scratch.ckpt"
 end=$(date +%s)
 echo "fine-tune: $((middle - start)) s, from scratch: $((end - middle)) s ($STEPS steps each)"
 

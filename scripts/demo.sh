@@ -51,8 +51,9 @@ $T bench-codecs --data "${SIM[@]}" --test-data "$OUT/sim-drawer.hdf5" --name sim
 head -14 "$OUT/sim-bench-codecs/results.md"
 
 step "frequency experiment, small budget: lift at 10 and 25 Hz, cat vs raw policies in closed loop"
-# One output directory per budget: a sweep refuses to reuse cells made with other settings.
-SWEEP="$OUT/freq-sweep-cat${DEMO_CAT_STEPS:-300}-policy${DEMO_POLICY_STEPS:-600}"
+# One output directory per budget and delta units: a sweep refuses to reuse cells made with
+# other settings (directories from before per-second units became the default were per step).
+SWEEP="$OUT/freq-sweep-cat${DEMO_CAT_STEPS:-300}-policy${DEMO_POLICY_STEPS:-600}-second"
 $T experiment freq-sweep --tasks lift --fs 10,25 --demos 20 --episodes 10 \
   --cat-steps "${DEMO_CAT_STEPS:-300}" --policy-steps "${DEMO_POLICY_STEPS:-600}" --jobs 2 \
   --out "$SWEEP"

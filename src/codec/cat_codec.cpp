@@ -75,8 +75,9 @@ CatCodecOptions options_of_plain(const LoadedCat& loaded, const std::string& pat
   TRAJCAT_CHECK(training_options.is_object(),
                 "checkpoint '{}': section 'training' records options that are not an object", path);
   // The recorded training options share their names with the codec options they set (preset,
-  // lr, lr_min, warmup, weight_decay, augment_shift); the other training options are not the
-  // codec's.
+  // lr, lr_min, warmup, weight_decay, augment_shift, delta_units); the other training options
+  // are not the codec's. A run that records no delta_units was made in "step".
+  o.delta_units = "step";
   fields::read_json(o, training_options,
                     fmt::format("checkpoint '{}': recorded training options", printable(path)),
                     fields::UnknownKeys::kIgnore);
@@ -122,6 +123,7 @@ static fields::For<Self, CatCodecOptions> visit_fields(Self& o, Fields& f) {
   f("warmup", o.warmup);
   f("weight_decay", o.weight_decay);
   f("augment_shift", o.augment_shift);
+  f("delta_units", o.delta_units);
 }
 
 CatConfig CatCodecOptions::resolved_config(int64_t action_dim) const {
@@ -146,6 +148,8 @@ void CatCodecOptions::validate() const {
                 "cat option 'weight_decay' must be >= 0, got {}", weight_decay);
   TRAJCAT_CHECK(std::isfinite(augment_shift) && augment_shift >= 0,
                 "cat option 'augment_shift' must be >= 0, got {}", augment_shift);
+  TRAJCAT_CHECK(delta_units == "second" || delta_units == "step",
+                "cat option 'delta_units' must be 'second' or 'step', got '{}'", delta_units);
   try {
     resolved_config();
   } catch (const Error& e) {
@@ -207,6 +211,7 @@ void CatCodec::fit(data::ChunkSampler& chunks, const FitOptions& fit_options) {
   o.warmup = std::min(options_.warmup, o.steps / 5);
   o.weight_decay = options_.weight_decay;
   o.augment_shift = options_.augment_shift;
+  o.delta_units = options_.delta_units;
   o.seed = fit_options.seed;
   o.threads = fit_options.threads;
   o.quiet = fit_options.quiet;
@@ -283,7 +288,11 @@ std::unique_ptr<CatCodec> CatCodec::from_checkpoint(const CheckpointReader& read
     options = options_of_plain(loaded, path);
   } else {
     try {
-      options = CatCodecOptions::from_json(reader.json("cat.options"));
+      json recorded = reader.json("cat.options");
+      // Codec files written before the option existed were fitted in per-step units.
+      if (recorded.is_object() && !recorded.contains("delta_units"))
+        recorded["delta_units"] = "step";
+      options = CatCodecOptions::from_json(recorded);
     } catch (const Error& e) {
       fail("checkpoint '{}': bad section 'cat.options': {}", path, e.what());
     }

@@ -369,6 +369,17 @@ TrainingRun build_run(const CatTrainOptions& o, data::Dataset train) {
 /// have been trained with the same identity and config.
 void resume_run(const CatTrainOptions& o, const json& identity, TrainingRun& run) {
   LoadedCat loaded = load_cat_checkpoint(o.out);
+  const json recorded = loaded.training.is_object()
+                            ? loaded.training.value("identity", json::object())
+                            : json::object();
+  if (recorded.is_object()) {
+    // Named on its own: the identity dump is cut short. Runs that record none were "step".
+    const std::string units = recorded.value("delta_units", "step");
+    TRAJCAT_CHECK(units == o.delta_units,
+                  "--resume: '{}' was trained with --delta-units {}, not {}; pass --delta-units {} "
+                  "to resume it",
+                  o.out, units, o.delta_units, units);
+  }
   const nn::ResumePoint point = nn::check_resume(o.out, loaded.training, identity,
                                                  loaded.config.to_json(), run.config.to_json());
   if (run.average) {

@@ -60,11 +60,10 @@ std::string train_recon_tokenizer(const AblationOptions& o, const AblationVarian
   co.input_fs = o.recon_input_fs;
   const std::string cmd = fmt::format(
       "trajcat train-tokenizer --data {} --episodes {} --preset {}{} --steps {} --batch {} "
-      "--seed {}{} --out {}",
+      "--seed {} --out {}",
       fmt::join(o.recon_data, " "), o.recon_train_episodes, o.cat_preset, set_flags(v.overrides),
-      o.cat_steps, o.cat_batch, o.seed,
-      co.delta_units == "step" ? "" : " --delta-units " + co.delta_units, co.out);
-  if (still_to_train(co.out, o.cat_steps, cmd, log, co.resume)) codec::train_cat(co);
+      o.cat_steps, o.cat_batch, o.seed, co.out);
+  train_tokenizer_unless_done(co, cmd, log);
   return co.out;
 }
 

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <ctime>
 #include <filesystem>
+#include <optional>
 #include <thread>
 
 #include <ATen/Parallel.h>
@@ -101,26 +102,33 @@ std::string train_cell_policy(const FreqSweepOptions& o, const SweepDemos& demos
   return path;
 }
 
-/// The cell's closed-loop report: read back when complete, else measured and written.
+std::string eval_path(const FreqSweepOptions& o, const std::string& stem) {
+  return (fs::path(o.out) / "eval" / (stem + ".json")).string();
+}
+
+/// The cell's evaluation under out/eval when it is there, readable and of o.episodes episodes.
+std::optional<ClosedLoopReport> finished_evaluation(const FreqSweepOptions& o,
+                                                    const std::string& stem) {
+  const std::string path = eval_path(o, stem);
+  if (!fs::exists(path)) return std::nullopt;
+  try {
+    ClosedLoopReport report = ClosedLoopReport::from_json(json::parse(read_file(path)));
+    if (report.episodes == o.episodes) return report;
+  } catch (const std::exception&) {
+    // unreadable or of another size: measured again
+  }
+  return std::nullopt;
+}
+
+/// The cell's closed-loop report, measured and written.
 ClosedLoopReport evaluate_cell(const FreqSweepOptions& o, const std::string& policy_path,
                                const std::string& stem, const SweepCell& cell, SweepLog& log,
                                bool one_thread) {
-  const std::string path = (fs::path(o.out) / "eval" / (stem + ".json")).string();
+  const std::string path = eval_path(o, stem);
   const uint64_t seed = kEvalSeedOffset + o.seed;
   const std::string cmd =
       fmt::format("trajcat eval --policy {} --task {} --fs {:g} --episodes {} --seed {} --json {}",
                   policy_path, cell.task, cell.fs, o.episodes, seed, path);
-  if (fs::exists(path)) {
-    try {
-      ClosedLoopReport report = ClosedLoopReport::from_json(json::parse(read_file(path)));
-      if (report.episodes == o.episodes) {
-        log.skip(cmd);
-        return report;
-      }
-    } catch (const std::exception&) {
-      // unreadable or of another size: measured again below
-    }
-  }
   log.record(cmd);
   log.note(cmd);
   policy::Policy pol = policy::Policy::load(policy_path, seed);
@@ -150,6 +158,54 @@ bool still_to_train(const std::string& path, int64_t steps, const std::string& c
   log.record(cmd + (resume ? " --resume" : ""));
   log.note(cmd);
   return true;
+}
+
+namespace {
+
+/// The delta units the tokenizer checkpoint at `path` records, and whether it holds a
+/// `rate_units` section (per-second units on data with delta dimensions); units "" when there
+/// is no readable checkpoint. A run that records no units was made in "step".
+std::pair<std::string, bool> recorded_delta_units(const std::string& path) {
+  if (!fs::exists(path)) return {"", false};
+  try {
+    CheckpointReader reader = CheckpointReader::open(path);
+    const json options = reader.json("training").value("options", json::object());
+    return {options.value("delta_units", "step"), reader.has("rate_units")};
+  } catch (const std::exception&) {
+    return {"", false};  // unreadable: trained again (or refused) by train_cat
+  }
+}
+
+/// Whether the first training file of `o` has delta action dimensions (where units matter).
+bool has_delta_dims(const codec::CatTrainOptions& o) {
+  data::LoadOptions lo;
+  lo.fs = o.input_fs;
+  lo.episodes = data::EpisodeSelection::parse(o.episodes);
+  lo.load_observations = false;
+  for (const auto& e : data::load_dataset(o.data.front(), lo).episodes) {
+    for (data::ActionKind kind : e.action_kinds) {
+      if (kind == data::ActionKind::kDelta) return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace
+
+void train_tokenizer_unless_done(codec::CatTrainOptions co, const std::string& command,
+                                 SweepLog& log) {
+  const auto [units, per_second] = recorded_delta_units(co.out);
+  if (!units.empty() && units != co.delta_units) {
+    // Only a difference the data can show: without delta dimensions both units are the same.
+    TRAJCAT_CHECK(!per_second && !(co.delta_units == "second" && has_delta_dims(co)),
+                  "'{}' holds a tokenizer trained with --delta-units {}, not {}; pass "
+                  "--cat-delta-units {}, use another --out, or remove it to start over",
+                  co.out, units, co.delta_units, units);
+  }
+  if (still_to_train(co.out, co.steps, command + " --delta-units " + co.delta_units, log,
+                     co.resume)) {
+    codec::train_cat(co);
+  }
 }
 
 codec::CatTrainOptions sweep_tokenizer_options(const FreqSweepOptions& o,
@@ -278,15 +334,17 @@ void check_sweep_settings(const FreqSweepOptions& o) {
     fail("freq-sweep: '{}' cannot be read ({}); remove it to start over", path,
          describe_json_error(e));
   }
-  const json defaults = FreqSweepOptions().to_json();
+  json defaults = FreqSweepOptions().to_json();
+  defaults["cat_delta_units"] = "step";  // the default when sweeps did not record it
   for (const auto& [key, value] : settings.items()) {
-    // A setting added after the sweep was started reads as its default.
-    const bool same = recorded.is_object() &&
-                      (recorded.contains(key) ? recorded[key] == value : defaults.at(key) == value);
-    TRAJCAT_CHECK(same,
-                  "freq-sweep: '{}' holds a sweep made with {} {}, not {}; use another --out, "
+    // A setting added after the sweep was started reads as its default of that time.
+    const bool known = recorded.is_object() && recorded.contains(key);
+    const json made = known ? recorded[key] : defaults.at(key);
+    TRAJCAT_CHECK(recorded.is_object() && made == value,
+                  "freq-sweep: '{}' holds a sweep made with {} {}{}, not {}; use another --out, "
                   "or remove it to start over",
-                  o.out, key, recorded.is_object() ? recorded.value(key, json()).dump() : "?",
+                  o.out, key, recorded.is_object() ? made.dump() : "?",
+                  known || !recorded.is_object() ? "" : " (not recorded: the default then)",
                   value.dump());
   }
 }
@@ -331,11 +389,10 @@ std::string train_sweep_tokenizer(const FreqSweepOptions& o, const SweepDemos& d
   codec::CatTrainOptions co = sweep_tokenizer_options(o, files, path);
   const std::string cmd = fmt::format(
       "trajcat train-tokenizer --data {} --out {} --preset {}{} --steps {} --batch {} --lr {:g} "
-      "--seed {}{}",
+      "--seed {}",
       fmt::join(files, " "), path, o.cat_preset, set_flags(o.cat_overrides), o.cat_steps,
-      o.cat_batch, co.lr, o.seed,
-      co.delta_units == "step" ? "" : " --delta-units " + co.delta_units);
-  if (still_to_train(path, o.cat_steps, cmd, log, co.resume)) codec::train_cat(co);
+      o.cat_batch, co.lr, o.seed);
+  train_tokenizer_unless_done(co, cmd, log);
   return path;
 }
 
@@ -420,6 +477,13 @@ void record_cell_report(SweepCell& cell, const ClosedLoopReport& report) {
 void run_sweep_cell(const FreqSweepOptions& o, const SweepDemos& demos, const SweepCodecs& codecs,
                     SweepCell& cell, SweepLog& log, bool one_thread) {
   const std::string stem = sweep_cell_stem(cell);
+  if (auto done = finished_evaluation(o, stem)) {
+    // The evaluation is all the report needs: the policy is not trained again, so a sweep
+    // directory restored from its committed settings.json and eval/ needs none.
+    log.skip(fmt::format("{} (evaluated: {})", stem, eval_path(o, stem)));
+    record_cell_report(cell, *done);
+    return;
+  }
   const std::string policy_path = train_cell_policy(o, demos, codecs, stem, cell, log, one_thread);
   const ClosedLoopReport report = evaluate_cell(o, policy_path, stem, cell, log, one_thread);
   record_cell_report(cell, report);
@@ -465,11 +529,19 @@ FreqSweepResult run_freq_sweep(const FreqSweepOptions& o) {
   SweepLog log((fs::path(o.out) / "commands.log").string(), o.quiet);
   log.record(fmt::format("# freq-sweep {}", o.to_json().dump()));
   check_sweep_settings(o);
-  const SweepDemos demos = collect_sweep_demos(o, log);
-  SweepCodecs codecs;
-  codecs.cat = train_sweep_tokenizer(o, demos, log);
-  codecs = fit_sweep_codecs(o, demos, codecs, log);
   std::vector<SweepCell> cells = sweep_cells(o);
+  SweepDemos demos;
+  SweepCodecs codecs;
+  const bool all_evaluated = std::all_of(cells.begin(), cells.end(), [&](const SweepCell& c) {
+    return finished_evaluation(o, sweep_cell_stem(c)).has_value();
+  });
+  if (all_evaluated) {
+    log.record("every cell's evaluation is on disk: no demonstrations, tokenizer or policy needed");
+  } else {
+    demos = collect_sweep_demos(o, log);
+    codecs.cat = train_sweep_tokenizer(o, demos, log);
+    codecs = fit_sweep_codecs(o, demos, codecs, log);
+  }
   run_sweep_cells(o, demos, codecs, cells, log);
   FreqSweepResult result = write_sweep_report(o, cells);
   log.record(fmt::format("report: {} {} {}", result.table_path, result.csv_path, result.plot_path));

@@ -117,6 +117,47 @@ TEST(CatRateUnitsTest, PerSecondTokenizerFitsVelocitiesAndAppliesThemAtEachRate)
   EXPECT_EQ(static_cast<CatCodec&>(*again).tokenizer().rate_units().per_second_dims(),
             cat.rate_units().per_second_dims());
   EXPECT_EQ(again->decode(again->encode(chunk.actions, 40.0), 40.0, 40).values, back.values);
+  // Its recipe, read back from the plain checkpoint, says so.
+  EXPECT_EQ(static_cast<CatCodec&>(*load_cat_codec(CheckpointReader::open(o.out)))
+                .cat_options()
+                .delta_units,
+            "second");
+}
+
+TEST(CatRateUnitsTest, PerSecondIsTheDefaultAndRunsThatRecordNoUnitsWereStep) {
+  testing::ScratchDir dir;
+  EXPECT_EQ(CatTrainOptions{}.delta_units, "second");
+  EXPECT_EQ(CatCodecOptions{}.delta_units, "second");
+  const CatTrainOptions o = tiny(dir, "step.ckpt", "step");
+  train_cat(o, delta_dataset({20.0}, 5));
+  // A step run records no units (as every run before the option did): its recipe reads as step.
+  auto plain = load_cat_codec(CheckpointReader::open(o.out));
+  EXPECT_EQ(static_cast<CatCodec&>(*plain).cat_options().delta_units, "step");
+
+  // A codec file records its units; one without the key (written before it existed) is step.
+  CatCodecOptions options;
+  CatCodec codec(options, CatTokenizer::load(o.out));
+  CheckpointWriter writer;
+  codec.save_state(writer);
+  auto recorded = load_cat_codec(CheckpointReader::from_bytes(writer.serialize(), "new"));
+  EXPECT_EQ(static_cast<CatCodec&>(*recorded).cat_options().delta_units, "second");
+  nlohmann::json old = options.to_json();
+  old.erase("delta_units");
+  writer.put_json("cat.options", old);
+  auto legacy = load_cat_codec(CheckpointReader::from_bytes(writer.serialize(), "old"));
+  EXPECT_EQ(static_cast<CatCodec&>(*legacy).cat_options().delta_units, "step");
+  options.delta_units = "minute";
+  EXPECT_THROW(options.validate(), Error);
+
+  // Resuming it under today's default names the units to pass.
+  CatTrainOptions resume = o;
+  resume.delta_units = "second";
+  resume.steps = 20;
+  resume.resume = true;
+  const std::string e = testing::error_of([&] { train_cat(resume, delta_dataset({20.0}, 5)); });
+  EXPECT_NE(e.find("was trained with --delta-units step, not second; pass --delta-units step"),
+            std::string::npos)
+      << e;
 }
 
 TEST(CatRateUnitsTest, StepUnitsWriteNoSectionAndBadUnitsAreErrors) {

@@ -100,6 +100,17 @@ TEST(Ablation, TinyEndToEndAndResume) {
   const AblationResult again = run_ablation(o);
   EXPECT_EQ(fs::last_write_time(fs::path(o.out) / "recon/k2/cat.ckpt"), before);
   EXPECT_EQ(read_file(again.table_path), table);
+
+  // The reconstruction tokenizers (the arm's delta dims, per second by default) are not reused
+  // by a run in step units: their settings are not in a sweep's settings.json.
+  AblationOptions step = o;
+  step.cat_delta_units = "step";
+  step.tasks.clear();
+  const std::string e = testing::error_of([&] { run_ablation(step); });
+  EXPECT_NE(e.find("holds a tokenizer trained with --delta-units second, not step"),
+            std::string::npos)
+      << e;
+  EXPECT_EQ(fs::last_write_time(fs::path(o.out) / "recon/k2/cat.ckpt"), before);
 }
 
 TEST(Ablation, RefusesNothingToMeasure) {

@@ -6,7 +6,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
+
+#include <fmt/format.h>
 
 #include <nlohmann/json.hpp>
 
@@ -78,8 +81,28 @@ TEST(FreqSweep, TinyEndToEndAndResume) {
   EXPECT_EQ(fs::last_write_time(fs::path(o.out) / "policies/lift-10hz-raw-seed0.ckpt"), before);
   EXPECT_EQ(read_file(again.table_path), table);
   const std::string log = read_file(r.log_path);
-  EXPECT_NE(log.find("skip (done): trajcat train-policy"), std::string::npos);
+  EXPECT_NE(log.find("skip (done): lift-10hz-raw-seed0 (evaluated: "), std::string::npos) << log;
+  EXPECT_NE(log.find("every cell's evaluation is on disk"), std::string::npos) << log;
   EXPECT_NE(log.find("trajcat eval --policy"), std::string::npos);
+
+  // Restored from what docs/results commits (settings.json and eval/): the same report, with
+  // no demonstration, tokenizer or policy made.
+  const fs::path restored = dir.file("restored");
+  fs::create_directories(restored);
+  fs::copy(fs::path(o.out) / "settings.json", restored / "settings.json");
+  fs::copy(fs::path(o.out) / "eval", restored / "eval", fs::copy_options::recursive);
+  FreqSweepOptions from_eval = o;
+  from_eval.out = restored.string();
+  EXPECT_EQ(read_file(run_freq_sweep(from_eval).table_path), table);
+  EXPECT_FALSE(fs::exists(restored / "cat.ckpt"));
+  EXPECT_TRUE(fs::is_empty(restored / "demos"));
+  EXPECT_TRUE(fs::is_empty(restored / "policies"));
+  // One evaluation missing: only its cell is trained again (with the demonstrations and
+  // tokenizer it needs).
+  fs::remove(restored / "eval/lift-25hz-raw-seed1.json");
+  EXPECT_EQ(read_file(run_freq_sweep(from_eval).table_path), table);
+  EXPECT_TRUE(fs::exists(restored / "policies/lift-25hz-raw-seed1.ckpt"));
+  EXPECT_FALSE(fs::exists(restored / "policies/lift-10hz-raw-seed0.ckpt"));
 
   // Another budget into the same out/ would reuse these cells under its labels: refused.
   FreqSweepOptions longer = o;
@@ -89,18 +112,88 @@ TEST(FreqSweep, TinyEndToEndAndResume) {
   EXPECT_EQ(fs::last_write_time(fs::path(o.out) / "policies/lift-10hz-raw-seed0.ckpt"), before);
   // So would a tokenizer in other delta units.
   FreqSweepOptions units = o;
-  units.cat_delta_units = "second";
+  units.cat_delta_units = "step";
   const std::string eu = testing::error_of([&] { run_freq_sweep(units); });
-  EXPECT_NE(eu.find("cat_delta_units \"step\", not \"second\""), std::string::npos) << eu;
+  EXPECT_NE(eu.find("cat_delta_units \"second\", not \"step\""), std::string::npos) << eu;
+  // The finished tokenizer itself (per-second units on the arm's delta dims) is not reused in
+  // step units either, and the log says which units each tokenizer command used.
+  EXPECT_NE(log.find("--delta-units second"), std::string::npos) << log;
+  const codec::CatTrainOptions step_tokenizer =
+      sweep_tokenizer_options(units, {(fs::path(o.out) / "demos/lift-10hz.hdf5").string()},
+                              (fs::path(o.out) / "cat.ckpt").string());
+  SweepLog quiet(dir.file("units.log"), true);
+  const std::string et = testing::error_of(
+      [&] { train_tokenizer_unless_done(step_tokenizer, "trajcat train-tokenizer", quiet); });
+  EXPECT_NE(et.find("cat.ckpt' holds a tokenizer trained with --delta-units second, not step"),
+            std::string::npos)
+      << et;
+}
+
+/// A sweep directory from before the option existed (no cat_delta_units in settings.json) was
+/// made in per-step units: resumable with "step", refused with today's default.
+TEST(FreqSweep, SettingsWithoutDeltaUnitsWereMadeInStepUnits) {
+  testing::ScratchDir dir;
+  FreqSweepOptions o;
+  o.tasks = {"lift"};
+  o.out = dir.file("old");
+  fs::create_directories(o.out);
+  nlohmann::json old = nlohmann::json::object();
+  for (const char* key :
+       {"demos", "seed", "cat_preset", "cat_steps", "cat_batch", "cat_lr", "cat_overrides",
+        "vq_steps", "policy_preset", "policy_steps", "policy_batch", "policy_lr"}) {
+    old[key] = o.to_json().at(key);
+  }
+  write_file_atomic((fs::path(o.out) / "settings.json").string(), old.dump());
+  ASSERT_EQ(o.cat_delta_units, "second");
+  const std::string e = testing::error_of([&] { check_sweep_settings(o); });
+  EXPECT_NE(e.find("cat_delta_units \"step\" (not recorded: the default then), not \"second\""),
+            std::string::npos)
+      << e;
+  o.cat_delta_units = "step";
+  EXPECT_NO_THROW(check_sweep_settings(o));
+}
+
+/// Without delta dimensions both units train the same tokenizer: a finished one is reused
+/// whatever units it records (an old G1 ablation resumes under today's default).
+TEST(FreqSweep, TokenizerUnitsDoNotMatterWithoutDeltaDims) {
+  testing::ScratchDir dir;
+  const std::string csv = dir.file("absolute.csv");
+  std::string text = "episode,time,action_0,action_1\n";
+  for (int e = 0; e < 2; ++e) {
+    for (int t = 0; t < 60; ++t) {
+      text += fmt::format("{},{:.2f},{:.4f},{:.4f}\n", e, t / 20.0, std::sin(0.3 * t + e),
+                          std::cos(0.2 * t));
+    }
+  }
+  write_file_atomic(csv, text);
+  FreqSweepOptions o;
+  o.tasks = {"lift"};
+  o.out = dir.path();
+  o.cat_preset = "tiny";
+  o.cat_steps = 4;
+  o.cat_batch = 4;
+  o.cat_delta_units = "step";
+  o.threads = 1;
+  o.quiet = true;
+  codec::CatTrainOptions co = sweep_tokenizer_options(o, {csv}, dir.file("cat.ckpt"));
+  SweepLog log(dir.file("commands.log"), true);
+  train_tokenizer_unless_done(co, "trajcat train-tokenizer", log);
+  const auto trained = fs::last_write_time(co.out);
+  co.delta_units = "second";
+  EXPECT_NO_THROW(train_tokenizer_unless_done(co, "trajcat train-tokenizer", log));
+  EXPECT_EQ(fs::last_write_time(co.out), trained);
+  EXPECT_NE(read_file(dir.file("commands.log"))
+                .find("skip (done): trajcat train-tokenizer --delta-units second"),
+            std::string::npos);
 }
 
 TEST(FreqSweep, TokenizerDeltaUnitsReachTheTokenizer) {
   FreqSweepOptions o;
   o.tasks = {"lift"};
   o.out = "unused";
-  EXPECT_EQ(sweep_tokenizer_options(o, {"d.hdf5"}, "cat.ckpt").delta_units, "step");
-  o.cat_delta_units = "second";
   EXPECT_EQ(sweep_tokenizer_options(o, {"d.hdf5"}, "cat.ckpt").delta_units, "second");
+  o.cat_delta_units = "step";
+  EXPECT_EQ(sweep_tokenizer_options(o, {"d.hdf5"}, "cat.ckpt").delta_units, "step");
   o.validate();
   o.cat_delta_units = "minute";
   EXPECT_THROW(o.validate(), Error);

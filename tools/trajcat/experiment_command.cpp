@@ -45,8 +45,8 @@ void add_shared_flags(CLI::App* cmd, const SharedFlags& f) {
       ->capture_default_str()
       ->check(count(1, 1000000));
   cmd->add_option("--cat-delta-units", f.cat_delta_units,
-                  "tokenizer's delta units: step (as recorded) or second (one scale at every "
-                  "rate; train-tokenizer --delta-units)")
+                  "tokenizer's delta units: second (one scale at every rate) or step (as "
+                  "recorded, the default before 2026-12-23); train-tokenizer --delta-units")
       ->capture_default_str()
       ->check(CLI::IsMember({"step", "second"}));
   cmd->add_option("--policy-preset", f.policy_preset, "policy preset: tiny | small | base")

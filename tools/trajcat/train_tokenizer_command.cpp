@@ -134,8 +134,9 @@ void add_schedule_flags(CLI::App* cmd, codec::CatTrainOptions& o) {
       ->check(count(0));
   cmd->add_option("--weight-decay", o.weight_decay, "AdamW weight decay")->capture_default_str();
   cmd->add_option("--delta-units", o.delta_units,
-                  "units of delta action dimensions before the normalizer: step (as recorded) "
-                  "or second (divided by the step: one scale at every rate)")
+                  "units of delta action dimensions before the normalizer: second (divided by "
+                  "the step: one scale at every rate) or step (as recorded, the default before "
+                  "2026-12-23); --init and --resume keep the checkpoint's")
       ->capture_default_str()
       ->check(CLI::IsMember({"step", "second"}));
   cmd->add_option("--augment-shift", o.augment_shift,

@@ -43,6 +43,9 @@ struct CatCodecOptions {
   int64_t warmup = 200;        ///< warmup steps (at most a fifth of the steps is used)
   double weight_decay = 0.01;  ///< AdamW
   double augment_shift = 0.5;  ///< per-chunk level shift augmentation (normalized units)
+  /// Units of delta action dimensions (CatTrainOptions::delta_units): "second" or "step". A
+  /// codec file or tokenizer checkpoint that records none was fitted in "step".
+  std::string delta_units = "second";
 
   /// The model config for action dimension D (action_dim 0: left unset). Throws trajcat::Error
   /// on a bad preset or config field.

@@ -51,11 +51,13 @@ struct CatTrainOptions {
   double fs_range_low = 0.0;
   double fs_range_high = 0.0;
   bool fs_range_per_batch = false;  ///< one drawn rate per batch instead of per window
-  /// Units of delta action dimensions before the normalizer (data/rate_units.h): "step" keeps
-  /// the recorded per-step displacement; "second" divides by the step, a velocity, so a motion
-  /// has the same value at every rate. Recorded in the checkpoint ("rate_units"); a fine-tuning
-  /// (--init) or resumed run keeps its checkpoint's units. No effect without delta dimensions.
-  std::string delta_units = "step";
+  /// Units of delta action dimensions before the normalizer (data/rate_units.h): "second"
+  /// (the default) divides by the step, a velocity, so a motion has the same value at every
+  /// rate; "step" keeps the recorded per-step displacement (the default until 2026-12-23: runs
+  /// made before record no key and read as "step"). Recorded in the checkpoint ("rate_units");
+  /// a fine-tuning (--init) or resumed run keeps its checkpoint's units. No effect without
+  /// delta dimensions.
+  std::string delta_units = "second";
   /// Rates the held-out episodes are validated at (empty: fs_mix, or with fs_range its low,
   /// √(low·high) and high, or else the native rates).
   std::vector<double> val_fs;

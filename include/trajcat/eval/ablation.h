@@ -63,7 +63,7 @@ struct AblationOptions {
   std::string cat_preset = "small";
   int64_t cat_steps = 10000;
   int64_t cat_batch = 64;
-  std::string cat_delta_units = "step";  ///< CatTrainOptions::delta_units of every tokenizer
+  std::string cat_delta_units = "second";  ///< CatTrainOptions::delta_units of every tokenizer
   std::string policy_preset = "small";
   int64_t policy_steps = 3000;
   int64_t policy_batch = 64;

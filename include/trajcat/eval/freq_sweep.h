@@ -62,8 +62,10 @@ struct FreqSweepOptions {
   /// CatConfig fields set on the tokenizer over the recipe, e.g. {"num_latents": 2}
   /// (`experiment ablate`); empty = none.
   nlohmann::json cat_overrides = nlohmann::json::object();
-  /// The tokenizer's delta units (CatTrainOptions::delta_units): "step" or "second".
-  std::string cat_delta_units = "step";
+  /// The tokenizer's delta units (CatTrainOptions::delta_units): "second" or "step"; a sweep
+  /// directory whose settings.json has no such key was made in "step" (the default until
+  /// 2026-12-23).
+  std::string cat_delta_units = "second";
   /// The shared VQ codec's optimizer steps (0 = the codec's default); FAST and VQ otherwise
   /// use their default options.
   int64_t vq_steps = 0;
@@ -150,6 +152,13 @@ struct SweepCodecs {
 bool still_to_train(const std::string& path, int64_t steps, const std::string& command,
                     SweepLog& log, bool& resume);
 
+/// Trains the tokenizer `options` describes unless options.out already holds options.steps
+/// (still_to_train; `command` is logged with " --delta-units X" appended). A finished or partial
+/// checkpoint there made in other delta units is an error naming it (a checkpoint that records
+/// no units was made in "step").
+void train_tokenizer_unless_done(codec::CatTrainOptions options, const std::string& command,
+                                 SweepLog& log);
+
 /// The shared tokenizer's training options: train-tokenizer's default recipe (rates drawn from
 /// 8–64 Hz, augmentation, schedule) on `files`, with the sweep's preset, steps, batch, lr, seed
 /// and config overrides, written to `path`.
@@ -195,8 +204,11 @@ std::string sweep_cell_stem(const SweepCell& cell);
 void record_cell_report(SweepCell& cell, const ClosedLoopReport& report);
 
 /// Stages 3 and 4 for one cell: its policy trained on the demonstrations of its task and rate
-/// (resumed, or skipped when finished), then evaluated in closed loop at its rate (a report
-/// with `episodes` episodes on disk is reused). Fills the cell's results. With `one_thread`
+/// (resumed, or skipped when finished), then evaluated in closed loop at its rate. A cell whose
+/// report of `episodes` episodes is on disk (out/eval) is done: read back, nothing trained, so
+/// a sweep restored from its committed settings.json and eval/ needs no policy (and
+/// run_freq_sweep no demonstrations or tokenizer when every cell is done). Fills the cell's
+/// results. With `one_thread`
 /// the training runs on one libtorch thread and prints nothing (cells run side by side).
 void run_sweep_cell(const FreqSweepOptions& options, const SweepDemos& demos,
                     const SweepCodecs& codecs, SweepCell& cell, SweepLog& log,
