@@ -373,7 +373,7 @@ void resume_run(const CatTrainOptions& o, const json& identity, TrainingRun& run
                             ? loaded.training.value("identity", json::object())
                             : json::object();
   if (recorded.is_object()) {
-    // Named on its own: the identity dump is cut short. Runs that record none were "step".
+    // Its own message names the flag that resumes it. Runs that record none were "step".
     const std::string units = recorded.value("delta_units", "step");
     TRAJCAT_CHECK(units == o.delta_units,
                   "--resume: '{}' was trained with --delta-units {}, not {}; pass --delta-units {} "

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <string>
 #include <thread>
+#include <vector>
 
 #include <ATen/Parallel.h>
 #include <c10/util/Exception.h>
@@ -80,17 +82,47 @@ void update_parameter_average(const torch::nn::Module& model, torch::nn::Module&
                           [&](at::Tensor& t, const at::Tensor& s) { t.lerp_(s, 1.0 - decay); });
 }
 
+namespace {
+
+/// What differs between a recorded and a requested run identity, key by key: "steps 2000 then,
+/// 4000 now; seed absent then, 1 now" (values cut short, at most kMaxNamed keys named).
+std::string identity_differences(const nlohmann::json& recorded, const nlohmann::json& now) {
+  constexpr size_t kMaxNamed = 4, kValueChars = 60;
+  if (!recorded.is_object() || !now.is_object()) {
+    return recorded.is_object() ? "no identity requested" : "no identity recorded";
+  }
+  auto shown = [&](const nlohmann::json& j, const std::string& key) {
+    return j.contains(key) ? printable(j.at(key).dump(), kValueChars) : std::string("absent");
+  };
+  std::vector<std::string> keys;
+  for (const auto& item : recorded.items()) {
+    if (!now.contains(item.key()) || now.at(item.key()) != item.value()) keys.push_back(item.key());
+  }
+  for (const auto& item : now.items()) {
+    if (!recorded.contains(item.key())) keys.push_back(item.key());
+  }
+  std::string out;
+  for (size_t i = 0; i < keys.size() && i < kMaxNamed; ++i) {
+    if (!out.empty()) out += "; ";
+    out += fmt::format("{} {} then, {} now", printable(keys[i], kValueChars),
+                       shown(recorded, keys[i]), shown(now, keys[i]));
+  }
+  if (keys.size() > kMaxNamed) out += fmt::format("; {} more", keys.size() - kMaxNamed);
+  return out;
+}
+
+}  // namespace
+
 ResumePoint check_resume(const std::string& path, const nlohmann::json& training,
                          const nlohmann::json& identity, const nlohmann::json& recorded_config,
                          const nlohmann::json& config) {
-  TRAJCAT_CHECK(
-      training.is_object() && training.contains("identity") && training["identity"] == identity,
-      "--resume: '{}' was trained with other data or settings ({}); rerun without "
-      "--resume or with the same flags",
-      path,
-      printable(training.is_object() ? training.value("identity", nlohmann::json()).dump()
-                                     : std::string("no training section"),
-                160));
+  const bool has_identity = training.is_object() && training.contains("identity");
+  TRAJCAT_CHECK(has_identity && training["identity"] == identity,
+                "--resume: '{}' was trained with other data or settings ({}); rerun without "
+                "--resume or with the same flags",
+                path,
+                has_identity ? identity_differences(training["identity"], identity)
+                             : std::string("no identity recorded"));
   TRAJCAT_CHECK(recorded_config == config, "--resume: '{}' has another model config", path);
   ResumePoint point;
   try {

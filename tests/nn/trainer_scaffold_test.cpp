@@ -32,6 +32,12 @@ TEST(TrainerScaffoldTest, ResumeChecksIdentityConfigAndState) {
     check_resume("run.ckpt", training_section(), {{"data", {"b"}}}, config, config);
   });
   EXPECT_NE(e.find("'run.ckpt' was trained with other data or settings"), std::string::npos) << e;
+  EXPECT_NE(e.find("(data [\"a.hdf5\"] then, [\"b\"] now)"), std::string::npos) << e;
+  e = error_of([&] {
+    check_resume("run.ckpt", training_section(), {{"data", {"a.hdf5"}}, {"seed", 1}}, config,
+                 config);
+  });
+  EXPECT_NE(e.find("(seed absent then, 1 now)"), std::string::npos) << e;
   e = error_of([&] {
     check_resume("run.ckpt", training_section(), {{"data", {"a.hdf5"}}}, config,
                  json{{"d_model", 64}});
