@@ -29,7 +29,7 @@ using nlohmann::json;
 
 /// The object a task's expert picks up, whose height tells a drop from a miss ("" = none).
 std::string grasped_object(const std::string& task) {
-  if (task == "lift" || task == "drawer") return "cube_pos";
+  if (task == "lift" || task == "drawer" || task == "place") return "cube_pos";
   if (task == "stack") return "cube_a_pos";
   if (task == "stack3") return "cube_b_pos";
   if (task == "peg-insert") return "peg_pos";

@@ -14,6 +14,7 @@ std::unique_ptr<Expert> make_expert(const std::string& task, double fs,
   if (task == "peg-insert") return make_peg_insert_expert(fs, controller, config);
   if (task == "push") return make_push_expert(fs, controller, config);
   if (task == "drawer") return make_drawer_expert(fs, controller, config);
+  if (task == "place") return make_place_expert(fs, controller, config);
   fail("no expert for task '{}': expected one of {}", task, fmt::join(task_names(), ", "));
 }
 

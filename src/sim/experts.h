@@ -17,5 +17,7 @@ std::unique_ptr<Expert> make_push_expert(double fs, const ControllerConfig& c,
                                          const ExpertConfig& e);
 std::unique_ptr<Expert> make_drawer_expert(double fs, const ControllerConfig& c,
                                            const ExpertConfig& e);
+std::unique_ptr<Expert> make_place_expert(double fs, const ControllerConfig& c,
+                                          const ExpertConfig& e);
 
 }  // namespace trajcat::sim

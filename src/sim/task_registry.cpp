@@ -7,7 +7,7 @@
 namespace trajcat::sim {
 
 std::vector<std::string> task_names() {
-  return {"lift", "stack", "stack3", "peg-insert", "push", "drawer"};
+  return {"lift", "stack", "stack3", "peg-insert", "push", "drawer", "place"};
 }
 
 std::unique_ptr<Task> make_task(const std::string& name) {
@@ -17,6 +17,7 @@ std::unique_ptr<Task> make_task(const std::string& name) {
   if (name == "peg-insert") return make_peg_insert_task();
   if (name == "push") return make_push_task();
   if (name == "drawer") return make_drawer_task();
+  if (name == "place") return make_place_task();
   fail("unknown task '{}': expected one of {}", name, fmt::join(task_names(), ", "));
 }
 

@@ -25,7 +25,7 @@ std::string trajcat(const std::string& args) { return testing::trajcat_binary() 
 TEST(SimCliTest, ListsEveryTask) {
   auto r = run_command(trajcat("sim tasks"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  for (const char* task : {"lift", "stack", "stack3", "peg-insert", "push", "drawer"}) {
+  for (const char* task : {"lift", "stack", "stack3", "peg-insert", "push", "drawer", "place"}) {
     EXPECT_NE(r.output.find(task), std::string::npos) << r.output;
   }
   EXPECT_NE(r.output.find("eef_pos[3]"), std::string::npos) << r.output;

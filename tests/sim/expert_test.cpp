@@ -34,7 +34,8 @@ TEST_P(ExpertTaskTest, SucceedsOnAFewSeeds) {
 
 INSTANTIATE_TEST_SUITE_P(Tasks, ExpertTaskTest,
                          ::testing::Combine(::testing::Values("lift", "stack", "stack3",
-                                                              "peg-insert", "push", "drawer"),
+                                                              "peg-insert", "push", "drawer",
+                                                              "place"),
                                             ::testing::Values(10.0, 50.0)),
                          [](const ::testing::TestParamInfo<ExpertTaskTest::ParamType>& info) {
                            std::string name =
