@@ -5,6 +5,7 @@
 #include <cmath>
 #include <ctime>
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <thread>
 
@@ -521,6 +522,38 @@ void run_sweep_cells(const FreqSweepOptions& o, const SweepDemos& demos, const S
                 fmt::join(errors, "; "));
 }
 
+/// Policy training times the out directory's previous report (sweep.json) recorded, by cell stem;
+/// empty when there is none or it cannot be read.
+std::map<std::string, double> recorded_train_times(const FreqSweepOptions& o) {
+  std::map<std::string, double> times;
+  const fs::path path = fs::path(o.out) / "sweep.json";
+  if (!fs::exists(path)) return times;
+  try {
+    const json report = json::parse(read_file(path.string()));
+    for (const json& entry : report.at("cells")) {
+      SweepCell c;
+      c.task = entry.at("task").get<std::string>();
+      c.fs = entry.at("fs").get<double>();
+      c.method = entry.at("method").get<std::string>();
+      c.train_seed = entry.at("train_seed").get<uint64_t>();
+      times[sweep_cell_stem(c)] = entry.value("train_wall_s", 0.0);
+    }
+  } catch (const std::exception&) {
+    return {};  // an unreadable report only loses the old timings
+  }
+  return times;
+}
+
+/// A cell not trained by this run (its policy or evaluation was on disk) keeps the training
+/// time the previous report recorded, so resuming or restoring a sweep does not zero it.
+void keep_recorded_train_times(const std::map<std::string, double>& recorded,
+                               std::vector<SweepCell>& cells) {
+  for (SweepCell& c : cells) {
+    auto it = recorded.find(sweep_cell_stem(c));
+    if (c.train_wall_s == 0 && it != recorded.end()) c.train_wall_s = it->second;
+  }
+}
+
 FreqSweepResult run_freq_sweep(const FreqSweepOptions& o) {
   o.validate();
   for (const char* sub : {"demos", "policies", "eval"}) {
@@ -542,7 +575,9 @@ FreqSweepResult run_freq_sweep(const FreqSweepOptions& o) {
     codecs.cat = train_sweep_tokenizer(o, demos, log);
     codecs = fit_sweep_codecs(o, demos, codecs, log);
   }
+  const std::map<std::string, double> recorded = recorded_train_times(o);
   run_sweep_cells(o, demos, codecs, cells, log);
+  keep_recorded_train_times(recorded, cells);
   FreqSweepResult result = write_sweep_report(o, cells);
   log.record(fmt::format("report: {} {} {}", result.table_path, result.csv_path, result.plot_path));
   return result;

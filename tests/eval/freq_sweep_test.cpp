@@ -80,6 +80,12 @@ TEST(FreqSweep, TinyEndToEndAndResume) {
   FreqSweepResult again = run_freq_sweep(o);
   EXPECT_EQ(fs::last_write_time(fs::path(o.out) / "policies/lift-10hz-raw-seed0.ckpt"), before);
   EXPECT_EQ(read_file(again.table_path), table);
+  ASSERT_EQ(again.cells.size(), r.cells.size());
+  for (size_t i = 0; i < r.cells.size(); ++i) {
+    EXPECT_GT(r.cells[i].train_wall_s, 0.0);
+    EXPECT_DOUBLE_EQ(again.cells[i].train_wall_s, r.cells[i].train_wall_s)
+        << "a rerun keeps the training times the report recorded";
+  }
   const std::string log = read_file(r.log_path);
   EXPECT_NE(log.find("skip (done): lift-10hz-raw-seed0 (evaluated: "), std::string::npos) << log;
   EXPECT_NE(log.find("every cell's evaluation is on disk"), std::string::npos) << log;
@@ -91,9 +97,12 @@ TEST(FreqSweep, TinyEndToEndAndResume) {
   fs::create_directories(restored);
   fs::copy(fs::path(o.out) / "settings.json", restored / "settings.json");
   fs::copy(fs::path(o.out) / "eval", restored / "eval", fs::copy_options::recursive);
+  fs::copy(fs::path(o.out) / "sweep.json", restored / "sweep.json");
   FreqSweepOptions from_eval = o;
   from_eval.out = restored.string();
-  EXPECT_EQ(read_file(run_freq_sweep(from_eval).table_path), table);
+  const FreqSweepResult restored_result = run_freq_sweep(from_eval);
+  EXPECT_EQ(read_file(restored_result.table_path), table);
+  EXPECT_DOUBLE_EQ(restored_result.cells[0].train_wall_s, r.cells[0].train_wall_s);
   EXPECT_FALSE(fs::exists(restored / "cat.ckpt"));
   EXPECT_TRUE(fs::is_empty(restored / "demos"));
   EXPECT_TRUE(fs::is_empty(restored / "policies"));

@@ -96,7 +96,9 @@ struct SweepCell {
   double success_rate = 0;
   double ci_low = 0, ci_high = 0;
   double mean_time_to_success_s = 0;  ///< NaN when no success
-  double train_wall_s = 0;  ///< policy training time (0 when resumed from a finished file)
+  /// Policy training time (s). A cell this run did not train (its policy or evaluation was on
+  /// disk) keeps the figure the out directory's previous sweep.json recorded, else 0.
+  double train_wall_s = 0;
   std::vector<uint8_t> episode_success;     ///< 1/0 per evaluation episode, in seed order
   std::map<std::string, int64_t> failures;  ///< failure type → episodes
 };
