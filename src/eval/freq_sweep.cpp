@@ -565,15 +565,21 @@ FreqSweepResult run_freq_sweep(const FreqSweepOptions& o) {
   std::vector<SweepCell> cells = sweep_cells(o);
   SweepDemos demos;
   SweepCodecs codecs;
-  const bool all_evaluated = std::all_of(cells.begin(), cells.end(), [&](const SweepCell& c) {
-    return finished_evaluation(o, sweep_cell_stem(c)).has_value();
-  });
-  if (all_evaluated) {
+  // Only the methods with a cell still to evaluate need their tokenizer or codec.
+  FreqSweepOptions open = o;
+  open.methods.clear();
+  for (const std::string& m : o.methods) {
+    const bool pending = std::any_of(cells.begin(), cells.end(), [&](const SweepCell& c) {
+      return c.method == m && !finished_evaluation(o, sweep_cell_stem(c)).has_value();
+    });
+    if (pending) open.methods.push_back(m);
+  }
+  if (open.methods.empty()) {
     log.record("every cell's evaluation is on disk: no demonstrations, tokenizer or policy needed");
   } else {
     demos = collect_sweep_demos(o, log);
-    codecs.cat = train_sweep_tokenizer(o, demos, log);
-    codecs = fit_sweep_codecs(o, demos, codecs, log);
+    codecs.cat = train_sweep_tokenizer(open, demos, log);
+    codecs = fit_sweep_codecs(open, demos, codecs, log);
   }
   const std::map<std::string, double> recorded = recorded_train_times(o);
   run_sweep_cells(o, demos, codecs, cells, log);

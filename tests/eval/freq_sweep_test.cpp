@@ -106,12 +106,18 @@ TEST(FreqSweep, TinyEndToEndAndResume) {
   EXPECT_FALSE(fs::exists(restored / "cat.ckpt"));
   EXPECT_TRUE(fs::is_empty(restored / "demos"));
   EXPECT_TRUE(fs::is_empty(restored / "policies"));
-  // One evaluation missing: only its cell is trained again (with the demonstrations and
-  // tokenizer it needs).
+  // One evaluation missing: only its cell is trained again, with the demonstrations it needs
+  // and no tokenizer (a raw cell).
   fs::remove(restored / "eval/lift-25hz-raw-seed1.json");
   EXPECT_EQ(read_file(run_freq_sweep(from_eval).table_path), table);
   EXPECT_TRUE(fs::exists(restored / "policies/lift-25hz-raw-seed1.ckpt"));
   EXPECT_FALSE(fs::exists(restored / "policies/lift-10hz-raw-seed0.ckpt"));
+  EXPECT_FALSE(fs::exists(restored / "cat.ckpt"));
+  // A cat cell missing: the tokenizer is trained again (the same one: same data and seed).
+  fs::remove(restored / "eval/lift-10hz-cat-seed0.json");
+  EXPECT_EQ(read_file(run_freq_sweep(from_eval).table_path), table);
+  EXPECT_TRUE(fs::exists(restored / "cat.ckpt"));
+  EXPECT_TRUE(fs::exists(restored / "policies/lift-10hz-cat-seed0.ckpt"));
 
   // Another budget into the same out/ would reuse these cells under its labels: refused.
   FreqSweepOptions longer = o;
