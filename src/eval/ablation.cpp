@@ -131,6 +131,14 @@ void link_demos(const SweepDemos& shared, const std::string& sweep_dir) {
   }
 }
 
+/// The demonstrations every variant's sweep trains on, under out/demos.
+SweepDemos collect_shared_demos(const AblationOptions& o, SweepLog& log) {
+  FreqSweepOptions demos = sweep_options(o, ablation_variants({}).front());
+  demos.out = o.out;
+  fs::create_directories(fs::path(o.out) / "demos");
+  return collect_sweep_demos(demos, log);
+}
+
 }  // namespace
 
 std::vector<AblationVariant> ablation_variants(const std::vector<std::string>& studies) {
@@ -207,13 +215,7 @@ AblationResult run_ablation(const AblationOptions& o) {
   fs::create_directories(o.out);
   SweepLog log((fs::path(o.out) / "commands.log").string(), o.quiet);
   log.record(fmt::format("# experiment ablate {}", o.to_json().dump()));
-  SweepDemos shared;
-  if (!o.tasks.empty()) {
-    FreqSweepOptions demos = sweep_options(o, ablation_variants({}).front());
-    demos.out = o.out;  // out/demos, shared by every variant's sweep
-    fs::create_directories(fs::path(o.out) / "demos");
-    shared = collect_sweep_demos(demos, log);
-  }
+  SweepDemos shared;  // collected when the first variant with a cell to run needs them
   std::vector<AblationRow> rows;
   for (const AblationVariant& v : ablation_variants(o.studies)) {
     AblationRow row;
@@ -221,7 +223,10 @@ AblationResult run_ablation(const AblationOptions& o) {
     if (!o.recon_data.empty()) row.recon = reconstruction_stage(o, v, log);
     if (!o.tasks.empty()) {
       const FreqSweepOptions so = sweep_options(o, v);
-      link_demos(shared, so.out);
+      if (!open_methods(so).empty()) {
+        if (shared.empty()) shared = collect_shared_demos(o, log);
+        link_demos(shared, so.out);
+      }
       log.run(
           fmt::format("trajcat experiment freq-sweep --tasks {} --fs {} --methods cat --out {}"
                       " (variant {}; its own commands.log has every stage)",

@@ -522,6 +522,18 @@ void run_sweep_cells(const FreqSweepOptions& o, const SweepDemos& demos, const S
                 fmt::join(errors, "; "));
 }
 
+std::vector<std::string> open_methods(const FreqSweepOptions& o) {
+  const std::vector<SweepCell> cells = sweep_cells(o);
+  std::vector<std::string> open;
+  for (const std::string& m : o.methods) {
+    const bool pending = std::any_of(cells.begin(), cells.end(), [&](const SweepCell& c) {
+      return c.method == m && !finished_evaluation(o, sweep_cell_stem(c)).has_value();
+    });
+    if (pending) open.push_back(m);
+  }
+  return open;
+}
+
 /// Policy training times the out directory's previous report (sweep.json) recorded, by cell stem;
 /// empty when there is none or it cannot be read.
 std::map<std::string, double> recorded_train_times(const FreqSweepOptions& o) {
@@ -567,13 +579,7 @@ FreqSweepResult run_freq_sweep(const FreqSweepOptions& o) {
   SweepCodecs codecs;
   // Only the methods with a cell still to evaluate need their tokenizer or codec.
   FreqSweepOptions open = o;
-  open.methods.clear();
-  for (const std::string& m : o.methods) {
-    const bool pending = std::any_of(cells.begin(), cells.end(), [&](const SweepCell& c) {
-      return c.method == m && !finished_evaluation(o, sweep_cell_stem(c)).has_value();
-    });
-    if (pending) open.methods.push_back(m);
-  }
+  open.methods = open_methods(o);
   if (open.methods.empty()) {
     log.record("every cell's evaluation is on disk: no demonstrations, tokenizer or policy needed");
   } else {

@@ -101,6 +101,26 @@ TEST(Ablation, TinyEndToEndAndResume) {
   EXPECT_EQ(fs::last_write_time(fs::path(o.out) / "recon/k2/cat.ckpt"), before);
   EXPECT_EQ(read_file(again.table_path), table);
 
+  // Closed loop restored from each sweep's committed settings.json and eval/: the same success
+  // rows, and no demonstration collected.
+  AblationOptions loop = o;
+  loop.recon_data.clear();
+  loop.out = dir.file("restored");
+  for (const auto& row : r.rows) {
+    const fs::path from = fs::path(o.out) / "sweeps" / row.variant.name;
+    const fs::path to = fs::path(loop.out) / "sweeps" / row.variant.name;
+    fs::create_directories(to);
+    fs::copy(from / "settings.json", to / "settings.json");
+    fs::copy(from / "eval", to / "eval", fs::copy_options::recursive);
+  }
+  const AblationResult restored = run_ablation(loop);
+  ASSERT_EQ(restored.rows.size(), r.rows.size());
+  for (size_t i = 0; i < r.rows.size(); ++i) {
+    ASSERT_EQ(restored.rows[i].success.size(), r.rows[i].success.size());
+    EXPECT_EQ(restored.rows[i].success[0].successes, r.rows[i].success[0].successes);
+  }
+  EXPECT_FALSE(fs::exists(fs::path(loop.out) / "demos/lift-10hz.hdf5"));
+
   // The reconstruction tokenizers (the arm's delta dims, per second by default) are not reused
   // by a run in step units: their settings are not in a sweep's settings.json.
   AblationOptions step = o;

@@ -201,6 +201,11 @@ std::vector<SweepCell> sweep_cells(const FreqSweepOptions& options);
 /// its evaluation (eval/<stem>.json), fs printed with {:g} (16.7 → "16.7hz").
 std::string sweep_cell_stem(const SweepCell& cell);
 
+/// The methods (in options.methods order) with a cell whose report of `episodes` episodes is
+/// not under out/eval yet: the ones whose tokenizer, codec and policies still matter. Empty
+/// when the sweep is complete (its report can be rebuilt from eval/ alone).
+std::vector<std::string> open_methods(const FreqSweepOptions& options);
+
 /// Fills the cell's results (evaluated, counts, rate, Wilson interval, time to success,
 /// failures, per-episode success) from its closed-loop report.
 void record_cell_report(SweepCell& cell, const ClosedLoopReport& report);
