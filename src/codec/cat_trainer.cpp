@@ -541,9 +541,27 @@ CatTrainResult run_training(const CatTrainOptions& o, data::Dataset train, const
   return result;
 }
 
+/// Fine-tuning keeps the initial tokenizer's delta units (its normalizer is in them), so the
+/// run is recorded in those units whatever --delta-units says; runs that record none were
+/// "step".
+CatTrainOptions with_init_units(const CatTrainOptions& o) {
+  if (o.init.empty()) return o;
+  const json training = load_cat_checkpoint(o.init).training;
+  const json options = training.is_object() ? training.value("options", json::object()) : json();
+  CatTrainOptions adopted = o;
+  adopted.delta_units =
+      options.is_object() ? options.value("delta_units", std::string("step")) : "step";
+  if (adopted.delta_units != o.delta_units && !o.quiet) {
+    spdlog::info("--init '{}': fine-tuning keeps its delta units, {} (not --delta-units {})",
+                 o.init, adopted.delta_units, o.delta_units);
+  }
+  return adopted;
+}
+
 }  // namespace
 
-CatTrainResult train_cat(const CatTrainOptions& o) {
+CatTrainResult train_cat(const CatTrainOptions& options) {
+  const CatTrainOptions o = with_init_units(options);
   o.validate();
   nn::set_training_threads(o.threads);
   auto wall_start = std::chrono::steady_clock::now();
@@ -557,7 +575,8 @@ CatTrainResult train_cat(const CatTrainOptions& o) {
   return run_training(o, std::move(train), val, identity_of(o), wall_start);
 }
 
-CatTrainResult train_cat(const CatTrainOptions& o, data::Dataset train, data::Dataset val) {
+CatTrainResult train_cat(const CatTrainOptions& options, data::Dataset train, data::Dataset val) {
+  const CatTrainOptions o = with_init_units(options);
   o.validate(/*require_data=*/false);
   nn::set_training_threads(o.threads);
   auto wall_start = std::chrono::steady_clock::now();

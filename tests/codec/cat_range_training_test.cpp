@@ -100,6 +100,7 @@ TEST(CatRangeTrainingTest, TrainsOnContinuousRatesAndResumesExactly) {
 TEST(CatRangeTrainingTest, InitFineTunesFromACheckpoint) {
   testing::ScratchDir dir;
   CatTrainOptions base = tiny(dir, "base.ckpt");
+  base.delta_units = "step";
   train_cat(base, synthetic(4, 3, 20.0, 1));
   LoadedCat pre = load_cat_checkpoint(base.out);
 
@@ -116,6 +117,9 @@ TEST(CatRangeTrainingTest, InitFineTunesFromACheckpoint) {
   EXPECT_EQ(tuned.config.to_json(), pre.config.to_json());
   EXPECT_EQ(tuned.normalizer.to_json(), pre.normalizer.to_json());
   EXPECT_EQ(tuned.training["init"], base.out);
+  // The run keeps (and records) the initial tokenizer's units, not the default --delta-units.
+  EXPECT_EQ(tune.delta_units, "second");
+  EXPECT_EQ(tuned.training["options"].value("delta_units", std::string("step")), "step");
   auto pa = pre.model->named_parameters();
   auto pb = tuned.model->named_parameters();
   for (const auto& p : pa) {
