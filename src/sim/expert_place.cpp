@@ -35,9 +35,7 @@ class PlaceExpert final : public ScriptedExpert {
         phase_ = Phase::kCarry;
         break;
       case Phase::kCarry: {
-        const bool held = cube[2] > kHalf + 0.02 && std::fabs(eef[2] - cube[2]) < 0.03 &&
-                          std::hypot(eef[0] - cube[0], eef[1] - cube[1]) < 0.03;
-        if (!held) {
+        if (!lifted_in_hand(eef, cube, kHalf)) {
           retry();
           break;
         }

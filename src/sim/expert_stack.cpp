@@ -77,9 +77,7 @@ class StackExpert final : public ScriptedExpert {
         phase_ = Phase::kCarry;
         break;
       case Phase::kCarry: {
-        const bool held = up[2] > upper.half + 0.02 && std::fabs(eef[2] - up[2]) < 0.03 &&
-                          std::hypot(eef[0] - up[0], eef[1] - up[1]) < 0.03;
-        if (!held) {
+        if (!lifted_in_hand(eef, up, upper.half)) {
           retry();
           break;
         }

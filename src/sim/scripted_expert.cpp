@@ -210,6 +210,11 @@ double ScriptedExpert::closest_yaw(double yaw, double current, double period) {
   return yaw + k * period;
 }
 
+bool ScriptedExpert::lifted_in_hand(const Vec3& eef, const Vec3& obj, double half) {
+  return obj[2] > half + 0.02 && std::fabs(eef[2] - obj[2]) < 0.03 &&
+         std::hypot(eef[0] - obj[0], eef[1] - obj[1]) < 0.03;
+}
+
 // ---- tracking -----------------------------------------------------------------------------
 
 void ScriptedExpert::start(Motion& m, const Vec3& pos, double yaw) {

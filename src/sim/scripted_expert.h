@@ -77,6 +77,9 @@ class ScriptedExpert : public Expert {
   static double scalar(const Observation& obs, const std::string& name, int index = 0);
   /// The gripper yaw closest to `current` that is `yaw` modulo `period` (square objects: π/2).
   static double closest_yaw(double yaw, double current, double period);
+  /// A box of half size `half` (m), centred at `obj`, is held up by the hand at `eef`: at least
+  /// 2 cm above its resting height, within 3 cm of the hand's height and horizontal position.
+  static bool lifted_in_hand(const Vec3& eef, const Vec3& obj, double half);
   double time() const { return static_cast<double>(steps_) / fs_; }
   double gripper_command() const { return gripper_; }
   /// The yaw the queue will end at (the last queued goal's yaw).

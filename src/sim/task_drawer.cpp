@@ -12,7 +12,6 @@
 
 #include "sim/task_util.h"
 #include "sim/tasks.h"
-#include "trajcat/core/error.h"
 #include "trajcat/sim/mujoco_model.h"
 
 namespace trajcat::sim {
@@ -92,13 +91,9 @@ class DrawerTask final : public Task {
   }
 
   int num_parameters() const override { return 2; }
-  std::vector<double> parameters() const override {
-    return {model_->body_pos[3 * cabinet_], model_->body_pos[3 * cabinet_ + 1]};
-  }
+  std::vector<double> parameters() const override { return body_xy(model_, cabinet_); }
   void set_parameters(const std::vector<double>& values) override {
-    TRAJCAT_CHECK(values.size() == 2, "drawer: expected 2 task parameters, got {}", values.size());
-    model_->body_pos[3 * cabinet_] = values[0];
-    model_->body_pos[3 * cabinet_ + 1] = values[1];
+    set_body_xy(model_, cabinet_, values, "drawer");
   }
 
   void observe(const mjData* data, Observation& obs) const override {

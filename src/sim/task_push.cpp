@@ -8,7 +8,6 @@
 
 #include "sim/task_util.h"
 #include "sim/tasks.h"
-#include "trajcat/core/error.h"
 #include "trajcat/sim/mujoco_model.h"
 
 namespace trajcat::sim {
@@ -63,13 +62,9 @@ class PushTask final : public Task {
   }
 
   int num_parameters() const override { return 2; }
-  std::vector<double> parameters() const override {
-    return {model_->body_pos[3 * target_], model_->body_pos[3 * target_ + 1]};
-  }
+  std::vector<double> parameters() const override { return body_xy(model_, target_); }
   void set_parameters(const std::vector<double>& values) override {
-    TRAJCAT_CHECK(values.size() == 2, "push: expected 2 task parameters, got {}", values.size());
-    model_->body_pos[3 * target_] = values[0];
-    model_->body_pos[3 * target_ + 1] = values[1];
+    set_body_xy(model_, target_, values, "push");
   }
 
   void observe(const mjData* data, Observation& obs) const override {

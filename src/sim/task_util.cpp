@@ -27,6 +27,17 @@ void place(mjData* data, const FreeBody& body, const Vec3& pos, double yaw) {
   for (int i = 0; i < 6; ++i) data->qvel[body.dof + i] = 0.0;
 }
 
+std::vector<double> body_xy(const mjModel* model, int body) {
+  return {model->body_pos[3 * body], model->body_pos[3 * body + 1]};
+}
+
+void set_body_xy(mjModel* model, int body, const std::vector<double>& values,
+                 const std::string& task) {
+  TRAJCAT_CHECK(values.size() == 2, "{}: expected 2 task parameters, got {}", task, values.size());
+  model->body_pos[3 * body] = values[0];
+  model->body_pos[3 * body + 1] = values[1];
+}
+
 Vec3 position_of(const mjData* data, const FreeBody& body) {
   const double* p = data->qpos + body.qpos;
   return {p[0], p[1], p[2]};

@@ -34,6 +34,13 @@ Quat orientation_of(const mjData* data, const FreeBody& body);
 /// Adds <name>_pos [3] and <name>_quat [4] streams.
 void add_pose_streams(Observation& obs, const mjData* data, const FreeBody& body);
 
+/// A static body's (x, y) in the model (a fixture or marker, which lives in the model rather
+/// than in qpos) as a task's two episode parameters.
+std::vector<double> body_xy(const mjModel* model, int body);
+/// Moves it to values = {x, y}; throws trajcat::Error naming `task` unless there are two.
+void set_body_xy(mjModel* model, int body, const std::vector<double>& values,
+                 const std::string& task);
+
 /// True when any contact in `data` joins a geom of body `a` and a geom of body `b`.
 bool bodies_touch(const mjModel* model, const mjData* data, int a, int b);
 /// True when the hand or a finger touches body `body`.
