@@ -9,8 +9,9 @@
 namespace trajcat::sim {
 namespace {
 
-constexpr double kHalf = 0.02;  // the cube's half size (m), as in task_place.cpp
-// (the task's success radius, 3.5 cm, is used by the check before a retry)
+// As in task_place.cpp: the cube's half size and the success radius around the target (m).
+constexpr double kHalf = 0.02;
+constexpr double kSuccessRadius = 0.035;
 
 class PlaceExpert final : public ScriptedExpert {
  public:
@@ -44,7 +45,8 @@ class PlaceExpert final : public ScriptedExpert {
         break;
       }
       case Phase::kCheck:
-        if (std::hypot(cube[0] - goal[0], cube[1] - goal[1]) < 0.035 && cube[2] < kHalf + 0.005) {
+        if (std::hypot(cube[0] - goal[0], cube[1] - goal[1]) < kSuccessRadius &&
+            cube[2] < kHalf + 0.005) {
           wait(0.5);  // done; the episode ends on success
         } else {
           retry();
