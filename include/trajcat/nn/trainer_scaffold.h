@@ -90,7 +90,8 @@ struct ResumePoint {
 /// Checks that the checkpoint at `path`, with training section `training` and model config
 /// `recorded_config`, was written by a run with this `identity` and `config`; throws
 /// trajcat::Error naming the file, the identity keys that differ (recorded and requested value
-/// of each) and what to do otherwise, or when the section lacks the step or sampler state. Returns where the run continues.
+/// of each) and what to do otherwise, or when the section lacks the step or sampler state. Returns
+/// where the run continues.
 ResumePoint check_resume(const std::string& path, const nlohmann::json& training,
                          const nlohmann::json& identity, const nlohmann::json& recorded_config,
                          const nlohmann::json& config);
