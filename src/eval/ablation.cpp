@@ -67,32 +67,43 @@ std::string train_recon_tokenizer(const AblationOptions& o, const AblationVarian
   return co.out;
 }
 
+/// The (rate, NMSE) pairs of a recon.json holding every recon rate; empty when the file is
+/// missing, unreadable or short.
+std::vector<std::pair<double, double>> finished_recon(const AblationOptions& o,
+                                                      const std::string& path) {
+  std::vector<std::pair<double, double>> out;
+  if (!fs::exists(path)) return out;
+  try {
+    for (const auto& r : json::parse(read_file(path)).at("results")) {
+      out.emplace_back(r.at("fs").get<double>(), r.at("nmse").get<double>());
+    }
+  } catch (const std::exception&) {
+    out.clear();  // unreadable: measured again
+  }
+  if (out.size() != o.recon_rates.size()) out.clear();
+  return out;
+}
+
+std::string recon_dir(const AblationOptions& o, const AblationVariant& v) {
+  return (fs::path(o.out) / "recon" / v.name).string();
+}
+
 /// Held-out NMSE against the recorded actions at every recon rate (recon.json, reused when
 /// it holds every rate).
 std::vector<std::pair<double, double>> reconstruction_stage(const AblationOptions& o,
                                                             const AblationVariant& v,
                                                             SweepLog& log) {
-  const std::string dir = (fs::path(o.out) / "recon" / v.name).string();
+  const std::string dir = recon_dir(o, v);
   fs::create_directories(dir);
   const std::string path = (fs::path(dir) / "recon.json").string();
   const std::string ckpt = train_recon_tokenizer(o, v, dir, log);
   const std::string cmd = fmt::format(
       "trajcat eval-recon --ckpt {} --data {} --episodes {} --fs {} --json {}", ckpt,
       fmt::join(o.recon_data, " "), o.recon_test_episodes, fmt::join(o.recon_rates, ","), path);
-  std::vector<std::pair<double, double>> out;
-  if (fs::exists(path)) {
-    try {
-      for (const auto& r : json::parse(read_file(path)).at("results")) {
-        out.emplace_back(r.at("fs").get<double>(), r.at("nmse").get<double>());
-      }
-      if (out.size() == o.recon_rates.size()) {
-        log.skip(cmd);
-        return out;
-      }
-    } catch (const std::exception&) {
-      // unreadable: measured again
-    }
-    out.clear();
+  std::vector<std::pair<double, double>> out = finished_recon(o, path);
+  if (!out.empty()) {
+    log.skip(cmd);
+    return out;
   }
   log.run(cmd);
   codec::CatTokenizer cat = codec::CatTokenizer::load(ckpt);
@@ -137,6 +148,57 @@ SweepDemos collect_shared_demos(const AblationOptions& o, SweepLog& log) {
   demos.out = o.out;
   fs::create_directories(fs::path(o.out) / "demos");
   return collect_sweep_demos(demos, log);
+}
+
+std::string sweep_command(const AblationOptions& o, const AblationVariant& v,
+                          const FreqSweepOptions& so) {
+  return fmt::format(
+      "trajcat experiment freq-sweep --tasks {} --fs {} --methods cat --out {}"
+      " (variant {}; its own commands.log has every stage)",
+      fmt::join(o.tasks, ","), fmt::join(o.rates, ","), so.out, v.name);
+}
+
+/// Every stage of `v` run (or skipped where finished).
+AblationRow measured_row(const AblationOptions& o, const AblationVariant& v, SweepDemos& shared,
+                         SweepLog& log) {
+  AblationRow row;
+  row.variant = v;
+  if (!o.recon_data.empty()) row.recon = reconstruction_stage(o, v, log);
+  if (!o.tasks.empty()) {
+    const FreqSweepOptions so = sweep_options(o, v);
+    if (!open_methods(so).empty()) {
+      if (shared.empty()) shared = collect_shared_demos(o, log);
+      link_demos(shared, so.out);
+    }
+    log.run(sweep_command(o, v, so));
+    row.success = run_freq_sweep(so).statistics.cells;
+  }
+  return row;
+}
+
+/// The finished stages of `v` only (report_only): nothing trained, collected or evaluated.
+AblationRow finished_row(const AblationOptions& o, const AblationVariant& v, SweepLog& log) {
+  AblationRow row;
+  row.variant = v;
+  if (!o.recon_data.empty()) {
+    row.recon = finished_recon(o, (fs::path(recon_dir(o, v)) / "recon.json").string());
+    if (row.recon.empty()) {
+      row.finished = false;
+      log.note(fmt::format("variant {}: reconstruction not finished", v.name));
+    }
+  }
+  if (!o.tasks.empty()) {
+    const FreqSweepOptions so = sweep_options(o, v);
+    if (open_methods(so).empty()) {
+      log.skip(sweep_command(o, v, so));
+      row.success = run_freq_sweep(so).statistics.cells;
+    } else {
+      row.finished = false;
+      log.note(fmt::format("variant {}: closed loop not finished (cells missing in {}/eval)",
+                           v.name, so.out));
+    }
+  }
+  return row;
 }
 
 }  // namespace
@@ -218,22 +280,7 @@ AblationResult run_ablation(const AblationOptions& o) {
   SweepDemos shared;  // collected when the first variant with a cell to run needs them
   std::vector<AblationRow> rows;
   for (const AblationVariant& v : ablation_variants(o.studies)) {
-    AblationRow row;
-    row.variant = v;
-    if (!o.recon_data.empty()) row.recon = reconstruction_stage(o, v, log);
-    if (!o.tasks.empty()) {
-      const FreqSweepOptions so = sweep_options(o, v);
-      if (!open_methods(so).empty()) {
-        if (shared.empty()) shared = collect_shared_demos(o, log);
-        link_demos(shared, so.out);
-      }
-      log.run(
-          fmt::format("trajcat experiment freq-sweep --tasks {} --fs {} --methods cat --out {}"
-                      " (variant {}; its own commands.log has every stage)",
-                      fmt::join(o.tasks, ","), fmt::join(o.rates, ","), so.out, v.name));
-      row.success = run_freq_sweep(so).statistics.cells;
-    }
-    rows.push_back(std::move(row));
+    rows.push_back(o.report_only ? finished_row(o, v, log) : measured_row(o, v, shared, log));
   }
   AblationResult result = write_ablation_report(o, rows);
   log.record(fmt::format("report: {} {} {}", result.table_path, result.csv_path, result.plot_path));

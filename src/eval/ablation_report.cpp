@@ -33,6 +33,13 @@ std::string study_title(const std::string& study) {
   return "Decoder mask";
 }
 
+/// `cells` table cells of a stage that --report-only found unfinished.
+std::string not_finished(size_t cells) {
+  std::string md;
+  for (size_t i = 0; i < cells; ++i) md += " not finished |";
+  return md;
+}
+
 std::string study_table(const AblationOptions& o, const std::vector<const AblationRow*>& rows) {
   std::string md = "| variant |";
   std::string rule = "|---|";
@@ -51,9 +58,11 @@ std::string study_table(const AblationOptions& o, const std::vector<const Ablati
   for (const AblationRow* r : rows) {
     md += fmt::format("| {}{} |", r->variant.label, r->variant.reference ? " (reference)" : "");
     for (const auto& [fs, nmse] : r->recon) md += fmt::format(" {:.3e} |", nmse);
+    if (r->recon.empty() && !o.recon_data.empty()) md += not_finished(o.recon_rates.size());
     for (const auto& c : r->success) {
       md += fmt::format(" {:.1f} ({:.1f}–{:.1f}) |", 100 * c.mean, 100 * c.ci.low, 100 * c.ci.high);
     }
+    if (r->success.empty()) md += not_finished(o.tasks.size() * o.rates.size());
     md += "\n";
   }
   return md;
@@ -115,6 +124,7 @@ json rows_json(const AblationOptions& o, const std::vector<AblationRow>& rows) {
                    {"variant", r.variant.name},
                    {"label", r.variant.label},
                    {"overrides", r.variant.overrides},
+                   {"finished", r.finished},
                    {"reconstruction", recon},
                    {"success", success}});
   }

@@ -106,13 +106,39 @@ TEST(Ablation, TinyEndToEndAndResume) {
   AblationOptions loop = o;
   loop.recon_data.clear();
   loop.out = dir.file("restored");
-  for (const auto& row : r.rows) {
-    const fs::path from = fs::path(o.out) / "sweeps" / row.variant.name;
-    const fs::path to = fs::path(loop.out) / "sweeps" / row.variant.name;
+  const auto restore = [&](const std::string& name) {
+    const fs::path from = fs::path(o.out) / "sweeps" / name;
+    const fs::path to = fs::path(loop.out) / "sweeps" / name;
     fs::create_directories(to);
-    fs::copy(from / "settings.json", to / "settings.json");
+    fs::copy(from / "settings.json", to / "settings.json", fs::copy_options::skip_existing);
     fs::copy(from / "eval", to / "eval", fs::copy_options::recursive);
+  };
+  for (const auto& row : r.rows) {
+    if (row.variant.name != "k8") restore(row.variant.name);
   }
+  // --report-only with k8 missing: k8 "not finished", nothing trained for it.
+  AblationOptions report = loop;
+  report.report_only = true;
+  const AblationResult partial = run_ablation(report);
+  ASSERT_EQ(partial.rows.size(), r.rows.size());
+  for (const auto& row : partial.rows) {
+    EXPECT_EQ(row.finished, row.variant.name != "k8") << row.variant.name;
+    EXPECT_EQ(row.success.size(), row.variant.name == "k8" ? 0u : 1u) << row.variant.name;
+  }
+  EXPECT_FALSE(fs::exists(fs::path(loop.out) / "sweeps/k8/cat.ckpt"));
+  EXPECT_NE(read_file(partial.table_path).find("| K = 8 | not finished |"), std::string::npos)
+      << read_file(partial.table_path);
+  // ... and with no reconstruction measured yet: every variant "not finished", nothing trained.
+  AblationOptions empty = o;
+  empty.out = dir.file("empty");
+  empty.tasks.clear();
+  empty.report_only = true;
+  for (const auto& row : run_ablation(empty).rows) {
+    EXPECT_FALSE(row.finished) << row.variant.name;
+    EXPECT_TRUE(row.recon.empty()) << row.variant.name;
+  }
+  EXPECT_FALSE(fs::exists(fs::path(empty.out) / "recon/reference/cat.ckpt"));
+  restore("k8");
   const AblationResult restored = run_ablation(loop);
   ASSERT_EQ(restored.rows.size(), r.rows.size());
   for (size_t i = 0; i < r.rows.size(); ++i) {

@@ -174,6 +174,9 @@ void add_ablate(CLI::App* experiment) {
       ->check(name_list());
   cmd->add_option("--out", o->out, "output directory (rerun to resume)")->required();
   add_ablate_measures(cmd, *o, *recon_rates, *tasks, *rates);
+  cmd->add_flag("--report-only", o->report_only,
+                "train, collect and evaluate nothing: tabulate the finished variants, the "
+                "others as 'not finished'");
   add_shared_flags(
       cmd, {o->seed, o->cat_preset, o->cat_steps, o->cat_batch, o->cat_delta_units,
             o->policy_preset, o->policy_steps, o->policy_batch, o->threads, o->jobs, o->quiet});

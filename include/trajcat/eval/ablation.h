@@ -21,6 +21,8 @@
 ///   demos/                                                 demonstrations shared by the sweeps
 ///   table.md, results.csv, ablation.json, ablation.png, commands.log
 /// It resumes like freq-sweep: finished stages are skipped, partial checkpoints resumed.
+/// With `report_only` nothing is trained, collected or evaluated: the report is made from the
+/// finished stages alone, and a variant with an unfinished stage shows "not finished" there.
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -70,6 +72,8 @@ struct AblationOptions {
   int threads = 0;
   int jobs = 1;  ///< policies at once inside each sweep (freq-sweep's --jobs)
   bool quiet = false;
+  /// Train, collect and evaluate nothing: report the finished stages only (--report-only).
+  bool report_only = false;
   /// Throws trajcat::Error naming the option on impossible values.
   void validate() const;
   nlohmann::json to_json() const;
@@ -80,6 +84,9 @@ struct AblationRow {
   AblationVariant variant;
   std::vector<std::pair<double, double>> recon;  ///< (rate, NMSE against the recorded actions)
   std::vector<CellSummary> success;              ///< per task and rate (method cat)
+  /// False when report_only found a stage of this variant unfinished: the figures of that
+  /// stage are empty (every recon rate, or every closed-loop cell, is reported or none is).
+  bool finished = true;
 };
 
 struct AblationResult {
