@@ -15,6 +15,7 @@
 #include "trajcat/data/dataset_io.h"
 #include "trajcat/data/resample.h"
 #include "trajcat/eval/freq_sweep.h"
+#include "trajcat/nn/device.h"
 
 namespace trajcat::eval {
 namespace {
@@ -47,6 +48,7 @@ FreqSweepOptions sweep_options(const AblationOptions& o, const AblationVariant& 
   so.policy_batch = o.policy_batch;
   so.threads = o.threads;
   so.jobs = o.jobs;
+  so.device = o.device;
   so.quiet = o.quiet;
   return so;
 }
@@ -60,9 +62,9 @@ std::string train_recon_tokenizer(const AblationOptions& o, const AblationVarian
   co.input_fs = o.recon_input_fs;
   const std::string cmd = fmt::format(
       "trajcat train-tokenizer --data {} --episodes {} --preset {}{} --steps {} --batch {} "
-      "--seed {} --out {}",
+      "--seed {} --out {}{}",
       fmt::join(o.recon_data, " "), o.recon_train_episodes, o.cat_preset, set_flags(v.overrides),
-      o.cat_steps, o.cat_batch, o.seed, co.out);
+      o.cat_steps, o.cat_batch, o.seed, co.out, device_flag(o.device));
   train_tokenizer_unless_done(co, cmd, log);
   return co.out;
 }
@@ -247,6 +249,7 @@ void AblationOptions::validate() const {
   TRAJCAT_CHECK(cat_steps >= 1 && cat_batch >= 1, "experiment ablate: tokenizer budget < 1");
   TRAJCAT_CHECK(cat_delta_units == "step" || cat_delta_units == "second",
                 "--cat-delta-units '{}': expected 'step' or 'second'", cat_delta_units);
+  nn::parse_device(device);  // names --device and why it cannot be used
 }
 
 json AblationOptions::to_json() const {
@@ -269,7 +272,8 @@ json AblationOptions::to_json() const {
           {"policy_preset", policy_preset},
           {"policy_steps", policy_steps},
           {"policy_batch", policy_batch},
-          {"jobs", jobs}};
+          {"jobs", jobs},
+          {"device", device}};
 }
 
 AblationResult run_ablation(const AblationOptions& o) {

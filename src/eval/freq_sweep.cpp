@@ -22,6 +22,7 @@
 #include "trajcat/core/message_text.h"
 #include "trajcat/data/dataset_io.h"
 #include "trajcat/eval/closed_loop.h"
+#include "trajcat/nn/device.h"
 #include "trajcat/policy/policy.h"
 #include "trajcat/policy/policy_trainer.h"
 #include "trajcat/sim/collect.h"
@@ -77,6 +78,7 @@ policy::PolicyTrainOptions policy_options(const FreqSweepOptions& o, const Sweep
   po.lr_min = o.policy_lr / 10;
   po.seed = cell.train_seed;
   po.threads = one_thread ? 1 : o.threads;
+  po.device = o.device;
   po.quiet = o.quiet || one_thread;
   po.checkpoint_every = std::max<int64_t>(1, std::min<int64_t>(500, o.policy_steps));
   return po;
@@ -94,9 +96,9 @@ std::string train_cell_policy(const FreqSweepOptions& o, const SweepDemos& demos
   if (!po.codec.empty()) representation_file = " --codec " + po.codec;
   const std::string cmd = fmt::format(
       "trajcat train-policy --data {} --repr {}{} --preset {} --steps {} --batch {} --lr "
-      "{:g} --lr-min {:g} --seed {} --out {}",
+      "{:g} --lr-min {:g} --seed {} --out {}{}",
       po.data[0], cell.method, representation_file, o.policy_preset, o.policy_steps, o.policy_batch,
-      po.lr, po.lr_min, po.seed, path);
+      po.lr, po.lr_min, po.seed, path, device_flag(o.device));
   if (still_to_train(path, o.policy_steps, cmd, log, po.resume)) {
     cell.train_wall_s = policy::train_policy(po).wall_s;
   }
@@ -127,12 +129,12 @@ ClosedLoopReport evaluate_cell(const FreqSweepOptions& o, const std::string& pol
                                bool one_thread) {
   const std::string path = eval_path(o, stem);
   const uint64_t seed = kEvalSeedOffset + o.seed;
-  const std::string cmd =
-      fmt::format("trajcat eval --policy {} --task {} --fs {:g} --episodes {} --seed {} --json {}",
-                  policy_path, cell.task, cell.fs, o.episodes, seed, path);
+  const std::string cmd = fmt::format(
+      "trajcat eval --policy {} --task {} --fs {:g} --episodes {} --seed {} --json {}{}",
+      policy_path, cell.task, cell.fs, o.episodes, seed, path, device_flag(o.device));
   log.record(cmd);
   log.note(cmd);
-  policy::Policy pol = policy::Policy::load(policy_path, seed);
+  policy::Policy pol = policy::Policy::load(policy_path, seed, o.device);
   ClosedLoopOptions eo;
   eo.task = cell.task;
   eo.fs = cell.fs;
@@ -224,6 +226,7 @@ codec::CatTrainOptions sweep_tokenizer_options(const FreqSweepOptions& o,
   co.lr = o.cat_lr;
   co.seed = o.seed;
   co.threads = o.threads;
+  co.device = o.device;
   co.quiet = o.quiet;
   co.checkpoint_every = std::max<int64_t>(1, std::min<int64_t>(500, o.cat_steps));
   return co;
@@ -260,6 +263,11 @@ void FreqSweepOptions::validate() const {
   TRAJCAT_CHECK(jobs >= 1, "--jobs {}: expected at least 1", jobs);
   TRAJCAT_CHECK(cat_delta_units == "step" || cat_delta_units == "second",
                 "--cat-delta-units '{}': expected 'step' or 'second'", cat_delta_units);
+  nn::parse_device(device);  // names --device and why it cannot be used
+}
+
+std::string device_flag(const std::string& device) {
+  return device == "cpu" ? "" : " --device " + device;
 }
 
 json FreqSweepOptions::to_json() const {
@@ -284,7 +292,8 @@ json FreqSweepOptions::to_json() const {
           {"policy_batch", policy_batch},
           {"policy_lr", policy_lr},
           {"threads", threads},
-          {"jobs", jobs}};
+          {"jobs", jobs},
+          {"device", device}};
 }
 
 SweepLog::SweepLog(const std::string& path, bool quiet) : out_(path, std::ios::app), quiet_(quiet) {
@@ -390,9 +399,9 @@ std::string train_sweep_tokenizer(const FreqSweepOptions& o, const SweepDemos& d
   codec::CatTrainOptions co = sweep_tokenizer_options(o, files, path);
   const std::string cmd = fmt::format(
       "trajcat train-tokenizer --data {} --out {} --preset {}{} --steps {} --batch {} --lr {:g} "
-      "--seed {}",
+      "--seed {}{}",
       fmt::join(files, " "), path, o.cat_preset, set_flags(o.cat_overrides), o.cat_steps,
-      o.cat_batch, co.lr, o.seed);
+      o.cat_batch, co.lr, o.seed, device_flag(o.device));
   train_tokenizer_unless_done(co, cmd, log);
   return path;
 }

@@ -11,6 +11,7 @@
 
 #include <fmt/format.h>
 
+#include <torch/cuda.h>
 #include <nlohmann/json.hpp>
 
 #include "support/test_support.h"
@@ -212,6 +213,24 @@ TEST(FreqSweep, TokenizerDeltaUnitsReachTheTokenizer) {
   o.validate();
   o.cat_delta_units = "minute";
   EXPECT_THROW(o.validate(), Error);
+}
+
+TEST(FreqSweep, DeviceReachesTrainingAndIsChecked) {
+  FreqSweepOptions o;
+  o.tasks = {"lift"};
+  o.out = "unused";
+  EXPECT_EQ(sweep_tokenizer_options(o, {"d.hdf5"}, "cat.ckpt").device, "cpu");
+  EXPECT_EQ(device_flag("cpu"), "");
+  EXPECT_EQ(device_flag("cuda:1"), " --device cuda:1");
+  o.device = "cuda:0";
+  EXPECT_EQ(sweep_tokenizer_options(o, {"d.hdf5"}, "cat.ckpt").device, "cuda:0");
+  EXPECT_EQ(o.to_json().at("device"), "cuda:0");
+  o.device = "tpu";
+  EXPECT_NE(testing::error_of([&] { o.validate(); }).find("--device"), std::string::npos);
+  if (!torch::cuda::is_available()) {
+    o.device = "cuda";  // refused before anything is collected or trained
+    EXPECT_NE(testing::error_of([&] { o.validate(); }).find("--device"), std::string::npos);
+  }
 }
 
 TEST(FreqSweep, DiscreteCodecMethods) {

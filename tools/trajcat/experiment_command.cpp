@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "commands.h"
+#include "device_flag.h"
 #include "flag_checks.h"
 #include "list_flags.h"
 #include "trajcat/core/output_guard.h"
@@ -119,6 +120,7 @@ void add_freq_sweep(CLI::App* experiment) {
       ->capture_default_str()
       ->check(count(0));
   cmd->add_option("--policy-lr", o->policy_lr, "policy peak learning rate")->capture_default_str();
+  add_device_flag(*cmd, o->device);
   cmd->callback([o, tasks, rates, methods] {
     check_output_directory("--out", o->out, {});
     o->tasks = parse_string_list(*tasks);
@@ -177,6 +179,7 @@ void add_ablate(CLI::App* experiment) {
   cmd->add_flag("--report-only", o->report_only,
                 "train, collect and evaluate nothing: tabulate the finished variants, the "
                 "others as 'not finished'");
+  add_device_flag(*cmd, o->device);
   add_shared_flags(
       cmd, {o->seed, o->cat_preset, o->cat_steps, o->cat_batch, o->cat_delta_units,
             o->policy_preset, o->policy_steps, o->policy_batch, o->threads, o->jobs, o->quiet});

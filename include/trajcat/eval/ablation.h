@@ -71,6 +71,9 @@ struct AblationOptions {
   int64_t policy_batch = 64;
   int threads = 0;
   int jobs = 1;  ///< policies at once inside each sweep (freq-sweep's --jobs)
+  /// Where every tokenizer and policy trains and the policies run (FreqSweepOptions::device);
+  /// the held-out reconstruction is measured on the CPU.
+  std::string device = "cpu";
   bool quiet = false;
   /// Train, collect and evaluate nothing: report the finished stages only (--report-only).
   bool report_only = false;

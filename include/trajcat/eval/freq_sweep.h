@@ -78,11 +78,19 @@ struct FreqSweepOptions {
   /// Cells (policy training + evaluation) run on this many threads at once, each with one
   /// libtorch thread; results do not depend on it.
   int jobs = 1;
+  /// Where the tokenizer and the policies train and the policies run in closed loop: "cpu",
+  /// "cuda" or "cuda:N" (nn/device.h; the FAST / VQ fits stay on the CPU). Not in
+  /// settings.json: a sweep may resume on another device.
+  std::string device = "cpu";
   bool quiet = false;
-  /// Throws trajcat::Error naming the option on impossible values.
+  /// Throws trajcat::Error naming the option on impossible values (a device this libtorch
+  /// cannot use included).
   void validate() const;
   nlohmann::json to_json() const;
 };
+
+/// " --device D" for a device other than the CPU, "" for the CPU: what the logged commands add.
+std::string device_flag(const std::string& device);
 
 /// One policy: a (task, rate, method) and its training seed.
 struct SweepCell {
