@@ -1,7 +1,10 @@
 #pragma once
 /// The VQ codec's network (VQ-VLA style): a continuous-time transformer autoencoder with a
 /// residual-VQ bottleneck. The autoencoder is CAT's (codec/cat_model.h) with the continuous
-/// latents replaced by quantized ones, so VQ and CAT differ only in the bottleneck:
+/// latents replaced by quantized ones, so VQ and CAT differ in the bottleneck and, by default,
+/// in size: VqModelOptions' defaults (d_model 64, 2 blocks each side) are smaller than CAT's
+/// small preset (128, 4); docs/results.md ("What sets the VQ codec's error floor") measured that
+/// a wider VQ network does not lower its error at equal steps, a longer fit does:
 ///
 ///   encoder: [L registers ; W_in a_t] + embedding of log fs, F-RoPE at t / fs on the action
 ///            tokens, full attention (padded steps ignored) → registers → RMSNorm → Linear(d, dim)
