@@ -26,9 +26,11 @@
 ///     nmse    = mean over steps and dimensions of (n_d(x̂) − n_d(x))² = ((x̂ − x) · 2 /
 ///               (high_d − low_d))², against the recorded actions, with the normalizer's
 ///               affine map n_d(x) = 2 (x − low_d) / (high_d − low_d) − 1 and no clip
-///               (dimensions it treats as constant: n_d = 0): the headline figure, the same
-///               definition as eval-recon's nmse (codec/recon_eval.h), so values beyond the
-///               training range count in full.
+///               (dimensions it treats as constant: n_d = 0): the headline figure, so values
+///               beyond the training range count in full. eval-recon's nmse
+///               (codec/recon_eval.h) has the same form with the checkpoint's own normalizer
+///               (over per-second values for per-second delta units), so the two agree only on
+///               data without delta dimensions.
 ///     nmse_clipped = the same against clip(n_d(x), −1, 1) (the decoded value is not clipped):
 ///               the figure reported before normalization stopped clipping, kept as a column.
 ///     mae, max_abs: mean and largest |x̂ − x| in the data's own units.
