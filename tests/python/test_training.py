@@ -34,9 +34,15 @@ def test_ctrl_c_stops_cleanly(g1, tmp_path):
         if step == 3:
             signal.raise_signal(signal.SIGINT)  # as if the user pressed Ctrl-C
 
-    with pytest.raises(KeyboardInterrupt):
-        trajcat.train_tokenizer([g1], out, progress=progress, episodes="0-3", preset="tiny",
-                                steps=50, batch=8, threads=1)
+    # Python keeps SIGINT ignored when it starts with it ignored (a background job of a
+    # non-interactive shell, as CI may start it): give it the interactive handler here.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            trajcat.train_tokenizer([g1], out, progress=progress, episodes="0-3", preset="tiny",
+                                    steps=50, batch=8, threads=1)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     assert trajcat.CatTokenizer.load(out).num_latents == 4  # the checkpoint is valid
 
 
