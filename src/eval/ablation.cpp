@@ -12,6 +12,7 @@
 #include "trajcat/codec/recon_eval.h"
 #include "trajcat/core/atomic_file.h"
 #include "trajcat/core/error.h"
+#include "trajcat/core/message_text.h"
 #include "trajcat/data/dataset_io.h"
 #include "trajcat/data/resample.h"
 #include "trajcat/eval/freq_sweep.h"
@@ -69,21 +70,64 @@ std::string train_recon_tokenizer(const AblationOptions& o, const AblationVarian
   return co.out;
 }
 
-/// The (rate, NMSE) pairs of a recon.json holding every recon rate; empty when the file is
-/// missing, unreadable or short.
+/// The (rate, NMSE) pairs of a recon.json holding exactly the recon rates; empty when the file
+/// is missing, unreadable or of other rates.
 std::vector<std::pair<double, double>> finished_recon(const AblationOptions& o,
                                                       const std::string& path) {
   std::vector<std::pair<double, double>> out;
   if (!fs::exists(path)) return out;
   try {
-    for (const auto& r : json::parse(read_file(path)).at("results")) {
+    const json report = json::parse(read_file(path));  // kept: .at() refers into it
+    for (const auto& r : report.at("results")) {
       out.emplace_back(r.at("fs").get<double>(), r.at("nmse").get<double>());
     }
   } catch (const std::exception&) {
     out.clear();  // unreadable: measured again
   }
-  if (out.size() != o.recon_rates.size()) out.clear();
+  bool same_rates = out.size() == o.recon_rates.size();
+  for (size_t i = 0; same_rates && i < out.size(); ++i) {
+    same_rates = std::abs(out[i].first - o.recon_rates[i]) < 1e-9;
+  }
+  if (!same_rates) out.clear();
   return out;
+}
+
+/// out/recon/settings.json: what every reconstruction under out/recon was made with (data,
+/// episodes, tokenizer budget, units, seed). The first run writes it (unless `write` is false);
+/// a later run must have the same, or it would reuse figures made otherwise under its own labels:
+/// throws trajcat::Error naming the first setting that differs.
+void check_recon_settings(const AblationOptions& o, bool write) {
+  const json settings = {{"recon_data", o.recon_data},
+                         {"recon_train_episodes", o.recon_train_episodes},
+                         {"recon_test_episodes", o.recon_test_episodes},
+                         {"recon_input_fs", o.recon_input_fs},
+                         {"seed", o.seed},
+                         {"cat_preset", o.cat_preset},
+                         {"cat_steps", o.cat_steps},
+                         {"cat_batch", o.cat_batch},
+                         {"cat_delta_units", o.cat_delta_units}};
+  const fs::path path = fs::path(o.out) / "recon" / "settings.json";
+  if (!fs::exists(path)) {
+    if (!write) return;
+    fs::create_directories(path.parent_path());
+    write_file_atomic(path.string(), settings.dump(2) + "\n");
+    return;
+  }
+  json recorded;
+  try {
+    recorded = json::parse(read_file(path.string()));
+  } catch (const std::exception& e) {
+    fail("experiment ablate: '{}' cannot be read ({}); remove it to start over", path.string(),
+         describe_json_error(e));
+  }
+  for (const auto& [key, value] : settings.items()) {
+    TRAJCAT_CHECK(recorded.is_object() && recorded.contains(key) && recorded[key] == value,
+                  "experiment ablate: '{}' holds reconstructions made with {} {}, not {}; use "
+                  "another --out, or remove it to start over",
+                  (fs::path(o.out) / "recon").string(), key,
+                  recorded.is_object() && recorded.contains(key) ? recorded[key].dump() : "?",
+                  value.dump());
+  }
 }
 
 std::string recon_dir(const AblationOptions& o, const AblationVariant& v) {
@@ -98,15 +142,18 @@ std::vector<std::pair<double, double>> reconstruction_stage(const AblationOption
   const std::string dir = recon_dir(o, v);
   fs::create_directories(dir);
   const std::string path = (fs::path(dir) / "recon.json").string();
-  const std::string ckpt = train_recon_tokenizer(o, v, dir, log);
-  const std::string cmd = fmt::format(
-      "trajcat eval-recon --ckpt {} --data {} --episodes {} --fs {} --json {}", ckpt,
-      fmt::join(o.recon_data, " "), o.recon_test_episodes, fmt::join(o.recon_rates, ","), path);
+  const std::string cmd =
+      fmt::format("trajcat eval-recon --ckpt {} --data {} --episodes {} --fs {} --json {}",
+                  (fs::path(dir) / "cat.ckpt").string(), fmt::join(o.recon_data, " "),
+                  o.recon_test_episodes, fmt::join(o.recon_rates, ","), path);
+  // Figures on disk are enough (check_recon_settings vouches for them): a directory restored
+  // from committed recon.json files trains no tokenizer.
   std::vector<std::pair<double, double>> out = finished_recon(o, path);
   if (!out.empty()) {
     log.skip(cmd);
     return out;
   }
+  const std::string ckpt = train_recon_tokenizer(o, v, dir, log);
   log.run(cmd);
   codec::CatTokenizer cat = codec::CatTokenizer::load(ckpt);
   data::Dataset test;
@@ -281,6 +328,7 @@ AblationResult run_ablation(const AblationOptions& o) {
   fs::create_directories(o.out);
   SweepLog log((fs::path(o.out) / "commands.log").string(), o.quiet);
   log.record(fmt::format("# experiment ablate {}", o.to_json().dump()));
+  if (!o.recon_data.empty()) check_recon_settings(o, /*write=*/!o.report_only);
   SweepDemos shared;  // collected when the first variant with a cell to run needs them
   std::vector<AblationRow> rows;
   for (const AblationVariant& v : ablation_variants(o.studies)) {

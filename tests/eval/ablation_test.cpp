@@ -147,16 +147,34 @@ TEST(Ablation, TinyEndToEndAndResume) {
   }
   EXPECT_FALSE(fs::exists(fs::path(loop.out) / "demos/lift-10hz.hdf5"));
 
-  // The reconstruction tokenizers (the arm's delta dims, per second by default) are not reused
-  // by a run in step units: their settings are not in a sweep's settings.json.
+  // The reconstructions (the arm's delta dims, per second by default) are not reused by a run
+  // in step units: recon/settings.json names the setting.
   AblationOptions step = o;
   step.cat_delta_units = "step";
   step.tasks.clear();
   const std::string e = testing::error_of([&] { run_ablation(step); });
-  EXPECT_NE(e.find("holds a tokenizer trained with --delta-units second, not step"),
+  EXPECT_NE(e.find("holds reconstructions made with cat_delta_units \"second\", not \"step\""),
             std::string::npos)
       << e;
   EXPECT_EQ(fs::last_write_time(fs::path(o.out) / "recon/k2/cat.ckpt"), before);
+
+  // Reconstruction restored from the committed recon.json files and recon/settings.json: the
+  // same figures, no tokenizer trained.
+  AblationOptions recon = o;
+  recon.tasks.clear();
+  recon.out = dir.file("restored-recon");
+  fs::create_directories(fs::path(recon.out) / "recon");
+  fs::copy(fs::path(o.out) / "recon/settings.json", fs::path(recon.out) / "recon/settings.json");
+  for (const auto& row : r.rows) {
+    const fs::path to = fs::path(recon.out) / "recon" / row.variant.name;
+    fs::create_directories(to);
+    fs::copy(fs::path(o.out) / "recon" / row.variant.name / "recon.json", to / "recon.json");
+  }
+  const AblationResult again_recon = run_ablation(recon);
+  for (size_t i = 0; i < r.rows.size(); ++i) {
+    EXPECT_EQ(again_recon.rows[i].recon, r.rows[i].recon) << r.rows[i].variant.name;
+    EXPECT_FALSE(fs::exists(fs::path(recon.out) / "recon" / r.rows[i].variant.name / "cat.ckpt"));
+  }
 }
 
 TEST(Ablation, RefusesNothingToMeasure) {
