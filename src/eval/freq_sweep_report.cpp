@@ -311,12 +311,14 @@ std::string outcomes_markdown(const SweepStatistics& stats) {
 
 /// The budget line of one sweep's table.md.
 std::string budget_markdown(const FreqSweepOptions& o) {
+  const bool cat = std::find(o.methods.begin(), o.methods.end(), "cat") != o.methods.end();
   return fmt::format(
       "Success rate (%) over {} closed-loop episodes per policy, the mean over {} training "
-      "seed(s); {} demonstrations per task and rate; policies: preset {}, {} steps × batch {}; "
-      "tokenizer: preset {}, {} steps × batch {} on every task and rate.",
+      "seed(s); {} demonstrations per task and rate; policies: preset {}, {} steps × batch {}{}.",
       o.episodes, o.train_seeds, o.demos, o.policy_preset, o.policy_steps, o.policy_batch,
-      o.cat_preset, o.cat_steps, o.cat_batch);
+      cat ? fmt::format("; tokenizer: preset {}, {} steps × batch {} on every task and rate",
+                        o.cat_preset, o.cat_steps, o.cat_batch)
+          : std::string());
 }
 
 /// table.md; `budget_note` (sweep-merge's table of sources) replaces the budget line.

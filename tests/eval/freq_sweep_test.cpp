@@ -57,6 +57,7 @@ TEST(FreqSweep, TinyEndToEndAndResume) {
     EXPECT_TRUE(fs::exists(fs::path(o.out) / f)) << f;
   }
   const std::string table = read_file(r.table_path);
+  EXPECT_NE(table.find("tokenizer: preset tiny"), std::string::npos) << table;
   EXPECT_NE(table.find("| lift |"), std::string::npos);
   EXPECT_NE(table.find("Avg.(Frequency)"), std::string::npos);
   EXPECT_NE(table.find("25 Hz cat"), std::string::npos);
@@ -255,6 +256,7 @@ TEST(FreqSweep, DiscreteCodecMethods) {
     EXPECT_TRUE(fs::exists(fs::path(o.out) / f)) << f;
   }
   EXPECT_FALSE(fs::exists(fs::path(o.out) / "cat.ckpt"));  // no cat method, no tokenizer
+  EXPECT_EQ(read_file(r.table_path).find("tokenizer: preset"), std::string::npos);  // nor a line
   const auto report = nlohmann::json::parse(
       read_file((fs::path(o.out) / "eval/lift-10hz-fast-seed0.json").string()));
   EXPECT_TRUE(report.contains("undecodable_predictions"));
