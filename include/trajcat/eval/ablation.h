@@ -17,6 +17,9 @@
 ///
 /// Layout of `out`:
 ///   recon/<variant>/cat.ckpt, recon/<variant>/recon.json   reconstruction tokenizer + figures
+///   recon/settings.json     what the reconstructions were made with (data, episodes, budget,
+///                           units, seed): a rerun with others is refused; a recon.json of every
+///                           rate is reused without its tokenizer
 ///   sweeps/<variant>/...                                   one freq-sweep per variant
 ///   demos/                                                 demonstrations shared by the sweeps
 ///   table.md, results.csv, ablation.json, ablation.png, commands.log
