@@ -12,7 +12,6 @@
 #include "trajcat/codec/recon_eval.h"
 #include "trajcat/core/atomic_file.h"
 #include "trajcat/core/error.h"
-#include "trajcat/core/message_text.h"
 #include "trajcat/data/dataset_io.h"
 #include "trajcat/data/resample.h"
 #include "trajcat/eval/freq_sweep.h"
@@ -106,28 +105,10 @@ void check_recon_settings(const AblationOptions& o, bool write) {
                          {"cat_steps", o.cat_steps},
                          {"cat_batch", o.cat_batch},
                          {"cat_delta_units", o.cat_delta_units}};
-  const fs::path path = fs::path(o.out) / "recon" / "settings.json";
-  if (!fs::exists(path)) {
-    if (!write) return;
-    fs::create_directories(path.parent_path());
-    write_file_atomic(path.string(), settings.dump(2) + "\n");
-    return;
-  }
-  json recorded;
-  try {
-    recorded = json::parse(read_file(path.string()));
-  } catch (const std::exception& e) {
-    fail("experiment ablate: '{}' cannot be read ({}); remove it to start over", path.string(),
-         describe_json_error(e));
-  }
-  for (const auto& [key, value] : settings.items()) {
-    TRAJCAT_CHECK(recorded.is_object() && recorded.contains(key) && recorded[key] == value,
-                  "experiment ablate: '{}' holds reconstructions made with {} {}, not {}; use "
-                  "another --out, or remove it to start over",
-                  (fs::path(o.out) / "recon").string(), key,
-                  recorded.is_object() && recorded.contains(key) ? recorded[key].dump() : "?",
-                  value.dump());
-  }
+  const fs::path dir = fs::path(o.out) / "recon";
+  if (write) fs::create_directories(dir);
+  check_recorded_settings((dir / "settings.json").string(), settings, json(), "experiment ablate",
+                          dir.string(), "reconstructions", write);
 }
 
 std::string recon_dir(const AblationOptions& o, const AblationVariant& v) {

@@ -332,30 +332,37 @@ void check_sweep_settings(const FreqSweepOptions& o) {
                           "policy_steps", "policy_batch", "policy_lr"}) {
     settings[key] = all.at(key);
   }
-  const std::string path = (fs::path(o.out) / "settings.json").string();
+  json defaults = FreqSweepOptions().to_json();
+  defaults["cat_delta_units"] = "step";  // the default when sweeps did not record it
+  check_recorded_settings((fs::path(o.out) / "settings.json").string(), settings, defaults,
+                          "freq-sweep", o.out, "a sweep");
+}
+
+void check_recorded_settings(const std::string& path, const json& settings, const json& defaults,
+                             const std::string& command, const std::string& dir,
+                             const std::string& holds, bool write) {
   if (!fs::exists(path)) {
-    write_file_atomic(path, settings.dump(2) + "\n");
+    if (write) write_file_atomic(path, settings.dump(2) + "\n");
     return;
   }
   json recorded;
   try {
     recorded = json::parse(read_file(path));
   } catch (const std::exception& e) {
-    fail("freq-sweep: '{}' cannot be read ({}); remove it to start over", path,
+    fail("{}: '{}' cannot be read ({}); remove it to start over", command, path,
          describe_json_error(e));
   }
-  json defaults = FreqSweepOptions().to_json();
-  defaults["cat_delta_units"] = "step";  // the default when sweeps did not record it
   for (const auto& [key, value] : settings.items()) {
-    // A setting added after the sweep was started reads as its default of that time.
+    // A setting added after the directory was started reads as its default of that time.
     const bool known = recorded.is_object() && recorded.contains(key);
-    const json made = known ? recorded[key] : defaults.at(key);
-    TRAJCAT_CHECK(recorded.is_object() && made == value,
-                  "freq-sweep: '{}' holds a sweep made with {} {}{}, not {}; use another --out, "
-                  "or remove it to start over",
-                  o.out, key, recorded.is_object() ? made.dump() : "?",
-                  known || !recorded.is_object() ? "" : " (not recorded: the default then)",
-                  value.dump());
+    const bool defaulted = !known && defaults.is_object() && defaults.contains(key);
+    const json made = known ? recorded[key] : defaulted ? defaults.at(key) : json();
+    TRAJCAT_CHECK(
+        recorded.is_object() && (known || defaulted) && made == value,
+        "{}: '{}' holds {} made with {} {}{}, not {}; use another --out, or remove it "
+        "to start over",
+        command, dir, holds, key, recorded.is_object() && (known || defaulted) ? made.dump() : "?",
+        recorded.is_object() && defaulted ? " (not recorded: the default then)" : "", value.dump());
   }
 }
 

@@ -186,6 +186,16 @@ std::string set_flags(const nlohmann::json& overrides);
 /// evaluation episodes, threads and jobs may change (cells are added or re-evaluated).
 void check_sweep_settings(const FreqSweepOptions& options);
 
+/// The mechanism of check_sweep_settings, shared with experiment ablate's recon/settings.json:
+/// writes `settings` to `path` when there is no file (if `write`), else requires every key to
+/// equal the recorded one; a key the file does not record reads as its value in `defaults`
+/// (when there), else differs. Throws trajcat::Error "<command>: '<dir>' holds <holds> made
+/// with <key> <recorded>, not <value>; ..." for the first that differs, or naming an unreadable
+/// file.
+void check_recorded_settings(const std::string& path, const nlohmann::json& settings,
+                             const nlohmann::json& defaults, const std::string& command,
+                             const std::string& dir, const std::string& holds, bool write = true);
+
 /// Stage 1: expert demonstrations of every task at every rate under out/demos, collected
 /// unless a readable file with `demos` episodes is there.
 SweepDemos collect_sweep_demos(const FreqSweepOptions& options, SweepLog& log);
