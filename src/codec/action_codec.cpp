@@ -52,6 +52,15 @@ std::string names_list() {
 
 }  // namespace
 
+void ActionCodec::set_inference_options(const nlohmann::json& options) {
+  TRAJCAT_CHECK(options.is_object(), "{}: inference options must be a JSON object, got {}", name(),
+                options.dump());
+  TRAJCAT_CHECK(options.empty(),
+                "{}: '{}' cannot be set on a fitted codec (it has no inference "
+                "options)",
+                name(), options.begin().key());
+}
+
 void ActionCodec::save(const std::string& path) const {
   TRAJCAT_CHECK(fitted(), "{} codec: save('{}') called before fit()", name(), path);
   CheckpointWriter writer;

@@ -92,6 +92,13 @@ CatCodecOptions options_of_plain(const LoadedCat& loaded, const std::string& pat
   return o;
 }
 
+LatentRefineOptions refinement(const CatCodecOptions& o) {
+  LatentRefineOptions r;
+  r.steps = o.refine_steps;
+  r.lr = o.refine_lr;
+  return r;
+}
+
 at::Tensor code_tensor(const Code& code, int64_t K, int64_t Dz) {
   TRAJCAT_CHECK(code.tokens.empty(), "cat decode: expected continuous values, got {} tokens",
                 code.tokens.size());
@@ -124,6 +131,8 @@ static fields::For<Self, CatCodecOptions> visit_fields(Self& o, Fields& f) {
   f("weight_decay", o.weight_decay);
   f("augment_shift", o.augment_shift);
   f("delta_units", o.delta_units);
+  f("refine_steps", o.refine_steps);
+  f("refine_lr", o.refine_lr);
 }
 
 CatConfig CatCodecOptions::resolved_config(int64_t action_dim) const {
@@ -150,6 +159,9 @@ void CatCodecOptions::validate() const {
                 "cat option 'augment_shift' must be >= 0, got {}", augment_shift);
   TRAJCAT_CHECK(delta_units == "second" || delta_units == "step",
                 "cat option 'delta_units' must be 'second' or 'step', got '{}'", delta_units);
+  TRAJCAT_CHECK(refine_steps >= 0, "cat option 'refine_steps' must be >= 0, got {}", refine_steps);
+  TRAJCAT_CHECK(std::isfinite(refine_lr) && refine_lr > 0,
+                "cat option 'refine_lr' must be positive, got {}", refine_lr);
   try {
     resolved_config();
   } catch (const Error& e) {
@@ -174,7 +186,9 @@ CatCodec::CatCodec(CatCodecOptions options) : options_(std::move(options)) { opt
 
 CatCodec::CatCodec(CatCodecOptions options, CatTokenizer tokenizer)
     : options_(std::move(options)),
-      tokenizer_(std::make_unique<CatTokenizer>(std::move(tokenizer))) {}
+      tokenizer_(std::make_unique<CatTokenizer>(std::move(tokenizer))) {
+  tokenizer_->set_refinement(refinement(options_));
+}
 
 CatCodec::~CatCodec() = default;
 
@@ -185,7 +199,24 @@ const CatTokenizer& CatCodec::tokenizer() const {
 
 std::string CatCodec::label() const {
   const int64_t K = tokenizer_ ? tokenizer_->num_latents() : options_.resolved_config().num_latents;
-  return fmt::format("cat K={}", K);
+  return options_.refine_steps > 0 ? fmt::format("cat K={} refine={}", K, options_.refine_steps)
+                                   : fmt::format("cat K={}", K);
+}
+
+void CatCodec::set_inference_options(const json& options) {
+  TRAJCAT_CHECK(options.is_object(), "cat: inference options must be a JSON object, got {}",
+                options.dump());
+  json merged = options_.to_json();
+  for (const auto& [key, value] : options.items()) {
+    TRAJCAT_CHECK(key == "refine_steps" || key == "refine_lr",
+                  "cat: '{}' cannot be set on a fitted codec (inference options: refine_steps, "
+                  "refine_lr)",
+                  key);
+    merged[key] = value;
+  }
+  CatCodecOptions changed = CatCodecOptions::from_json(merged);  // validates
+  if (tokenizer_) tokenizer_->set_refinement(refinement(changed));
+  options_ = std::move(changed);
 }
 
 int64_t CatCodec::action_dim() const { return tokenizer_ ? tokenizer_->action_dim() : 0; }
@@ -231,6 +262,7 @@ void CatCodec::fit(data::ChunkSampler& chunks, const FitOptions& fit_options) {
   o.out = (std::filesystem::path(dir) / "cat.ckpt").string();
   train_cat(o, chunks.dataset());
   tokenizer_ = std::make_unique<CatTokenizer>(CatTokenizer::load(o.out));
+  tokenizer_->set_refinement(refinement(options_));
 }
 
 Code CatCodec::encode(const data::Array2f& chunk, double fs) const {

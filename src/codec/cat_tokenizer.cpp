@@ -113,10 +113,11 @@ at::Tensor CatTokenizer::encode_batch(const at::Tensor& actions, const at::Tenso
   TRAJCAT_CHECK(actions.dim() == 3, "encode: actions should be [B, N, D], got {}",
                 nn::shape_of(actions));
   const c10::Device d = device();
-  return model_
-      ->encode(nn::to_device(to_model_units(actions, fs), d), nn::to_device(fs, d),
-               nn::to_device(mask, d))
-      .cpu();
+  const at::Tensor x = nn::to_device(to_model_units(actions, fs), d);
+  const at::Tensor rate = nn::to_device(fs, d), real = nn::to_device(mask, d);
+  at::Tensor z = model_->encode(x, rate, real);
+  if (refine_.steps > 0) z = refine_latents(model_, z, x, rate, real, {}, refine_);
+  return z.cpu();
 }
 
 at::Tensor CatTokenizer::encode(const data::Array2f& chunk, double fs) const {
@@ -134,10 +135,21 @@ at::Tensor CatTokenizer::encode_at_batch(const at::Tensor& actions, const at::Te
   TRAJCAT_CHECK(actions.dim() == 3, "encode_at: actions should be [B, N, D], got {}",
                 nn::shape_of(actions));
   const c10::Device d = device();
-  return model_
-      ->encode_at(nn::to_device(to_model_units(actions, fs), d), nn::to_device(timestamps, d),
-                  nn::to_device(fs, d), nn::to_device(mask, d))
-      .cpu();
+  const at::Tensor x = nn::to_device(to_model_units(actions, fs), d);
+  const at::Tensor times = nn::to_device(timestamps, d);
+  const at::Tensor rate = nn::to_device(fs, d), real = nn::to_device(mask, d);
+  at::Tensor z = model_->encode_at(x, times, rate, real);
+  if (refine_.steps > 0) {
+    // The decoder's times start at each chunk's first step, as the encoder's do.
+    const at::Tensor from_start = times.to(x.scalar_type()) - times.narrow(1, 0, 1);
+    z = refine_latents(model_, z, x, rate, real, from_start, refine_);
+  }
+  return z.cpu();
+}
+
+void CatTokenizer::set_refinement(const LatentRefineOptions& refine) {
+  refine.validate();
+  refine_ = refine;
 }
 
 at::Tensor CatTokenizer::encode_at(const data::Array2f& chunk, const std::vector<double>& times,

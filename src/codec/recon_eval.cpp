@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "trajcat/codec/chunk_tensors.h"
+#include "trajcat/codec/latent_refine.h"
 #include "trajcat/core/error.h"
 #include "trajcat/nn/device.h"
 
@@ -21,10 +22,27 @@ nlohmann::json ReconMetrics::to_json() const {
           {"dim_mse", dim_mse}};
 }
 
+namespace {
+
+/// The model's reconstruction of a batch (normalized units), through refined latents when
+/// refine.steps > 0.
+at::Tensor reconstruct(CatModel& model, const ChunkTensors& on, const LatentRefineOptions& refine) {
+  if (refine.steps == 0) return model->forward(on.actions, on.fs, on.mask, on.times).reconstruction;
+  const at::Tensor& times = on.times;  // seconds after each window's first step, or undefined
+  at::Tensor z = model->encode(on.actions, on.fs, on.mask, on.times);
+  z = refine_latents(model, z, on.actions, on.fs, on.mask, times, refine);
+  return times.defined() ? model->decode_at(z, times, on.fs)
+                         : model->decode(z, on.fs, on.actions.size(1));
+}
+
+}  // namespace
+
 ReconMetrics evaluate_reconstruction(CatModel& model, const data::Normalizer& normalizer,
                                      const data::Dataset& dataset, const data::ChunkSpec& spec,
                                      int64_t stride, int64_t batch_size,
-                                     const data::RateUnits& units) {
+                                     const data::RateUnits& units,
+                                     const LatentRefineOptions& refine) {
+  refine.validate();
   torch::NoGradGuard no_grad;
   const bool was_training = model->is_training();
   model->eval();
@@ -45,7 +63,7 @@ ReconMetrics evaluate_reconstruction(CatModel& model, const data::Normalizer& no
     ChunkTensors t = to_tensors(batch, normalizer, units);  // the model's input, as in training
     at::Tensor target = to_tensors(batch, affine, units).actions.to(at::kDouble);
     const ChunkTensors on = to_device(t, nn::module_device(*model));  // the model's device
-    at::Tensor recon = model->forward(on.actions, on.fs, on.mask, on.times).reconstruction.cpu();
+    at::Tensor recon = reconstruct(model, on, refine).cpu();
     at::Tensor pred = recon.to(at::kDouble);
     if (quantile && normalizer.options().clip) pred = pred.clamp(-1.0, 1.0);  // as denormalized
     at::Tensor real = t.mask.unsqueeze(-1).to(at::kDouble) * live;            // [B, N, D]

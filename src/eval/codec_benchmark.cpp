@@ -256,6 +256,15 @@ std::pair<MakeCodec, LoadCodec> factories(const BenchmarkOptions& options) {
   return {make, load};
 }
 
+/// A file variant's codec: loaded, with the variant's options (if any) set as its inference
+/// options.
+std::unique_ptr<codec::ActionCodec> load_file_variant(const LoadCodec& load,
+                                                      const CodecVariant& variant) {
+  std::unique_ptr<codec::ActionCodec> codec = load(variant.file);
+  if (!variant.options.empty()) codec->set_inference_options(variant.options);
+  return codec;
+}
+
 void check_inputs(const std::vector<BenchmarkDataset>& datasets, const BenchmarkOptions& options) {
   TRAJCAT_CHECK(!datasets.empty(), "codec benchmark: no dataset");
   TRAJCAT_CHECK(!options.rates.empty(), "codec benchmark: no rate");
@@ -316,7 +325,8 @@ std::vector<std::string> variant_labels(const BenchmarkOptions& options) {
   auto [make, load] = factories(options);
   std::vector<std::string> codec_labels;
   for (const CodecVariant& v : options.codecs) {
-    codec_labels.push_back((v.file.empty() ? make(v.name, v.options) : load(v.file))->label());
+    codec_labels.push_back(
+        (v.file.empty() ? make(v.name, v.options) : load_file_variant(load, v))->label());
   }
   std::vector<std::string> labels;
   for (size_t i = 0; i < options.codecs.size(); ++i) {
@@ -467,7 +477,7 @@ std::unique_ptr<codec::ActionCodec> obtain_codec(const CodecVariant& variant,
   const bool resume = place.reuse;
   std::unique_ptr<codec::ActionCodec> codec;
   if (!variant.file.empty()) {
-    codec = factories(options).second(variant.file);
+    codec = load_file_variant(factories(options).second, variant);
     base.reused = true;
     base.codec = codec->name();
     base.options = codec->options();

@@ -16,6 +16,7 @@
 #include <torch/utils.h>
 
 #include "support/test_support.h"
+#include "trajcat/codec/action_codec.h"
 #include "trajcat/codec/cat_checkpoint.h"
 #include "trajcat/codec/cat_tokenizer.h"
 #include "trajcat/codec/cat_trainer.h"
@@ -149,6 +150,78 @@ TEST_F(CatCodecTest, SaveLoadGivesIdenticalOutput) {
   auto from_file = load_cat_codec(CheckpointReader::open(dir.file("cat.codec")));
   data::Chunk c = data::extract_chunk(data_->episodes[0], 0, 10);
   EXPECT_EQ(from_file->encode(c.actions, 10.0).values, codec_->encode(c.actions, 10.0).values);
+}
+
+/// Runs `call` and expects a trajcat::Error whose message contains `needle`.
+template <class Call>
+void expect_error_containing(Call&& call, const std::string& needle) {
+  try {
+    call();
+    ADD_FAILURE() << "expected trajcat::Error mentioning " << needle;
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+  }
+}
+
+/// Mean squared error of the codec's round trip over every full 1 s window of the data.
+double round_trip_mse(const ActionCodec& codec, const data::Dataset& ds) {
+  double sum = 0.0;
+  int64_t count = 0;
+  for (const auto& ep : ds.episodes) {
+    const int64_t n = std::lround(ep.fs);
+    for (int64_t start = 0; start + n <= ep.actions.rows; start += n) {
+      data::Chunk c = data::extract_chunk(ep, start, n);
+      data::Array2f back = codec.decode(codec.encode(c.actions, ep.fs), ep.fs, n);
+      for (size_t i = 0; i < back.values.size(); ++i) {
+        const double e = back.values[i] - c.actions.values[i];
+        sum += e * e;
+        ++count;
+      }
+    }
+  }
+  return sum / static_cast<double>(count);
+}
+
+TEST_F(CatCodecTest, LatentRefinementIsAnInferenceOptionThatLowersTheError) {
+  testing::ScratchDir dir;
+  codec_->save(dir.file("cat.codec"));
+  auto refined = load_cat_codec(CheckpointReader::open(dir.file("cat.codec")));
+  const data::Dataset held_out = synthetic_dataset(7, 1);  // motions the fit never saw
+  const double before = round_trip_mse(*refined, held_out);
+  refined->set_inference_options({{"refine_steps", 15}});
+  EXPECT_EQ(refined->label(), "cat K=4 refine=15");
+  EXPECT_EQ(refined->options()["refine_steps"], 15);
+  EXPECT_EQ(refined->options()["refine_lr"], 0.05);
+  const double after = round_trip_mse(*refined, held_out);
+  EXPECT_LT(after, 0.95 * before) << before << " → " << after;
+  // Decoding is unchanged: the same code decodes to the same actions.
+  data::Chunk c = data::extract_chunk(held_out.episodes.front(), 0, 10);
+  const Code code = refined->encode(c.actions, 10.0);
+  EXPECT_EQ(refined->decode(code, 10.0, 10).values, codec_->decode(code, 10.0, 10).values);
+  // Saved and loaded with it; only inference options can be set this way.
+  refined->save(dir.file("refined.codec"));
+  EXPECT_EQ(load_cat_codec(CheckpointReader::open(dir.file("refined.codec")))->label(),
+            "cat K=4 refine=15");
+  expect_error_containing(
+      [&] {
+        refined->set_inference_options({{"preset", "paper"}});
+      },
+      "'preset' cannot be set on a fitted codec");
+  expect_error_containing(
+      [&] {
+        refined->set_inference_options({{"refine_steps", -1}});
+      },
+      "refine_steps");
+  EXPECT_EQ(refined->label(), "cat K=4 refine=15");  // unchanged by the refused calls
+  refined->set_inference_options({{"refine_steps", 0}});
+  EXPECT_EQ(refined->encode(c.actions, 10.0).values, codec_->encode(c.actions, 10.0).values);
+  auto dct = make_codec("dct", {{"coefficients", 4}});
+  dct->set_inference_options(nlohmann::json::object());
+  expect_error_containing(
+      [&] {
+        dct->set_inference_options({{"refine_steps", 5}});
+      },
+      "dct: 'refine_steps' cannot be set");
 }
 
 TEST_F(CatCodecTest, BadCodesAndArgumentsThrow) {

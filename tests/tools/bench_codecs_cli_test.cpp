@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 
 #include <nlohmann/json.hpp>
 
@@ -111,6 +112,34 @@ TEST(BenchCodecsCliTest, RawAndDctOutputsAndResume) {
                                    " --test-episodes 3 --codecs raw --quiet"));
   EXPECT_NE(other.exit_code, 0);
   EXPECT_NE(other.output.find("fitted with other settings"), std::string::npos) << other.output;
+}
+
+TEST(BenchCodecsCliTest, RefineStepsAddRefinedRowsForCatFiles) {
+  ScratchDir dir;
+  std::string csv = write_csv(dir);
+  const std::string ckpt = dir.file("cat.ckpt");
+  auto train = run_command(trajcat("train-tokenizer --data " + csv + " --out " + ckpt +
+                                   " --preset tiny --fs-mix 10,20 --steps 30 --batch 8 "
+                                   "--episodes 0-2 --threads 1"));
+  ASSERT_EQ(train.exit_code, 0) << train.output;
+  const std::string out = dir.file("bench");
+  auto run = run_command(
+      trajcat("bench-codecs --data " + csv + " --fs 10,20 --out " + out +
+              " --test-episodes 3 --codecs dct --sweep dct:coefficients=4 --codec-file " + ckpt +
+              " --refine-steps 8 --no-plot --quiet --threads 1 --timing-repeats 2"));
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  // One row per rate for the encoder's latents and one for the refined ones; none for the dct.
+  std::map<std::string, std::map<double, double>> nmse;
+  const auto report =
+      nlohmann::json::parse(slurp(out + "/results.json"));  // kept: rows refer into it
+  for (const auto& r : report["results"]) {
+    nmse[r["label"].get<std::string>()][r["fs"].get<double>()] = r["nmse"].get<double>();
+  }
+  ASSERT_EQ(nmse.size(), 3u) << run.output;
+  ASSERT_TRUE(nmse.count("cat K=4 (file)") && nmse.count("cat K=4 refine=8 (file)")) << run.output;
+  for (double fs : {10.0, 20.0}) {
+    EXPECT_LE(nmse["cat K=4 refine=8 (file)"][fs], nmse["cat K=4 (file)"][fs] * (1 + 1e-6));
+  }
 }
 
 TEST(BenchCodecsCliTest, SeparateTestFile) {

@@ -92,6 +92,50 @@ TEST(TokenizerCliTest, TrainInfoEncodeDecodeEval) {
   EXPECT_NE(refused.output.find("--init"), std::string::npos) << refused.output;
 }
 
+/// The last held-out NMSE at `fs` in a training metrics file (train-tokenizer's JSONL).
+double last_validation_nmse(const std::string& metrics, double fs) {
+  double nmse = -1;
+  std::ifstream in(metrics);
+  for (std::string line; std::getline(in, line);) {
+    auto record = nlohmann::json::parse(line);
+    if (!record.contains("val")) continue;
+    for (const auto& r : record["val"]) {
+      if (r["fs"].get<double>() == fs) nmse = r["nmse"].get<double>();
+    }
+  }
+  return nmse;
+}
+
+TEST(TokenizerCliTest, EvalReconOfPerSecondDeltasMatchesTrainingValidation) {
+  // Delta dimensions stored per second (the default): eval-recon must put the recorded per-step
+  // deltas in the tokenizer's units before its normalizer, as training and its validation do.
+  ScratchDir dir;
+  const std::string demos = dir.file("lift.hdf5");  // OSC-style delta arm actions + gripper
+  auto collect =
+      run_command(trajcat("sim collect --task lift --fs 20 --episodes 3 --seed 0 --out " + demos));
+  ASSERT_EQ(collect.exit_code, 0) << collect.output;
+  std::string ckpt = dir.file("cat.ckpt");
+  auto train = run_command(trajcat("train-tokenizer --data " + demos + " --out " + ckpt +
+                                   " --preset tiny --fs-mix 20 --steps 12 --batch 4 "
+                                   "--episodes 0-1 --val-episodes 2 --val-fs 20 --val-every 12 "
+                                   "--threads 1"));
+  ASSERT_EQ(train.exit_code, 0) << train.output;
+  const double validation = last_validation_nmse(dir.file("cat.metrics.jsonl"), 20.0);
+  ASSERT_GT(validation, 0.0);
+  const std::string eval_args =
+      "eval-recon --ckpt " + ckpt + " --data " + demos + " --episodes 2 --fs 20 --stride 10 ";
+  auto eval = run_command(trajcat(eval_args + "--json " + dir.file("e.json")));
+  ASSERT_EQ(eval.exit_code, 0) << eval.output;
+  std::ifstream ein(dir.file("e.json"));
+  const double measured = nlohmann::json::parse(ein)["results"][0]["nmse"].get<double>();
+  EXPECT_NEAR(measured, validation, 1e-5 * validation) << eval.output;
+  // With latent refinement the same windows reconstruct no worse.
+  auto refined = run_command(trajcat(eval_args + "--refine-steps 10 --json " + dir.file("r.json")));
+  ASSERT_EQ(refined.exit_code, 0) << refined.output;
+  std::ifstream rin(dir.file("r.json"));
+  EXPECT_LE(nlohmann::json::parse(rin)["results"][0]["nmse"].get<double>(), measured * (1 + 1e-6));
+}
+
 TEST(TokenizerCliTest, ErrorsAreOneLineAndNonZero) {
   ScratchDir dir;
   std::string csv = write_csv(dir);

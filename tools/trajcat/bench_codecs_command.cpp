@@ -33,6 +33,8 @@ struct BenchCodecsArgs {
   std::string rates, out, train_episodes, test_episodes, codecs, name;
   std::vector<std::string> sweeps;
   std::vector<std::string> codec_files;
+  int64_t refine_steps = 0;  ///< also the CAT files with latent refinement
+  double refine_lr = 0.05;
   double input_fs = 0.0;
   double window = 1.0;
   std::string action_key, action_kinds;
@@ -189,6 +191,15 @@ std::vector<eval::CodecVariant> variants(const BenchCodecsArgs& a) {
     v.file = f;
     out.push_back(v);
   }
+  // The CAT files again with latent refinement, as rows of their own (other codecs have none).
+  for (const std::string& f : a.codec_files) {
+    if (a.refine_steps == 0) break;
+    if (codec::load_codec(f)->name() != "cat") continue;
+    eval::CodecVariant v;
+    v.file = f;
+    v.options = {{"refine_steps", a.refine_steps}, {"refine_lr", a.refine_lr}};
+    out.push_back(v);
+  }
   TRAJCAT_CHECK(!out.empty(), "bench-codecs: no codec to run (registered: {})",
                 fmt::join(registered, ", "));
   return out;
@@ -222,6 +233,12 @@ void add_bench_codecs_options(CLI::App& cmd, BenchCodecsArgs& a) {
   cmd.add_option("--codec-file", a.codec_files,
                  "also measure an already fitted codec file (e.g. a CAT tokenizer trained with a "
                  "larger budget); it is not refitted (repeatable)");
+  cmd.add_option("--refine-steps", a.refine_steps,
+                 "also measure every CAT --codec-file with this many steps of latent refinement "
+                 "at encode (rows 'cat K=4 refine=N'; default 0: not measured)")
+      ->check(CLI::NonNegativeNumber);
+  cmd.add_option("--refine-lr", a.refine_lr, "step size of latent refinement (default 0.05)")
+      ->check(CLI::PositiveNumber);
   cmd.add_option("--sweep", a.sweeps,
                  "variants of one codec instead of its default sweep: "
                  "name:knob=v1,v2,...[:key=value]..., e.g. bspline:control_points=4,8,16 or "

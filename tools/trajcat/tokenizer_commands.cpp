@@ -44,6 +44,7 @@ struct TokenizerArgs {
   std::string device = "cpu";
   std::string json_out;
   bool overwrite = false;
+  codec::LatentRefineOptions refine;  ///< eval-recon
 };
 
 void print_info(const std::string& path, const codec::CatTokenizer& cat) {
@@ -213,7 +214,8 @@ void eval_recon(const TokenizerArgs& a) {
     data::Dataset ds = data::resample(native, fs);
     const int64_t stride = a.stride > 0 ? a.stride : 1;
     codec::ReconMetrics m =
-        codec::evaluate_reconstruction(cat.model(), cat.normalizer(), ds, spec, stride);
+        codec::evaluate_reconstruction(cat.model(), cat.normalizer(), ds, spec, stride,
+                                       /*batch_size=*/256, cat.rate_units(), a.refine);
     bool seen = std::find(trained.begin(), trained.end(), fs) != trained.end() ||
                 (range.size() == 2 && fs >= range[0] && fs <= range[1]);
     fmt::print("| {:g} | {} | {} | {:.3e} | {:.3e} | {:.5g} | {:.5g} |\n", fs, seen ? "yes" : "no",
@@ -298,6 +300,12 @@ void add_tokenizer_commands(CLI::App& app) {
     cmd->add_option("--stride", a->stride, "steps between evaluated windows (default 1)")
         ->check(count());
     cmd->add_option("--json", a->json_out, "write the metrics (incl. per-dimension MSE) as JSON");
+    cmd->add_option("--refine-steps", a->refine.steps,
+                    "Adam steps on each chunk's latents before decoding (latent refinement; "
+                    "default 0: the encoder's latents)")
+        ->check(CLI::NonNegativeNumber);
+    cmd->add_option("--refine-lr", a->refine.lr, "step size of latent refinement (default 0.05)")
+        ->check(CLI::PositiveNumber);
     cmd->add_option("--threads", a->threads, "CPU threads (0 or default: all cores)")
         ->check(threads());
     add_device_flag(*cmd, a->device);

@@ -100,6 +100,12 @@ class ActionCodec {
   virtual int64_t token_symbols(int32_t /*id*/) const { return 0; }
   virtual int64_t code_symbols(double /*fs*/, int64_t /*n*/) const { return 0; }
 
+  /// Changes the settings that act on a fitted codec without refitting it, e.g. on one loaded
+  /// from a file (cat: refine_steps, refine_lr; the others have none). options() shows them
+  /// afterwards. Throws trajcat::Error naming the codec and a key it does not take this way, or
+  /// an invalid value (the codec is then unchanged).
+  virtual void set_inference_options(const nlohmann::json& options);
+
   /// Writes the codec (name, options, fitted state) atomically as a checksummed checkpoint.
   void save(const std::string& path) const;
 

@@ -46,6 +46,11 @@ struct CatCodecOptions {
   /// Units of delta action dimensions (CatTrainOptions::delta_units): "second" or "step". A
   /// codec file or tokenizer checkpoint that records none was fitted in "step".
   std::string delta_units = "second";
+  /// Latent refinement on every encode (codec/latent_refine.h): Adam steps on each chunk's
+  /// latents against its reconstruction, and their step size. An inference setting: it changes
+  /// no fitted weight and can be set on a loaded codec (set_inference_options).
+  int64_t refine_steps = 0;
+  double refine_lr = 0.05;
 
   /// The model config for action dimension D (action_dim 0: left unset). Throws trajcat::Error
   /// on a bad preset or config field.
@@ -72,7 +77,7 @@ class CatCodec final : public ActionCodec {
 
   std::string name() const override { return "cat"; }
   nlohmann::json options() const override { return options_.to_json(); }
-  std::string label() const override;  ///< "cat K=4"
+  std::string label() const override;  ///< "cat K=4", "cat K=4 refine=20"
 
   void fit(data::ChunkSampler& chunks, const FitOptions& options) override;
   bool fitted() const override { return tokenizer_ != nullptr; }
@@ -84,6 +89,9 @@ class CatCodec final : public ActionCodec {
   /// values {K, D_z} → [n, D] in data units at t / fs. Throws trajcat::Error before fit(), on
   /// discrete tokens, a wrong size or shape, fs ≤ 0 or n < 1.
   data::Array2f decode(const Code& code, double fs, int64_t n) const override;
+
+  /// Takes refine_steps and refine_lr only.
+  void set_inference_options(const nlohmann::json& options) override;
 
   double code_size(double fs, int64_t n) const override;
   bool discrete() const override { return false; }

@@ -24,6 +24,7 @@
 #include <c10/core/Device.h>
 
 #include "trajcat/codec/cat_checkpoint.h"
+#include "trajcat/codec/latent_refine.h"
 #include "trajcat/data/array.h"
 
 namespace trajcat::codec {
@@ -45,6 +46,12 @@ class CatTokenizer {
   /// Chunk length the tokenizer was trained for at rate fs: round(fs · window_s), or the fixed
   /// chunk size it was trained with.
   int64_t steps_for(double fs) const;
+
+  /// Latent refinement applied by every encode call (codec/latent_refine.h; steps 0, the
+  /// default, returns the encoder's latents). An inference setting, not saved with the model.
+  /// Throws trajcat::Error on bad options.
+  void set_refinement(const LatentRefineOptions& refine);
+  const LatentRefineOptions& refinement() const { return refine_; }
 
   /// chunk [N, D] in data units at rate fs (Hz) → latents [K, D_z] (float32, CPU).
   at::Tensor encode(const data::Array2f& chunk, double fs) const;
@@ -93,6 +100,7 @@ class CatTokenizer {
   LoadedCat loaded_;
   mutable CatModel model_{nullptr};  ///< shares loaded_.model; inference does not change it
   std::string path_;
+  LatentRefineOptions refine_;
 };
 
 }  // namespace trajcat::codec

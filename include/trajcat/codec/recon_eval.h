@@ -20,6 +20,7 @@
 #include <nlohmann/json_fwd.hpp>
 
 #include "trajcat/codec/cat_model.h"
+#include "trajcat/codec/latent_refine.h"
 #include "trajcat/data/chunk_sampler.h"
 #include "trajcat/data/normalizer.h"
 #include "trajcat/data/rate_units.h"
@@ -39,10 +40,12 @@ struct ReconMetrics {
 };
 
 /// Evaluates `model` (switched to eval mode, no gradients) on `dataset`; `units` are the
-/// tokenizer's rate units (identity: actions as recorded).
+/// tokenizer's rate units (identity: actions as recorded). With refine.steps > 0 every chunk is
+/// decoded from its refined latents (codec/latent_refine.h) instead of the encoder's.
 ReconMetrics evaluate_reconstruction(CatModel& model, const data::Normalizer& normalizer,
                                      const data::Dataset& dataset, const data::ChunkSpec& spec,
                                      int64_t stride, int64_t batch_size = 256,
-                                     const data::RateUnits& units = {});
+                                     const data::RateUnits& units = {},
+                                     const LatentRefineOptions& refine = {});
 
 }  // namespace trajcat::codec

@@ -77,8 +77,9 @@ struct CodecVariant {
   nlohmann::json options = nlohmann::json::object();
   std::string knob;
   /// A codec file already fitted (ActionCodec::save, or a CAT tokenizer checkpoint trained with
-  /// a larger budget): loaded and measured, never fitted; name and options are ignored and its
-  /// label gets " (file)" appended.
+  /// a larger budget): loaded and measured, never fitted; name is ignored, options (when not
+  /// empty) are set as the loaded codec's inference options (ActionCodec::set_inference_options,
+  /// e.g. {"refine_steps": 20} for cat), and its label gets " (file)" appended.
   std::string file;
   /// "control_points=8", or "" without a knob.
   std::string knob_text() const;
