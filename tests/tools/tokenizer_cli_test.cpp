@@ -133,7 +133,9 @@ TEST(TokenizerCliTest, EvalReconOfPerSecondDeltasMatchesTrainingValidation) {
   auto refined = run_command(trajcat(eval_args + "--refine-steps 10 --json " + dir.file("r.json")));
   ASSERT_EQ(refined.exit_code, 0) << refined.output;
   std::ifstream rin(dir.file("r.json"));
-  EXPECT_LE(nlohmann::json::parse(rin)["results"][0]["nmse"].get<double>(), measured * (1 + 1e-6));
+  const auto refined_report = nlohmann::json::parse(rin);
+  EXPECT_EQ(refined_report["refine_steps"], 10);
+  EXPECT_LE(refined_report["results"][0]["nmse"].get<double>(), measured * (1 + 1e-6));
 }
 
 TEST(TokenizerCliTest, ErrorsAreOneLineAndNonZero) {

@@ -229,6 +229,8 @@ void eval_recon(const TokenizerArgs& a) {
                 {"data", a.data},
                 {"episodes", a.load.episodes},
                 {"stride", a.stride > 0 ? a.stride : 1},
+                {"refine_steps", a.refine.steps},
+                {"refine_lr", a.refine.lr},
                 {"results", results}};
     write_file_atomic(a.json_out, out.dump(2));
   }
