@@ -47,8 +47,8 @@ torch::Tensor refine_latents(CatModel& model, const torch::Tensor& latents,
   const torch::Tensor x = targets.to(latents.device(), latents.scalar_type());
   torch::Tensor real = mask.defined() ? mask.to(x.device(), x.scalar_type()).unsqueeze(-1)
                                       : torch::ones({x.size(0), x.size(1), 1}, x.options());
-  TRAJCAT_CHECK(real.size(1) == x.size(1), "latent refinement: mask {} for targets {}",
-                nn::shape_of(mask), nn::shape_of(x));
+  TRAJCAT_CHECK(real.size(0) == x.size(0) && real.size(1) == x.size(1),
+                "latent refinement: mask {} for targets {}", nn::shape_of(mask), nn::shape_of(x));
   const bool unit_rms = model->config().latent_norm == LatentNorm::kRms;
   // Evaluation i scores the latents after i Adam steps (i = 0: the encoder's) and, but for the
   // last, also gives the gradient of the next step: one decoder pass per evaluation.

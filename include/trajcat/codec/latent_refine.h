@@ -11,7 +11,7 @@
 ///
 ///   LatentRefineOptions r;  r.steps = 20;
 ///   at::Tensor z = model->encode(x, fs, mask);                  // [B, K, D_z]
-///   z = refine_latents(*model, z, x, fs, mask, {}, r);         // never worse per window
+///   z = refine_latents(model, z, x, fs, mask, {}, r);          // never worse per window
 ///
 /// Per window the latents with the lowest reconstruction error seen (the encoder's included)
 /// are returned, so refinement never makes a window's error larger than the encoder's. With
@@ -30,7 +30,7 @@ namespace trajcat::codec {
 struct LatentRefineOptions {
   int64_t steps = 0;  ///< Adam steps on the latents (0 = the encoder's latents unchanged)
   double lr = 0.05;   ///< Adam step size, in latent units
-  /// Throws trajcat::Error naming the option on steps < 0 or lr not finite and > 0.
+  /// Throws trajcat::Error naming the option on steps < 0, or lr not finite or ≤ 0.
   void validate() const;
 };
 
