@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include <c10/core/InferenceMode.h>
 #include <torch/autograd.h>
 #include <torch/optim/adam.h>
 
@@ -43,9 +44,12 @@ torch::Tensor refine_latents(CatModel& model, const torch::Tensor& latents,
                 "latent refinement: latents {} and targets {} must be [B, K, D_z] and [B, N, D]",
                 nn::shape_of(latents), nn::shape_of(targets));
   if (options.steps == 0) return latents.detach();
+  // Normal tensors with autograd whatever the caller's mode (inputs made under InferenceMode
+  // cannot be saved for backward, so everything used below is a copy made here).
+  c10::InferenceMode normal(false);
   torch::AutoGradMode grad(true);
-  const torch::Tensor x = targets.to(latents.device(), latents.scalar_type());
-  torch::Tensor real = mask.defined() ? mask.to(x.device(), x.scalar_type()).unsqueeze(-1)
+  const torch::Tensor x = targets.to(latents.device(), latents.scalar_type()).clone();
+  torch::Tensor real = mask.defined() ? mask.to(x.device(), x.scalar_type()).unsqueeze(-1).clone()
                                       : torch::ones({x.size(0), x.size(1), 1}, x.options());
   TRAJCAT_CHECK(real.size(0) == x.size(0) && real.size(1) == x.size(1),
                 "latent refinement: mask {} for targets {}", nn::shape_of(mask), nn::shape_of(x));

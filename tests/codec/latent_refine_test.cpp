@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <ATen/ATen.h>
+#include <c10/core/InferenceMode.h>
 #include <torch/autograd.h>
 
 #include "trajcat/core/error.h"
@@ -56,6 +57,13 @@ TEST_F(LatentRefineTest, NeverWorsePerWindowAndBetterOverall) {
     {
       torch::NoGradGuard no_grad;
       z = refine_latents(model, z0, x, fs, mask, {}, o);
+    }
+    {
+      c10::InferenceMode inference;  // as policy and tokenizer decode paths run
+      // Inputs made in inference mode too (they cannot be saved for backward).
+      const at::Tensor xi = x.clone(), zi0 = model->encode(xi, fs, mask);
+      const at::Tensor zi = refine_latents(model, zi0, xi, fs, mask, {}, o);
+      EXPECT_TRUE(at::allclose(zi, z, 1e-5, 1e-6));
     }
     EXPECT_FALSE(z.requires_grad());
     EXPECT_EQ(z.sizes(), z0.sizes());

@@ -16,8 +16,8 @@
 /// Per window the latents with the lowest reconstruction error seen (the encoder's included)
 /// are returned, so refinement never makes a window's error larger than the encoder's. With
 /// latent_norm = rms every candidate is put back to unit RMS per token, as the encoder's are.
-/// Runs with gradients enabled whatever the caller's grad mode, leaves the model's weights and
-/// their .grad untouched, and returns latents without a graph.
+/// Runs with gradients enabled whatever the caller's grad mode (InferenceMode included), leaves
+/// the model's weights and their .grad untouched, and returns latents without a graph.
 
 #include <cstdint>
 
