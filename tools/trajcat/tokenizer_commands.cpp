@@ -236,89 +236,95 @@ void eval_recon(const TokenizerArgs& a) {
   }
 }
 
+void add_info_command(CLI::App& app) {
+  auto a = std::make_shared<TokenizerArgs>();
+  CLI::App* cmd =
+      app.add_subcommand("info", "Show a CAT checkpoint: config, size, training data, rates");
+  cmd->add_option("ckpt", a->ckpt, "CAT checkpoint")->required();
+  cmd->callback([a] { print_info(a->ckpt, codec::CatTokenizer::load(a->ckpt)); });
+}
+
+void add_encode_command(CLI::App& app) {
+  auto a = std::make_shared<TokenizerArgs>();
+  CLI::App* cmd = app.add_subcommand("encode", "Encode a dataset's chunks into CAT latents (JSON)");
+  cmd->add_option("--ckpt", a->ckpt, "CAT checkpoint")->required();
+  cmd->add_option("--data", a->data, "dataset")->required();
+  cmd->add_option("--out", a->out, "latents JSON to write")->required();
+  cmd->add_option("--stride", a->stride, "steps between chunk starts (default: N, no overlap)")
+      ->check(count());
+  cmd->add_option("--threads", a->threads, "CPU threads (0 or default: all cores)")
+      ->check(threads());
+  add_device_flag(*cmd, a->device);
+  a->load.add_to(*cmd);
+  add_overwrite_flag(*cmd, a->overwrite);
+  cmd->callback([a] {
+    check_output({"--out", a->out, FileKind::kJson}, {a->ckpt, a->data}, a->overwrite);
+    set_threads(a->threads);
+    encode_dataset(*a);
+  });
+}
+
+void add_decode_command(CLI::App& app) {
+  auto a = std::make_shared<TokenizerArgs>();
+  CLI::App* cmd =
+      app.add_subcommand("decode", "Decode CAT latents (from encode) at any rate to CSV");
+  cmd->add_option("--ckpt", a->ckpt, "CAT checkpoint")->required();
+  cmd->add_option("--latents", a->latents, "latents JSON from trajcat encode")->required();
+  cmd->add_option("--out", a->out, "CSV to write (episode, start, time, action_*)")->required();
+  cmd->add_option("--fs", a->fs, "rate to decode at (default: each chunk's own)")->check(rate_hz());
+  cmd->add_option("--n", a->n, "steps per chunk (default: the window at that rate)")
+      ->check(count(1, kMaxChunkSteps));
+  cmd->add_option("--threads", a->threads, "CPU threads (0 or default: all cores)")
+      ->check(threads());
+  add_device_flag(*cmd, a->device);
+  add_overwrite_flag(*cmd, a->overwrite);
+  cmd->callback([a] {
+    check_output({"--out", a->out, FileKind::kCsv}, {a->ckpt, a->latents}, a->overwrite);
+    TRAJCAT_CHECK(a->fs == 0.0 || (std::isfinite(a->fs) && a->fs > 0), "--fs {}: impossible rate",
+                  a->fs);
+    TRAJCAT_CHECK(a->n >= 0, "--n {}: must be positive", a->n);
+    set_threads(a->threads);
+    decode_latents(*a);
+  });
+}
+
+void add_eval_recon_command(CLI::App& app) {
+  auto a = std::make_shared<TokenizerArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "eval-recon", "Reconstruction error of a CAT checkpoint on a dataset at several rates");
+  cmd->add_option("--ckpt", a->ckpt, "CAT checkpoint")->required();
+  cmd->add_option("--data", a->data, "dataset")->required();
+  cmd->add_option("--fs", a->rates, "rates to evaluate at, e.g. 10,20,30")
+      ->required()
+      ->check(rate_list());
+  cmd->add_option("--stride", a->stride, "steps between evaluated windows (default 1)")
+      ->check(count());
+  cmd->add_option("--json", a->json_out, "write the metrics (incl. per-dimension MSE) as JSON");
+  cmd->add_option("--refine-steps", a->refine.steps,
+                  "Adam steps on each chunk's latents before decoding (latent refinement; "
+                  "default 0: the encoder's latents)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--refine-lr", a->refine.lr, "step size of latent refinement (default 0.05)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--threads", a->threads, "CPU threads (0 or default: all cores)")
+      ->check(threads());
+  add_device_flag(*cmd, a->device);
+  a->load.add_to(*cmd, "--input-fs");
+  add_overwrite_flag(*cmd, a->overwrite);
+  cmd->callback([a] {
+    check_output({"--json", a->json_out, FileKind::kJson}, {a->ckpt, a->data}, a->overwrite);
+    set_threads(a->threads);
+    eval_recon(*a);
+  });
+}
+
 }  // namespace
 
 void add_tokenizer_commands(CLI::App& app) {
-  {
-    auto a = std::make_shared<TokenizerArgs>();
-    CLI::App* cmd =
-        app.add_subcommand("info", "Show a CAT checkpoint: config, size, training data, rates");
-    cmd->add_option("ckpt", a->ckpt, "CAT checkpoint")->required();
-    cmd->callback([a] { print_info(a->ckpt, codec::CatTokenizer::load(a->ckpt)); });
-  }
-  {
-    auto a = std::make_shared<TokenizerArgs>();
-    CLI::App* cmd =
-        app.add_subcommand("encode", "Encode a dataset's chunks into CAT latents (JSON)");
-    cmd->add_option("--ckpt", a->ckpt, "CAT checkpoint")->required();
-    cmd->add_option("--data", a->data, "dataset")->required();
-    cmd->add_option("--out", a->out, "latents JSON to write")->required();
-    cmd->add_option("--stride", a->stride, "steps between chunk starts (default: N, no overlap)")
-        ->check(count());
-    cmd->add_option("--threads", a->threads, "CPU threads (0 or default: all cores)")
-        ->check(threads());
-    add_device_flag(*cmd, a->device);
-    a->load.add_to(*cmd);
-    add_overwrite_flag(*cmd, a->overwrite);
-    cmd->callback([a] {
-      check_output({"--out", a->out, FileKind::kJson}, {a->ckpt, a->data}, a->overwrite);
-      set_threads(a->threads);
-      encode_dataset(*a);
-    });
-  }
-  {
-    auto a = std::make_shared<TokenizerArgs>();
-    CLI::App* cmd =
-        app.add_subcommand("decode", "Decode CAT latents (from encode) at any rate to CSV");
-    cmd->add_option("--ckpt", a->ckpt, "CAT checkpoint")->required();
-    cmd->add_option("--latents", a->latents, "latents JSON from trajcat encode")->required();
-    cmd->add_option("--out", a->out, "CSV to write (episode, start, time, action_*)")->required();
-    cmd->add_option("--fs", a->fs, "rate to decode at (default: each chunk's own)")
-        ->check(rate_hz());
-    cmd->add_option("--n", a->n, "steps per chunk (default: the window at that rate)")
-        ->check(count(1, kMaxChunkSteps));
-    cmd->add_option("--threads", a->threads, "CPU threads (0 or default: all cores)")
-        ->check(threads());
-    add_device_flag(*cmd, a->device);
-    add_overwrite_flag(*cmd, a->overwrite);
-    cmd->callback([a] {
-      check_output({"--out", a->out, FileKind::kCsv}, {a->ckpt, a->latents}, a->overwrite);
-      TRAJCAT_CHECK(a->fs == 0.0 || (std::isfinite(a->fs) && a->fs > 0), "--fs {}: impossible rate",
-                    a->fs);
-      TRAJCAT_CHECK(a->n >= 0, "--n {}: must be positive", a->n);
-      set_threads(a->threads);
-      decode_latents(*a);
-    });
-  }
-  {
-    auto a = std::make_shared<TokenizerArgs>();
-    CLI::App* cmd = app.add_subcommand(
-        "eval-recon", "Reconstruction error of a CAT checkpoint on a dataset at several rates");
-    cmd->add_option("--ckpt", a->ckpt, "CAT checkpoint")->required();
-    cmd->add_option("--data", a->data, "dataset")->required();
-    cmd->add_option("--fs", a->rates, "rates to evaluate at, e.g. 10,20,30")
-        ->required()
-        ->check(rate_list());
-    cmd->add_option("--stride", a->stride, "steps between evaluated windows (default 1)")
-        ->check(count());
-    cmd->add_option("--json", a->json_out, "write the metrics (incl. per-dimension MSE) as JSON");
-    cmd->add_option("--refine-steps", a->refine.steps,
-                    "Adam steps on each chunk's latents before decoding (latent refinement; "
-                    "default 0: the encoder's latents)")
-        ->check(CLI::NonNegativeNumber);
-    cmd->add_option("--refine-lr", a->refine.lr, "step size of latent refinement (default 0.05)")
-        ->check(CLI::PositiveNumber);
-    cmd->add_option("--threads", a->threads, "CPU threads (0 or default: all cores)")
-        ->check(threads());
-    add_device_flag(*cmd, a->device);
-    a->load.add_to(*cmd, "--input-fs");
-    add_overwrite_flag(*cmd, a->overwrite);
-    cmd->callback([a] {
-      check_output({"--json", a->json_out, FileKind::kJson}, {a->ckpt, a->data}, a->overwrite);
-      set_threads(a->threads);
-      eval_recon(*a);
-    });
-  }
+  add_info_command(app);
+  add_encode_command(app);
+  add_decode_command(app);
+  add_eval_recon_command(app);
 }
 
 }  // namespace trajcat::cli
