@@ -103,6 +103,11 @@ void register_codecs(py::module_& root) {
           },
           py::arg("code"), py::kw_only(), py::arg("fs"), py::arg("n"),
           "code → actions [n, D] at fs Hz")
+      .def(
+          "set_inference_options",
+          [](Codec& c, const py::kwargs& options) { c.set_inference_options(options_of(options)); },
+          "Changes options that do not alter the fitted state, e.g. cat's refine_steps / "
+          "refine_lr; raises trajcat.Error on a key the codec does not take this way")
       .def("code_size", &Codec::code_size, py::arg("fs"), py::arg("n"))
       .def("save", &Codec::save, py::arg("path"), "Writes the fitted codec (atomic, checksummed)");
   m.def(

@@ -136,7 +136,28 @@ void register_tokenizer(py::module_& m) {
       .def("decode", &decode, py::arg("latents"), py::arg("fs"), py::arg("n"),
            "latents [K, D_z] or [B, K, D_z] → actions [n, D] or [B, n, D] at fs Hz")
       .def("decode_at", &decode_at, py::arg("latents"), py::arg("times"), py::arg("fs"),
-           "latents [K, D_z] → actions at `times` seconds from the chunk start, conditioned on fs");
+           "latents [K, D_z] → actions at `times` seconds from the chunk start, conditioned on fs")
+      .def(
+          "set_refinement",
+          [](CatTokenizer& cat, int64_t steps, double lr) {
+            codec::LatentRefineOptions o;
+            o.steps = steps;
+            o.lr = lr;
+            cat.set_refinement(o);
+          },
+          py::arg("steps"), py::arg("lr") = codec::LatentRefineOptions().lr,
+          "Latent refinement at encode (codec/latent_refine.h): `steps` Adam steps of size `lr` "
+          "on each chunk's latents against its own reconstruction, the best kept; 0 turns it off. "
+          "Raises trajcat.Error on steps < 0 or lr ≤ 0")
+      .def_property_readonly(
+          "refinement",
+          [](const CatTokenizer& cat) {
+            py::dict d;
+            d["steps"] = cat.refinement().steps;
+            d["lr"] = cat.refinement().lr;
+            return d;
+          },
+          "The encode refinement in use: {'steps': S, 'lr': L} (steps 0 = off)");
 }
 
 }  // namespace trajcat::python

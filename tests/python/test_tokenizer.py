@@ -86,3 +86,44 @@ def test_torch_tensors_in_and_out(tokenizer, g1):
     assert head.weight.grad is not None
     with pytest.raises(trajcat.Error, match="NaN or Inf"):
         cat.encode(torch.full((30, 26), float("nan")), 30.0)
+
+
+def test_refinement_lowers_the_reconstruction_error(tokenizer, g1):
+    cat = trajcat.CatTokenizer.load(tokenizer)
+    assert cat.refinement == {"steps": 0, "lr": 0.05}
+    train = trajcat.load_dataset(g1, episodes="0-4")
+    e = train[0]
+    n = cat.steps_for(e.fs)
+    batch = np.stack([e.actions[s:s + n] for s in (0, n, 2 * n)])
+    # Refinement lowers the error in the tokenizer's normalized units (per dimension, the
+    # training actions' q01..q99 mapped to [-1, 1]), not in raw joint units: weight alike.
+    actions = np.concatenate([t.actions for t in train])
+    half_range = (np.quantile(actions, 0.99, axis=0) - np.quantile(actions, 0.01, axis=0)) / 2
+
+    def error(z):
+        return float(np.mean(((cat.decode(z, e.fs, n) - batch) / half_range) ** 2))
+
+    plain = cat.encode(batch, e.fs)
+    cat.set_refinement(30, lr=0.05)
+    assert cat.refinement == {"steps": 30, "lr": 0.05}
+    refined = cat.encode(batch, e.fs)
+    assert refined.shape == plain.shape
+    # The 20-step tokenizer's encoder is a poor guess: 30 steps on the latents must help.
+    assert error(refined) < 0.95 * error(plain)
+    cat.set_refinement(0)
+    np.testing.assert_allclose(cat.encode(batch, e.fs), plain, atol=1e-6)
+    with pytest.raises(trajcat.Error):
+        cat.set_refinement(-1)
+    with pytest.raises(trajcat.Error):
+        cat.set_refinement(10, lr=0.0)
+    assert cat.refinement["steps"] == 0  # a refused setting leaves it unchanged
+
+
+def test_codec_inference_options(tokenizer):
+    codec = trajcat.codecs.load(tokenizer)
+    codec.set_inference_options(refine_steps=5, refine_lr=0.02)
+    assert codec.options["refine_steps"] == 5 and codec.options["refine_lr"] == 0.02
+    with pytest.raises(trajcat.Error):
+        codec.set_inference_options(num_latents=8)
+    with pytest.raises(trajcat.Error):
+        trajcat.codecs.create("dct", coefficients=4).set_inference_options(refine_steps=5)
