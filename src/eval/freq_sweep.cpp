@@ -14,6 +14,7 @@
 #include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
 
+#include "trajcat/codec/cat_tokenizer.h"
 #include "trajcat/codec/cat_trainer.h"
 #include "trajcat/codec/codec_fit.h"
 #include "trajcat/core/atomic_file.h"
@@ -263,6 +264,8 @@ void FreqSweepOptions::validate() const {
   TRAJCAT_CHECK(jobs >= 1, "--jobs {}: expected at least 1", jobs);
   TRAJCAT_CHECK(cat_delta_units == "step" || cat_delta_units == "second",
                 "--cat-delta-units '{}': expected 'step' or 'second'", cat_delta_units);
+  TRAJCAT_CHECK(cat_tokenizer.empty() || fs::is_regular_file(cat_tokenizer),
+                "--cat-tokenizer '{}': no such file", cat_tokenizer);
   nn::parse_device(device);  // names --device and why it cannot be used
 }
 
@@ -286,6 +289,7 @@ json FreqSweepOptions::to_json() const {
           {"cat_lr", cat_lr},
           {"cat_overrides", cat_overrides},
           {"cat_delta_units", cat_delta_units},
+          {"cat_tokenizer", cat_tokenizer},
           {"vq_steps", vq_steps},
           {"policy_preset", policy_preset},
           {"policy_steps", policy_steps},
@@ -328,8 +332,8 @@ void check_sweep_settings(const FreqSweepOptions& o) {
   const json all = o.to_json();
   json settings = json::object();
   for (const char* key : {"demos", "seed", "cat_preset", "cat_steps", "cat_batch", "cat_lr",
-                          "cat_overrides", "cat_delta_units", "vq_steps", "policy_preset",
-                          "policy_steps", "policy_batch", "policy_lr"}) {
+                          "cat_overrides", "cat_delta_units", "cat_tokenizer", "vq_steps",
+                          "policy_preset", "policy_steps", "policy_batch", "policy_lr"}) {
     settings[key] = all.at(key);
   }
   json defaults = FreqSweepOptions().to_json();
@@ -397,6 +401,11 @@ SweepDemos collect_sweep_demos(const FreqSweepOptions& o, SweepLog& log) {
 std::string train_sweep_tokenizer(const FreqSweepOptions& o, const SweepDemos& demos,
                                   SweepLog& log) {
   if (std::find(o.methods.begin(), o.methods.end(), "cat") == o.methods.end()) return "";
+  if (!o.cat_tokenizer.empty()) {
+    codec::CatTokenizer::load(o.cat_tokenizer);  // verified (checksums, config) before any cell
+    log.record(fmt::format("tokenizer: {} (--cat-tokenizer), not trained here", o.cat_tokenizer));
+    return o.cat_tokenizer;
+  }
   // Files in table order (task, then rate), the order the tokenizer's data list records.
   std::vector<std::string> files;
   for (const auto& task : o.tasks) {

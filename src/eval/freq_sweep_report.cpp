@@ -316,9 +316,11 @@ std::string budget_markdown(const FreqSweepOptions& o) {
       "Success rate (%) over {} closed-loop episodes per policy, the mean over {} training "
       "seed(s); {} demonstrations per task and rate; policies: preset {}, {} steps × batch {}{}.",
       o.episodes, o.train_seeds, o.demos, o.policy_preset, o.policy_steps, o.policy_batch,
-      cat ? fmt::format("; tokenizer: preset {}, {} steps × batch {} on every task and rate",
+      !cat ? std::string()
+      : o.cat_tokenizer.empty()
+          ? fmt::format("; tokenizer: preset {}, {} steps × batch {} on every task and rate",
                         o.cat_preset, o.cat_steps, o.cat_batch)
-          : std::string());
+          : fmt::format("; tokenizer: the file {} (--cat-tokenizer)", o.cat_tokenizer));
 }
 
 /// table.md; `budget_note` (sweep-merge's table of sources) replaces the budget line.

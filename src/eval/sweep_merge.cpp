@@ -56,19 +56,25 @@ SweepCell read_cell(const std::string& dir, const json& entry) {
   return cell;
 }
 
+/// The tokenizer column of the sources table.
+std::string tokenizer_text(const json& o) {
+  const std::string file = o.value("cat_tokenizer", "");  // since --cat-tokenizer
+  if (!file.empty()) return "the file " + file;
+  return fmt::format("{}, {} steps × {}{}", o.at("cat_preset").get<std::string>(),
+                     o.at("cat_steps").dump(), o.at("cat_batch").dump(),
+                     // Written by sweeps since --cat-delta-units; older ones were per step.
+                     o.value("cat_delta_units", "step") == "second" ? ", deltas per second" : "");
+}
+
 /// One row of the sources table: what the piece's cells were made with.
 std::string source_row(const std::string& dir, const json& o) {
-  return fmt::format(
-      "| {} | {} | {} | {} | {} | {}, {} steps × {} | {}, {} steps × {}{} | {} × {} |\n", dir,
-      fmt::join(o.at("tasks").get<std::vector<std::string>>(), ", "),
-      fmt::join(o.at("rates").get<std::vector<double>>(), ", "),
-      fmt::join(o.at("methods").get<std::vector<std::string>>(), ", "), o.at("demos").dump(),
-      o.at("policy_preset").get<std::string>(), o.at("policy_steps").dump(),
-      o.at("policy_batch").dump(), o.at("cat_preset").get<std::string>(), o.at("cat_steps").dump(),
-      o.at("cat_batch").dump(),
-      // Written by sweeps since --cat-delta-units; older ones were per step.
-      o.value("cat_delta_units", "step") == "second" ? ", deltas per second" : "",
-      o.at("episodes").dump(), o.at("train_seeds").dump());
+  return fmt::format("| {} | {} | {} | {} | {} | {}, {} steps × {} | {} | {} × {} |\n", dir,
+                     fmt::join(o.at("tasks").get<std::vector<std::string>>(), ", "),
+                     fmt::join(o.at("rates").get<std::vector<double>>(), ", "),
+                     fmt::join(o.at("methods").get<std::vector<std::string>>(), ", "),
+                     o.at("demos").dump(), o.at("policy_preset").get<std::string>(),
+                     o.at("policy_steps").dump(), o.at("policy_batch").dump(), tokenizer_text(o),
+                     o.at("episodes").dump(), o.at("train_seeds").dump());
 }
 
 struct MergedSources {

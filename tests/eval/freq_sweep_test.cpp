@@ -146,6 +146,65 @@ TEST(FreqSweep, TinyEndToEndAndResume) {
       << et;
 }
 
+/// --cat-tokenizer: the cat cells use a tokenizer trained elsewhere (the protocol's one
+/// tokenizer across sweeps run task by task); none is trained, and the cells equal those of a
+/// sweep that trained that same tokenizer itself.
+TEST(FreqSweep, TokenizerFromAnotherSweep) {
+  testing::ScratchDir dir;
+  FreqSweepOptions o;
+  o.tasks = {"lift"};
+  o.rates = {10};
+  o.methods = {"cat"};
+  o.demos = 3;
+  o.episodes = 3;
+  o.cat_preset = "tiny";
+  o.cat_steps = 20;
+  o.cat_batch = 8;
+  o.policy_preset = "tiny";
+  o.policy_steps = 20;
+  o.policy_batch = 8;
+  o.threads = 1;
+  o.quiet = true;
+  o.out = dir.file("trained-here");
+  const FreqSweepResult own = run_freq_sweep(o);
+
+  FreqSweepOptions shared = o;
+  shared.out = dir.file("shared");
+  shared.cat_tokenizer = (fs::path(o.out) / "cat.ckpt").string();
+  const FreqSweepResult r = run_freq_sweep(shared);
+  EXPECT_FALSE(fs::exists(fs::path(shared.out) / "cat.ckpt"));
+  ASSERT_EQ(r.cells.size(), 1u);
+  EXPECT_EQ(r.cells[0].episode_success, own.cells[0].episode_success);
+  EXPECT_EQ(r.cells[0].successes, own.cells[0].successes);
+  const std::string table = read_file(r.table_path);
+  EXPECT_NE(table.find("tokenizer: the file " + shared.cat_tokenizer + " (--cat-tokenizer)"),
+            std::string::npos)
+      << table;
+  const std::string log = read_file(r.log_path);
+  EXPECT_NE(log.find("(--cat-tokenizer), not trained here"), std::string::npos) << log;
+  EXPECT_EQ(log.find("trajcat train-tokenizer"), std::string::npos) << log;
+
+  // The directory keeps its tokenizer: resuming it with one trained here is refused.
+  FreqSweepOptions own_tokenizer = shared;
+  own_tokenizer.cat_tokenizer.clear();
+  const std::string e = testing::error_of([&] { run_freq_sweep(own_tokenizer); });
+  EXPECT_NE(e.find("cat_tokenizer"), std::string::npos) << e;
+  // A missing or corrupt file is named before anything runs.
+  FreqSweepOptions missing = shared;
+  missing.out = dir.file("missing");
+  missing.cat_tokenizer = dir.file("nope.ckpt");
+  EXPECT_NE(testing::error_of([&] { run_freq_sweep(missing); }).find("--cat-tokenizer"),
+            std::string::npos);
+  EXPECT_FALSE(fs::exists(missing.out));
+  FreqSweepOptions corrupt = shared;
+  corrupt.out = dir.file("corrupt");
+  corrupt.cat_tokenizer = dir.file("corrupt.ckpt");
+  write_file_atomic(corrupt.cat_tokenizer, "not a checkpoint");
+  EXPECT_NE(testing::error_of([&] { run_freq_sweep(corrupt); }).find("corrupt.ckpt"),
+            std::string::npos);
+  EXPECT_FALSE(fs::exists(fs::path(corrupt.out) / "policies" / "lift-10hz-cat-seed0.ckpt"));
+}
+
 /// A sweep directory from before the option existed (no cat_delta_units in settings.json) was
 /// made in per-step units: resumable with "step", refused with today's default.
 TEST(FreqSweep, SettingsWithoutDeltaUnitsWereMadeInStepUnits) {

@@ -116,6 +116,9 @@ void add_freq_sweep(CLI::App* experiment) {
       cmd, {o->seed, o->cat_preset, o->cat_steps, o->cat_batch, o->cat_delta_units,
             o->policy_preset, o->policy_steps, o->policy_batch, o->threads, o->jobs, o->quiet});
   cmd->add_option("--cat-lr", o->cat_lr, "tokenizer peak learning rate")->capture_default_str();
+  cmd->add_option("--cat-tokenizer", o->cat_tokenizer,
+                  "a trained tokenizer for every cat cell instead of training one here (e.g. one "
+                  "trained on several sweeps' demos/: the protocol's one tokenizer)");
   cmd->add_option("--vq-steps", o->vq_steps, "steps of the shared VQ codec (0 = its default)")
       ->capture_default_str()
       ->check(count(0));

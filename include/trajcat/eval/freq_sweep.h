@@ -66,6 +66,13 @@ struct FreqSweepOptions {
   /// directory whose settings.json has no such key was made in "step" (the default until
   /// 2026-12-23).
   std::string cat_delta_units = "second";
+  /// A trained tokenizer file (train-tokenizer) every cat cell uses instead of one trained on
+  /// this sweep's demonstrations: the protocol's one tokenizer on every task and rate when the
+  /// tasks run as separate sweeps (their own demonstrations and policy budgets), e.g. trained on
+  /// all of those sweeps' demos/. Empty = train one (cat_preset, cat_steps, ...; those options
+  /// are then unused). Recorded in settings.json: a sweep directory keeps the tokenizer it was
+  /// made with.
+  std::string cat_tokenizer;
   /// The shared VQ codec's optimizer steps (0 = the codec's default); FAST and VQ otherwise
   /// use their default options.
   int64_t vq_steps = 0;
