@@ -189,7 +189,7 @@ TEST(FreqSweep, TokenizerFromAnotherSweep) {
   own_tokenizer.cat_tokenizer.clear();
   const std::string e = testing::error_of([&] { run_freq_sweep(own_tokenizer); });
   EXPECT_NE(e.find("cat_tokenizer"), std::string::npos) << e;
-  // A missing or corrupt file is named before anything runs.
+  // A missing file is named before anything runs, a corrupt one before any policy trains.
   FreqSweepOptions missing = shared;
   missing.out = dir.file("missing");
   missing.cat_tokenizer = dir.file("nope.ckpt");
