@@ -8,6 +8,9 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -25,14 +28,15 @@ namespace {
 
 namespace fs = std::filesystem;
 
-TEST(FreqSweep, TinyEndToEndAndResume) {
-  testing::ScratchDir dir;
+/// Lift at the rates given, 3 demonstrations, tiny tokenizer and policies (20 steps × 8), one
+/// thread, quiet, into `out`.
+FreqSweepOptions tiny_lift_sweep(std::vector<double> rates, const std::string& out) {
   FreqSweepOptions o;
   o.tasks = {"lift"};
-  o.rates = {10, 25};
+  o.rates = std::move(rates);
   o.demos = 3;
   o.episodes = 2;
-  o.out = dir.file("sweep");
+  o.out = out;
   o.cat_preset = "tiny";
   o.cat_steps = 20;
   o.cat_batch = 8;
@@ -41,6 +45,12 @@ TEST(FreqSweep, TinyEndToEndAndResume) {
   o.policy_batch = 8;
   o.threads = 1;
   o.quiet = true;
+  return o;
+}
+
+TEST(FreqSweep, TinyEndToEndAndResume) {
+  testing::ScratchDir dir;
+  FreqSweepOptions o = tiny_lift_sweep({10, 25}, dir.file("sweep"));
   o.train_seeds = 2;
   FreqSweepResult r = run_freq_sweep(o);
   ASSERT_EQ(r.cells.size(), 8u);
@@ -151,21 +161,9 @@ TEST(FreqSweep, TinyEndToEndAndResume) {
 /// sweep that trained that same tokenizer itself.
 TEST(FreqSweep, TokenizerFromAnotherSweep) {
   testing::ScratchDir dir;
-  FreqSweepOptions o;
-  o.tasks = {"lift"};
-  o.rates = {10};
+  FreqSweepOptions o = tiny_lift_sweep({10}, dir.file("trained-here"));
   o.methods = {"cat"};
-  o.demos = 3;
   o.episodes = 3;
-  o.cat_preset = "tiny";
-  o.cat_steps = 20;
-  o.cat_batch = 8;
-  o.policy_preset = "tiny";
-  o.policy_steps = 20;
-  o.policy_batch = 8;
-  o.threads = 1;
-  o.quiet = true;
-  o.out = dir.file("trained-here");
   const FreqSweepResult own = run_freq_sweep(o);
 
   FreqSweepOptions shared = o;
