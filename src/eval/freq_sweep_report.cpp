@@ -309,18 +309,23 @@ std::string outcomes_markdown(const SweepStatistics& stats) {
   return md;
 }
 
+/// "; tokenizer: ..." for the budget line, "" when no cat cell runs.
+std::string tokenizer_note(const FreqSweepOptions& o) {
+  if (std::find(o.methods.begin(), o.methods.end(), "cat") == o.methods.end()) return "";
+  if (!o.cat_tokenizer.empty()) {
+    return fmt::format("; tokenizer: the file {} (--cat-tokenizer)", o.cat_tokenizer);
+  }
+  return fmt::format("; tokenizer: preset {}, {} steps × batch {} on every task and rate",
+                     o.cat_preset, o.cat_steps, o.cat_batch);
+}
+
 /// The budget line of one sweep's table.md.
 std::string budget_markdown(const FreqSweepOptions& o) {
-  const bool cat = std::find(o.methods.begin(), o.methods.end(), "cat") != o.methods.end();
   return fmt::format(
       "Success rate (%) over {} closed-loop episodes per policy, the mean over {} training "
       "seed(s); {} demonstrations per task and rate; policies: preset {}, {} steps × batch {}{}.",
       o.episodes, o.train_seeds, o.demos, o.policy_preset, o.policy_steps, o.policy_batch,
-      !cat ? std::string()
-      : o.cat_tokenizer.empty()
-          ? fmt::format("; tokenizer: preset {}, {} steps × batch {} on every task and rate",
-                        o.cat_preset, o.cat_steps, o.cat_batch)
-          : fmt::format("; tokenizer: the file {} (--cat-tokenizer)", o.cat_tokenizer));
+      tokenizer_note(o));
 }
 
 /// table.md; `budget_note` (sweep-merge's table of sources) replaces the budget line.
