@@ -40,17 +40,16 @@ class SuccessTable {
   std::map<std::tuple<std::string, double, std::string>, const CellSummary*> at_;
 };
 
-/// Mean of the finite values (NaN when none).
-double finite_mean(const std::vector<double>& values) {
+/// Mean of the values, NaN when any is missing (not finite) or there are none: an average over
+/// tasks or rates is shown only where the method has every cell it averages, so a column with
+/// a task or rate not run is not compared with complete ones.
+double complete_mean(const std::vector<double>& values) {
   double sum = 0;
-  int n = 0;
   for (double x : values) {
-    if (std::isfinite(x)) {
-      sum += x;
-      ++n;
-    }
+    if (!std::isfinite(x)) return kMissing;
+    sum += x;
   }
-  return n ? sum / n : kMissing;
+  return values.empty() ? kMissing : sum / static_cast<double>(values.size());
 }
 
 /// " a | b |" with the best of several values bold and a missing one as "–".
@@ -96,7 +95,7 @@ std::string task_row(const SuccessTable& success, const std::string& task,
   for (const auto& m : methods) {
     std::vector<double> v;
     for (double fs : rates) v.push_back(success(task, fs, m));
-    average.push_back(finite_mean(v));
+    average.push_back(complete_mean(v));
   }
   return md + row_cells(average) + "\n";
 }
@@ -110,7 +109,7 @@ std::string average_row(const SuccessTable& success, const std::vector<std::stri
     for (const auto& m : methods) {
       std::vector<double> v;
       for (const auto& t : tasks) v.push_back(success(t, fs, m));
-      pair.push_back(finite_mean(v));
+      pair.push_back(complete_mean(v));
     }
     md += row_cells(pair);
   }
@@ -120,7 +119,7 @@ std::string average_row(const SuccessTable& success, const std::vector<std::stri
     for (const auto& t : tasks) {
       for (double fs : rates) v.push_back(success(t, fs, m));
     }
-    all.push_back(finite_mean(v));
+    all.push_back(complete_mean(v));
   }
   return md + row_cells(all) + "\n";
 }
@@ -212,7 +211,8 @@ json statistics_json(const SweepStatistics& stats) {
   return {{"resamples", stats.resamples}, {"summary", cells}, {"hypotheses", tests}};
 }
 
-/// Success against rate, one series per method, averaged over `tasks`; with one task, every
+/// Success against rate, one series per method, averaged over `tasks` (a rate where the method
+/// misses a task has no point; a method with no point has no series); with one task, every
 /// point carries its bootstrap interval as an error bar.
 Panel success_panel(const FreqSweepOptions& o, const SweepStatistics& stats,
                     const std::string& title, const std::vector<std::string>& tasks) {
@@ -228,7 +228,7 @@ Panel success_panel(const FreqSweepOptions& o, const SweepStatistics& stats,
     for (double fs : o.rates) {
       std::vector<double> v;
       for (const auto& t : tasks) v.push_back(success(t, fs, m));
-      const double mean = finite_mean(v);
+      const double mean = complete_mean(v);
       if (!std::isfinite(mean)) continue;
       s.x.push_back(fs);
       s.y.push_back(mean);
@@ -238,7 +238,7 @@ Panel success_panel(const FreqSweepOptions& o, const SweepStatistics& stats,
         s.high.push_back(100 * c->ci.high);
       }
     }
-    p.series.push_back(s);
+    if (!s.x.empty()) p.series.push_back(s);  // no legend entry for a method with no point
   }
   return p;
 }

@@ -13,8 +13,10 @@
 #include <cstring>
 #include <filesystem>
 #include <map>
+#include <set>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "trajcat/core/atomic_file.h"
 #include "trajcat/core/error.h"
@@ -161,10 +163,32 @@ std::string data_blocks(const std::vector<Panel>& panels) {
   return out;
 }
 
-/// Named x ticks and the padded x range they need, or gnuplot's own ticks.
+/// The x values of the points `panel` draws.
+std::set<double> plotted_x(const Panel& panel) {
+  std::set<double> xs;
+  for (const Series& s : panel.series) {
+    for (size_t i = 0; i < s.x.size(); ++i) {
+      if (usable(s.x[i], panel.log_x) && usable(s.y[i], panel.log_y)) xs.insert(s.x[i]);
+    }
+  }
+  return xs;
+}
+
+/// Named x ticks and the padded x range they need, or gnuplot's own ticks on a padded range.
 std::string x_tick_commands(const Panel& panel) {
-  if (panel.x_ticks.empty()) return "set xtics autofreq\n";
-  std::string out = "set xtics (";
+  // Autoscaled x: the data's own range padded by 4 % of the axis on each side, so points (and
+  // their error bars) at the ends are not drawn on the frame. Such a range rarely spans a
+  // decade, so a log axis also labels the points' own x values when there are few of them.
+  if (panel.x_ticks.empty()) {
+    std::string out =
+        "set xtics autofreq\nset autoscale xfix\nset offsets graph 0.04, graph 0.04, 0, 0\n";
+    const std::set<double> xs = plotted_x(panel);
+    if (panel.log_x && !xs.empty() && xs.size() <= 8) {
+      out += fmt::format("set xtics add ({:g})\n", fmt::join(xs, ", "));
+    }
+    return out;
+  }
+  std::string out = "set offsets 0, 0, 0, 0\nset xtics (";  // the range below is padded
   double low = panel.x_ticks.front().first, high = low;
   for (size_t i = 0; i < panel.x_ticks.size(); ++i) {
     const auto& [x, label] = panel.x_ticks[i];

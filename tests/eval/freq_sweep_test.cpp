@@ -348,6 +348,37 @@ TEST(FreqSweep, TableShape) {
       << md;
 }
 
+TEST(FreqSweep, AveragesOnlyOverCompleteCells) {
+  // vq was run on lift only, and on lift not at 50 Hz: no average of it is shown, so a
+  // one-task (or one-rate) figure is never set beside the complete ones.
+  std::vector<CellSummary> cells;
+  auto add = [&](const char* task, double fs, const char* m, double mean) {
+    CellSummary c;
+    c.task = task;
+    c.fs = fs;
+    c.method = m;
+    c.mean = mean;
+    cells.push_back(c);
+  };
+  for (const char* task : {"lift", "stack"}) {
+    for (double fs : {10.0, 50.0}) {
+      add(task, fs, "cat", 0.5);
+      add(task, fs, "raw", 0.4);
+    }
+  }
+  add("lift", 10, "vq", 0.9);
+  const std::string md =
+      sweep_table_markdown(cells, {"lift", "stack"}, {10, 50}, {"cat", "raw", "vq"});
+  EXPECT_NE(
+      md.find("| lift | 50.0 | 40.0 | **90.0** | **50.0** | 40.0 | – | **50.0** | 40.0 | – |"),
+      std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| Avg.(Frequency) | **50.0** | 40.0 | – | **50.0** | 40.0 | – | **50.0** | "
+                    "40.0 | – |"),
+            std::string::npos)
+      << md;
+}
+
 TEST(FreqSweep, StagesComposeWithoutTheDriver) {
   testing::ScratchDir dir;
   FreqSweepOptions o;

@@ -135,9 +135,16 @@ TEST(LinePlotTest, NamedXTicksForCategoricalAxes) {
             std::string::npos)
       << script;
   // The next panel gets gnuplot's own ticks back.
-  EXPECT_NE(script.find("set xtics autofreq\n", script.find("'numeric'")), std::string::npos)
+  EXPECT_NE(script.find("set xtics autofreq\nset autoscale xfix\nset offsets graph 0.04",
+                        script.find("'numeric'")),
+            std::string::npos)
       << script;
-  write_line_plot_png(dir.file("ticks.png"), {p, numeric});
+  // A log axis over few points also labels their own x values.
+  Panel rates{"rates", "Hz", "%", true, false, {}};
+  rates.series.push_back({"cat", {10, 16.7, 50}, {60, 50, 20}});
+  EXPECT_NE(line_plot_script("x.png", {rates}, "", 640, 480).find("set xtics add (10, 16.7, 50)\n"),
+            std::string::npos);
+  write_line_plot_png(dir.file("ticks.png"), {p, numeric, rates});
   EXPECT_EQ(read_file(dir.file("ticks.png")).substr(1, 3), "PNG");
 
   p.x_ticks[1].first = std::numeric_limits<double>::infinity();

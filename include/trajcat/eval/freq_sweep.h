@@ -269,7 +269,8 @@ FreqSweepResult write_sweep_report(const FreqSweepOptions& options,
 
 /// The Table-3-shaped markdown: one row per task, two columns (methods) per rate, then
 /// the per-task average; a last row of per-rate averages. Success in % (the mean over training
-/// seeds), best of a pair bold.
+/// seeds), best of a pair bold. A cell not run is "–", and so is every average that would
+/// include one (a method run on some tasks or rates only has no average beside the others).
 std::string sweep_table_markdown(const std::vector<CellSummary>& cells,
                                  const std::vector<std::string>& tasks,
                                  const std::vector<double>& rates,

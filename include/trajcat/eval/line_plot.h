@@ -39,8 +39,9 @@ struct Panel {
   bool log_y = false;
   std::vector<Series> series;
   /// Named x ticks (position, label), e.g. {{1, "F-RoPE"}, {2, "learned"}} for a categorical
-  /// axis; empty = numeric ticks chosen by gnuplot. With ticks the x range is padded by half a
-  /// tick step on both sides so end points are not drawn on the frame.
+  /// axis; empty = numeric ticks chosen by gnuplot on the data's x range padded by 4 % of the
+  /// axis on each side. With ticks the x range is padded by half a tick step on both sides;
+  /// either way end points and their error bars are not drawn on the frame.
   std::vector<std::pair<double, std::string>> x_ticks = {};
 };
 
