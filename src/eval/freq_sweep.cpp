@@ -328,6 +328,10 @@ void SweepLog::note(const std::string& line) {
   spdlog::info("{}", line);
 }
 
+std::string file_crc32(const std::string& path) {
+  return fmt::format("{:08x}", crc32_of(read_file(path)));
+}
+
 void check_sweep_settings(const FreqSweepOptions& o) {
   const json all = o.to_json();
   json settings = json::object();
@@ -338,6 +342,12 @@ void check_sweep_settings(const FreqSweepOptions& o) {
   }
   json defaults = FreqSweepOptions().to_json();
   defaults["cat_delta_units"] = "step";  // the default when sweeps did not record it
+  if (!o.cat_tokenizer.empty()) {
+    // The file's content, not only its path: another tokenizer written to the same path is
+    // refused. Directories made before this was recorded are taken to hold this one.
+    settings["cat_tokenizer_crc32"] = file_crc32(o.cat_tokenizer);
+    defaults["cat_tokenizer_crc32"] = settings["cat_tokenizer_crc32"];
+  }
   check_recorded_settings((fs::path(o.out) / "settings.json").string(), settings, defaults,
                           "freq-sweep", o.out, "a sweep");
 }
@@ -403,7 +413,8 @@ std::string train_sweep_tokenizer(const FreqSweepOptions& o, const SweepDemos& d
   if (std::find(o.methods.begin(), o.methods.end(), "cat") == o.methods.end()) return "";
   if (!o.cat_tokenizer.empty()) {
     codec::CatTokenizer::load(o.cat_tokenizer);  // verified (checksums, config) before any cell
-    log.record(fmt::format("tokenizer: {} (--cat-tokenizer), not trained here", o.cat_tokenizer));
+    log.record(fmt::format("tokenizer: {} (--cat-tokenizer, crc32 {}), not trained here",
+                           o.cat_tokenizer, file_crc32(o.cat_tokenizer)));
     return o.cat_tokenizer;
   }
   // Files in table order (task, then rate), the order the tokenizer's data list records.

@@ -70,8 +70,8 @@ struct FreqSweepOptions {
   /// this sweep's demonstrations: the protocol's one tokenizer on every task and rate when the
   /// tasks run as separate sweeps (their own demonstrations and policy budgets), e.g. trained on
   /// all of those sweeps' demos/. Empty = train one (cat_preset, cat_steps, ...; those options
-  /// are then unused). Recorded in settings.json: a sweep directory keeps the tokenizer it was
-  /// made with.
+  /// are then unused). Recorded in settings.json with the file's CRC-32: a sweep directory
+  /// keeps the tokenizer it was made with, a different file at the same path is refused.
   std::string cat_tokenizer;
   /// The shared VQ codec's optimizer steps (0 = the codec's default); FAST and VQ otherwise
   /// use their default options.
@@ -183,6 +183,9 @@ codec::CatTrainOptions sweep_tokenizer_options(const FreqSweepOptions& options,
                                                const std::vector<std::string>& files,
                                                const std::string& path);
 
+/// CRC-32 of the whole file at `path` as 8 hex digits. Throws trajcat::Error when unreadable.
+std::string file_crc32(const std::string& path);
+
 /// " --set key=value" for every config override (values as train-tokenizer's --set reads them).
 std::string set_flags(const nlohmann::json& overrides);
 
@@ -190,7 +193,8 @@ std::string set_flags(const nlohmann::json& overrides);
 /// (demos, seed and every tokenizer and policy budget); a later run into the same out/ must
 /// have the same ones, or it would reuse cells made with other settings under its own labels:
 /// throws trajcat::Error naming the first setting that differs. Tasks, rates, methods,
-/// evaluation episodes, threads and jobs may change (cells are added or re-evaluated).
+/// evaluation episodes, threads and jobs may change (cells are added or re-evaluated). With
+/// cat_tokenizer it also records cat_tokenizer_crc32 (file_crc32 of it).
 void check_sweep_settings(const FreqSweepOptions& options);
 
 /// The mechanism of check_sweep_settings, shared with experiment ablate's recon/settings.json:
