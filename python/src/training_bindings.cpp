@@ -60,6 +60,10 @@ void set_option(codec::CatTrainOptions& o, const std::string& key, const py::han
     o.augment_rotate = v.cast<double>();
   else if (key == "ema")
     o.ema = v.cast<double>();
+  else if (key == "delta_units")
+    o.delta_units = v.cast<std::string>();
+  else if (key == "balance")
+    o.balance = v.cast<std::string>();
   else if (key == "seed")
     o.seed = v.cast<uint64_t>();
   else if (key == "threads")
@@ -125,7 +129,8 @@ void register_training(py::module_& m) {
         py::arg("progress") = py::none(),
         R"(Trains a CAT tokenizer as `trajcat train-tokenizer` does (same defaults and options,
 with underscores: steps, batch, lr, preset, episodes, val_episodes, fs_mix, fs_range=(lo, hi),
-augment_scale, augment_rotate, ema, seed, threads, resume, ...; set={...} for model fields).
+augment_scale, augment_rotate, ema, delta_units, balance ("none" or "files"), seed, threads,
+resume, ...; set={...} for model fields).
 
 progress(step, record) is called after every step with the metrics record; returning False
 stops the run. Ctrl-C stops it too: the checkpoint is written at that step (resume=True

@@ -37,11 +37,14 @@ namespace {
 using nlohmann::json;
 
 /// Loads every path with `selection`, resampled to each rate of `rates` (or native when empty).
+/// `file_of`, when given, receives the index into `paths` of every episode.
 data::Dataset load_training_set(const CatTrainOptions& o, const std::vector<std::string>& paths,
-                                const std::string& selection, const std::vector<double>& rates) {
+                                const std::string& selection, const std::vector<double>& rates,
+                                std::vector<int64_t>* file_of = nullptr) {
   data::Dataset all;
   all.format = "mixed";
-  for (const std::string& path : paths) {
+  for (size_t file = 0; file < paths.size(); ++file) {
+    const std::string& path = paths[file];
     data::LoadOptions lo;
     lo.fs = o.input_fs;
     lo.episodes = data::EpisodeSelection::parse(selection);
@@ -55,6 +58,7 @@ data::Dataset load_training_set(const CatTrainOptions& o, const std::vector<std:
         for (auto& e : r.episodes) all.episodes.push_back(std::move(e));
       }
     }
+    if (file_of) file_of->resize(all.episodes.size(), static_cast<int64_t>(file));
   }
   all.source = paths.size() == 1 ? paths.front() : "training data";
   all.validate();
@@ -87,12 +91,15 @@ std::vector<double> validation_rates(const CatTrainOptions& o) {
 /// Training batches: fixed windows of the (fs_mix) dataset, or continuous-rate windows.
 class BatchSource {
  public:
-  BatchSource(const CatTrainOptions& o, const data::ChunkSpec& spec, data::Dataset train) {
+  /// `balance_groups`: [E] a group id per training episode, each group an equal share of the
+  /// windows (empty: every window alike).
+  BatchSource(const CatTrainOptions& o, const data::ChunkSpec& spec, data::Dataset train,
+              const std::vector<int64_t>& balance_groups) {
     if (uses_range(o)) {
       range_.emplace(std::move(train), o.window_s, data::RateRange{o.fs_range_low, o.fs_range_high},
-                     o.fs_range_per_batch, o.seed);
+                     o.fs_range_per_batch, o.seed, balance_groups);
     } else {
-      fixed_.emplace(std::move(train), spec, o.seed);
+      fixed_.emplace(std::move(train), spec, o.seed, balance_groups);
     }
   }
   data::ChunkBatch next(int64_t batch) {
@@ -228,6 +235,8 @@ void CatTrainOptions::validate(bool require_data) const {
   TRAJCAT_CHECK(!fs_range_per_batch || fs_range_low > 0, "--fs-range-per-batch needs --fs-range");
   TRAJCAT_CHECK(delta_units == "step" || delta_units == "second",
                 "--delta-units '{}': expected 'step' or 'second'", delta_units);
+  TRAJCAT_CHECK(balance == "none" || balance == "files",
+                "--balance '{}': expected 'none' or 'files'", balance);
   for (double fs : val_fs) {
     TRAJCAT_CHECK(std::isfinite(fs) && fs > 0, "--val-fs: rate {} Hz is not a positive number", fs);
   }
@@ -270,6 +279,7 @@ json CatTrainOptions::to_json() const {
   if (augment_scale > 0) j["augment_scale"] = augment_scale;
   if (augment_rotate > 0) j["augment_rotate"] = augment_rotate;
   if (delta_units != "step") j["delta_units"] = delta_units;
+  if (balance != "none") j["balance"] = balance;
   return j;
 }
 
@@ -338,8 +348,10 @@ struct TrainingRun {
   int64_t parameters = 0;
 };
 
-/// Model (from --init or fresh, seeded), optimizer and batch source of a new run.
-TrainingRun build_run(const CatTrainOptions& o, data::Dataset train) {
+/// Model (from --init or fresh, seeded), optimizer and batch source of a new run
+/// (`balance_groups`: see BatchSource).
+TrainingRun build_run(const CatTrainOptions& o, data::Dataset train,
+                      const std::vector<int64_t>& balance_groups) {
   TrainingRun run;
   const int64_t action_dim = train.action_dim();
   std::optional<LoadedCat> init;
@@ -360,7 +372,7 @@ TrainingRun build_run(const CatTrainOptions& o, data::Dataset train) {
   run.optimizer = std::make_unique<torch::optim::AdamW>(
       run.model->parameters(), torch::optim::AdamWOptions(o.lr).weight_decay(o.weight_decay));
   run.rates = uses_range(o) ? std::vector<double>() : train.rates();  // a range: fs_range
-  run.sampler = std::make_unique<BatchSource>(o, chunk_spec(o), std::move(train));
+  run.sampler = std::make_unique<BatchSource>(o, chunk_spec(o), std::move(train), balance_groups);
   for (const auto& p : run.model->parameters()) run.parameters += p.numel();
   return run;
 }
@@ -485,9 +497,11 @@ json train_step(const CatTrainOptions& o, nn::Distributed& dist, TrainingRun& ru
           {"fs", batch.fs[0].item<double>()}};
 }
 
-/// The training loop shared by both entry points. `identity` is what a resumed run must match.
+/// The training loop shared by both entry points. `identity` is what a resumed run must match;
+/// `balance_groups` as BatchSource's.
 CatTrainResult run_training(const CatTrainOptions& o, data::Dataset train, const data::Dataset& val,
-                            json identity, std::chrono::steady_clock::time_point wall_start) {
+                            const std::vector<int64_t>& balance_groups, json identity,
+                            std::chrono::steady_clock::time_point wall_start) {
   const std::shared_ptr<nn::Distributed> dist =
       o.distributed ? o.distributed : nn::Distributed::single();
   if (!o.quiet) {
@@ -497,7 +511,7 @@ CatTrainResult run_training(const CatTrainOptions& o, data::Dataset train, const
                  val.episodes.empty() ? std::string("none")
                                       : fmt::format("{} episodes", val.episodes.size()));
   }
-  TrainingRun run = build_run(o, std::move(train));
+  TrainingRun run = build_run(o, std::move(train), balance_groups);
   if (o.resume) resume_run(o, identity, run);
   dist->broadcast(run.model->parameters());  // every rank starts from rank 0's weights
   nn::TrainingLoop loop({"train-tokenizer", o.out, o.steps, o.stop_at, o.checkpoint_every, o.resume,
@@ -565,14 +579,16 @@ CatTrainResult train_cat(const CatTrainOptions& options) {
   o.validate();
   nn::set_training_threads(o.threads);
   auto wall_start = std::chrono::steady_clock::now();
-  data::Dataset train = load_training_set(o, o.data, o.episodes, o.fs_mix);
+  std::vector<int64_t> file_of;
+  data::Dataset train = load_training_set(o, o.data, o.episodes, o.fs_mix, &file_of);
+  if (o.balance == "none") file_of.clear();
   data::Dataset val;
   if (!o.val_data.empty()) {
     val = load_training_set(o, o.val_data, o.val_episodes, validation_rates(o));
   } else if (!o.val_episodes.empty()) {
     val = load_training_set(o, o.data, o.val_episodes, validation_rates(o));
   }
-  return run_training(o, std::move(train), val, identity_of(o), wall_start);
+  return run_training(o, std::move(train), val, file_of, identity_of(o), wall_start);
 }
 
 CatTrainResult train_cat(const CatTrainOptions& options, data::Dataset train, data::Dataset val) {
@@ -581,6 +597,8 @@ CatTrainResult train_cat(const CatTrainOptions& options, data::Dataset train, da
   nn::set_training_threads(o.threads);
   auto wall_start = std::chrono::steady_clock::now();
   TRAJCAT_CHECK(!train.episodes.empty(), "no training episodes given");
+  TRAJCAT_CHECK(o.balance == "none",
+                "balance '{}': in-memory training data has no files to balance", o.balance);
   if (train.source.empty()) train.source = "in-memory training data";
   train.validate();
   if (!val.episodes.empty()) {
@@ -595,7 +613,7 @@ CatTrainResult train_cat(const CatTrainOptions& options, data::Dataset train, da
                              {"frames", train.num_frames()},
                              {"rates", train.rates()},
                              {"val_episodes", val.episodes.size()}};
-  return run_training(o, std::move(train), val, std::move(identity), wall_start);
+  return run_training(o, std::move(train), val, {}, std::move(identity), wall_start);
 }
 
 }  // namespace trajcat::codec

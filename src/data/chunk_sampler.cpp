@@ -92,7 +92,8 @@ ChunkBatch make_batch(const std::vector<Chunk>& chunks) {
   return b;
 }
 
-ChunkSampler::ChunkSampler(Dataset dataset, ChunkSpec spec, uint64_t seed)
+ChunkSampler::ChunkSampler(Dataset dataset, ChunkSpec spec, uint64_t seed,
+                           const std::vector<int64_t>& balance_groups)
     : dataset_(std::move(dataset)), spec_(std::move(spec)), rng_(seed) {
   TRAJCAT_CHECK(!dataset_.episodes.empty(), "chunk sampler: {}: dataset has no episodes",
                 dataset_.source.empty() ? std::string("<memory>") : dataset_.source);
@@ -110,7 +111,7 @@ ChunkSampler::ChunkSampler(Dataset dataset, ChunkSpec spec, uint64_t seed)
     auto it =
         std::find_if(groups_.begin(), groups_.end(), [&](const Group& g) { return g.steps == n; });
     if (it == groups_.end()) {
-      groups_.push_back(Group{n, {}, {0}});
+      groups_.push_back(Group{n, {}, {0}, {}});
       it = groups_.end() - 1;
     }
     it->episodes.push_back(static_cast<int64_t>(steps_.size() - 1));
@@ -118,6 +119,42 @@ ChunkSampler::ChunkSampler(Dataset dataset, ChunkSpec spec, uint64_t seed)
   }
   std::sort(groups_.begin(), groups_.end(),
             [](const Group& a, const Group& b) { return a.steps < b.steps; });
+  if (!balance_groups.empty()) balance(balance_groups);
+}
+
+std::vector<double> balanced_weights(const std::vector<int64_t>& groups,
+                                     const std::vector<double>& amount, const std::string& what) {
+  TRAJCAT_CHECK(groups.size() == amount.size(), "{}: {} balance groups for {} episodes", what,
+                groups.size(), amount.size());
+  std::vector<double> total;
+  for (size_t i = 0; i < groups.size(); ++i) {
+    TRAJCAT_CHECK(groups[i] >= 0, "{}: episode {} has balance group {} (must be >= 0)", what, i,
+                  groups[i]);
+    const size_t g = static_cast<size_t>(groups[i]);
+    if (g >= total.size()) total.resize(g + 1, 0.0);
+    total[g] += amount[i];
+  }
+  std::vector<double> weights;
+  for (size_t i = 0; i < groups.size(); ++i) {
+    const double t = total[static_cast<size_t>(groups[i])];
+    TRAJCAT_CHECK(t > 0 && std::isfinite(t), "{}: balance group {} has nothing to sample", what,
+                  groups[i]);
+    weights.push_back(1.0 / t);
+  }
+  return weights;
+}
+
+void ChunkSampler::balance(const std::vector<int64_t>& balance_groups) {
+  std::vector<double> frames;
+  for (const Episode& e : dataset_.episodes) frames.push_back(static_cast<double>(e.num_frames()));
+  const std::vector<double> w = balanced_weights(balance_groups, frames, "chunk sampler");
+  for (Group& g : groups_) {
+    g.weighted = {0.0};
+    for (int64_t e : g.episodes) {
+      const size_t i = static_cast<size_t>(e);
+      g.weighted.push_back(g.weighted.back() + frames[i] * w[i]);
+    }
+  }
 }
 
 std::pair<int64_t, int64_t> ChunkSampler::window(int64_t i) const {
@@ -143,26 +180,55 @@ uint64_t ChunkSampler::uniform_below(uint64_t n) {
   return x % n;
 }
 
-std::vector<int64_t> ChunkSampler::sample_indices(int64_t batch_size) {
-  TRAJCAT_CHECK(batch_size >= 1, "chunk sampler: batch size must be >= 1, got {}", batch_size);
-  const Group* group = &groups_.front();
-  if (groups_.size() > 1) {
+double ChunkSampler::uniform01() { return static_cast<double>(rng_() >> 11) * 0x1.0p-53; }
+
+/// The group of this batch: by its number of windows, or with balance groups by its weight.
+const ChunkSampler::Group& ChunkSampler::pick_group() {
+  if (groups_.size() == 1) return groups_.front();
+  if (groups_.front().weighted.empty()) {
     const int64_t pick = static_cast<int64_t>(uniform_below(static_cast<uint64_t>(size())));
     const int64_t n = steps_[static_cast<size_t>(window(pick).first)];
     for (const Group& g : groups_) {
-      if (g.steps == n) group = &g;
+      if (g.steps == n) return g;
     }
   }
+  double total = 0.0;
+  for (const Group& g : groups_) total += g.weighted.back();
+  double pick = uniform01() * total;
+  for (const Group& g : groups_) {
+    if (pick < g.weighted.back()) return g;
+    pick -= g.weighted.back();
+  }
+  return groups_.back();  // rounding at the top end
+}
+
+/// One window of `group`, as an index into the whole dataset.
+int64_t ChunkSampler::pick_window(const Group& group) {
+  size_t member = 0;
+  int64_t start = 0;
+  if (group.weighted.empty()) {
+    const int64_t j =
+        static_cast<int64_t>(uniform_below(static_cast<uint64_t>(group.offsets.back())));
+    auto it = std::upper_bound(group.offsets.begin(), group.offsets.end(), j);
+    member = static_cast<size_t>(it - group.offsets.begin()) - 1;
+    start = j - group.offsets[member];
+  } else {
+    const double u = uniform01() * group.weighted.back();
+    auto it = std::upper_bound(group.weighted.begin(), group.weighted.end(), u);
+    member =
+        std::min(static_cast<size_t>(it - group.weighted.begin()) - 1, group.episodes.size() - 1);
+    const int64_t frames = group.offsets[member + 1] - group.offsets[member];
+    start = static_cast<int64_t>(uniform_below(static_cast<uint64_t>(frames)));
+  }
+  return offsets_[static_cast<size_t>(group.episodes[member])] + start;
+}
+
+std::vector<int64_t> ChunkSampler::sample_indices(int64_t batch_size) {
+  TRAJCAT_CHECK(batch_size >= 1, "chunk sampler: batch size must be >= 1, got {}", batch_size);
+  const Group& group = pick_group();
   std::vector<int64_t> out;
   out.reserve(static_cast<size_t>(batch_size));
-  for (int64_t b = 0; b < batch_size; ++b) {
-    const int64_t j =
-        static_cast<int64_t>(uniform_below(static_cast<uint64_t>(group->offsets.back())));
-    auto it = std::upper_bound(group->offsets.begin(), group->offsets.end(), j);
-    const size_t member = static_cast<size_t>(it - group->offsets.begin()) - 1;
-    const int64_t e = group->episodes[member];
-    out.push_back(offsets_[static_cast<size_t>(e)] + (j - group->offsets[member]));
-  }
+  for (int64_t b = 0; b < batch_size; ++b) out.push_back(pick_window(group));
   return out;
 }
 

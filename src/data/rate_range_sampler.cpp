@@ -33,7 +33,8 @@ RateRange RateRange::parse(const std::string& text, const std::string& flag) {
 }
 
 RateRangeSampler::RateRangeSampler(Dataset dataset, double window_s, RateRange range,
-                                   bool per_batch, uint64_t seed)
+                                   bool per_batch, uint64_t seed,
+                                   const std::vector<int64_t>& balance_groups)
     : dataset_(std::move(dataset)),
       window_s_(window_s),
       range_(range),
@@ -46,15 +47,21 @@ RateRangeSampler::RateRangeSampler(Dataset dataset, double window_s, RateRange r
                 "rate-range sampler: window {} s must be positive", window_s_);
   dataset_.validate(/*require_rate=*/true, /*check_finite=*/true);
   const Episode& first = dataset_.episodes.front();
-  cumulative_duration_.push_back(0.0);
+  std::vector<double> durations;
   for (const Episode& e : dataset_.episodes) {
     for (int64_t d = 0; d < e.action_dim(); ++d) {
       TRAJCAT_CHECK(e.kind(d) == first.kind(d),
                     "rate-range sampler: {}: dimension {} is {}, {} has {}", e.where(), d,
                     to_string(e.kind(d)), first.where(), to_string(first.kind(d)));
     }
-    cumulative_duration_.push_back(cumulative_duration_.back() +
-                                   static_cast<double>(e.num_frames()) / e.fs);
+    durations.push_back(static_cast<double>(e.num_frames()) / e.fs);
+  }
+  const std::vector<double> weights =
+      balance_groups.empty() ? std::vector<double>(durations.size(), 1.0)
+                             : balanced_weights(balance_groups, durations, "rate-range sampler");
+  cumulative_duration_.push_back(0.0);
+  for (size_t i = 0; i < durations.size(); ++i) {
+    cumulative_duration_.push_back(cumulative_duration_.back() + durations[i] * weights[i]);
   }
   (void)steps_at(range_.low);  // the window must give at least one step everywhere
 }

@@ -97,6 +97,40 @@ TEST(CatRangeTrainingTest, TrainsOnContinuousRatesAndResumesExactly) {
   EXPECT_THROW(bad.validate(), Error);
 }
 
+TEST(CatRangeTrainingTest, BalancedFilesAreRecordedAndKeptOnResume) {
+  testing::ScratchDir dir;
+  const std::string small = dir.file("small.hdf5"), large = dir.file("large.hdf5");
+  data::save_dataset(synthetic(1, 3, 30.0, 4), small);
+  data::save_dataset(synthetic(6, 3, 30.0, 5), large);
+  CatTrainOptions o = tiny(dir, "balanced.ckpt");
+  o.data = {small, large};
+  o.fs_range_low = 8.0;
+  o.fs_range_high = 40.0;
+  o.balance = "files";
+  o.stop_at = 8;
+  train_cat(o);
+  EXPECT_EQ(load_cat_checkpoint(o.out).training["options"].value("balance", ""), "files");
+
+  CatTrainOptions other = o;  // the same run without balancing is another run
+  other.stop_at = 0;
+  other.resume = true;
+  other.balance = "none";
+  EXPECT_THROW(train_cat(other), Error);
+  other.balance = "files";
+  EXPECT_EQ(train_cat(other).step, 16);
+
+  CatTrainOptions unbalanced = tiny(dir, "plain.ckpt");  // the default records no key
+  unbalanced.data = o.data;
+  unbalanced.steps = 2;
+  train_cat(unbalanced);
+  EXPECT_FALSE(load_cat_checkpoint(unbalanced.out).training["options"].contains("balance"));
+
+  CatTrainOptions bad = o;
+  bad.balance = "tasks";
+  EXPECT_THROW(bad.validate(), Error);
+  EXPECT_THROW(train_cat(o, synthetic(2, 3, 30.0, 6), {}), Error);  // in memory: no files
+}
+
 TEST(CatRangeTrainingTest, InitFineTunesFromACheckpoint) {
   testing::ScratchDir dir;
   CatTrainOptions base = tiny(dir, "base.ckpt");

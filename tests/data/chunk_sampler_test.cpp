@@ -158,6 +158,46 @@ TEST(ChunkSamplerTest, SamplesAreUniformOverWindows) {
   for (int h : hits) EXPECT_NEAR(h, expected, 0.15 * expected);
 }
 
+TEST(ChunkSamplerTest, BalanceGroupsShareTheWindowsEqually) {
+  // Group 0: one short episode (10 frames, 10 Hz); group 1: 90 + 60 frames at 10 and 20 Hz.
+  Dataset d = make_dataset({{10, 10}, {10, 90}, {20, 60}});
+  ChunkSampler sampler(d, ChunkSpec{}, 5, {0, 1, 1});
+  std::vector<int> per_episode(3, 0);
+  std::vector<int> hits(static_cast<size_t>(sampler.size()), 0);
+  const int draws = 60000;
+  for (int i = 0; i < draws / 6; ++i) {
+    const std::vector<int64_t> batch = sampler.sample_indices(6);
+    const int64_t e = sampler.window(batch.front()).first;
+    for (int64_t idx : batch) {
+      // One N per batch: the 10 Hz episodes share N = 10, the 20 Hz one N = 20.
+      EXPECT_EQ(sampler.steps_of_episode(sampler.window(idx).first), sampler.steps_of_episode(e));
+      ++per_episode[static_cast<size_t>(sampler.window(idx).first)];
+      ++hits[static_cast<size_t>(idx)];
+    }
+  }
+  // Half the windows from the 10-frame episode; the other half by frames within group 1.
+  EXPECT_NEAR(per_episode[0], draws * 0.5, 0.03 * draws);
+  EXPECT_NEAR(per_episode[1], draws * 0.5 * 90 / 150, 0.03 * draws);
+  EXPECT_NEAR(per_episode[2], draws * 0.5 * 60 / 150, 0.03 * draws);
+  // Every window of a group alike: episode 0's ten windows each about a tenth of its share.
+  for (int64_t i = 0; i < 10; ++i) EXPECT_NEAR(hits[static_cast<size_t>(i)], draws * 0.05, 450);
+
+  // Reproducible from the seed, and different from the unbalanced draws.
+  ChunkSampler again(d, ChunkSpec{}, 5, {0, 1, 1});
+  ChunkSampler plain(d, ChunkSpec{}, 5);
+  const std::vector<int64_t> first = again.sample_indices(32);
+  EXPECT_EQ(first, ChunkSampler(d, ChunkSpec{}, 5, {0, 1, 1}).sample_indices(32));
+  EXPECT_NE(first, plain.sample_indices(32));
+}
+
+TEST(ChunkSamplerTest, BadBalanceGroupsAreErrors) {
+  Dataset d = make_dataset({{10, 10}, {10, 20}});
+  EXPECT_THROW(ChunkSampler(d, ChunkSpec{}, 0, {0}), Error);      // one id per episode
+  EXPECT_THROW(ChunkSampler(d, ChunkSpec{}, 0, {0, -1}), Error);  // ids are >= 0
+  // Unused ids in between are fine: only the groups present share the windows.
+  EXPECT_NO_THROW(ChunkSampler(d, ChunkSpec{}, 0, {0, 3}));
+}
+
 TEST(ChunkSamplerTest, DeterministicAndStateRestores) {
   Dataset d = make_dataset({{10, 30}, {30, 50}, {50, 20}});
   ChunkSampler a(d, ChunkSpec{}, 7);

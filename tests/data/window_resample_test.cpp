@@ -131,6 +131,27 @@ TEST(RateRangeSamplerTest, RatesAreLogUniformOverTheRange) {
   for (float fs : one.fs) EXPECT_EQ(fs, one.fs.front());
 }
 
+TEST(RateRangeSamplerTest, BalanceGroupsShareTheDrawsEqually) {
+  // Group 0: a 2 s episode; group 1: 8 s and 4 s. Unbalanced, episode 0 gets 2/14 of the draws.
+  Dataset d;
+  d.episodes = {make_episode(10.0, 20, 1), make_episode(10.0, 80, 2), make_episode(20.0, 80, 3)};
+  RateRangeSampler sampler(d, 1.0, RateRange{8.0, 64.0}, false, 3, {0, 1, 1});
+  std::vector<int> per_episode(3, 0);
+  const int draws = 30000;
+  for (int i = 0; i < draws; ++i)
+    ++per_episode[static_cast<size_t>(sampler.draw_window(20.0).episode)];
+  EXPECT_NEAR(per_episode[0], draws * 0.5, 0.03 * draws);
+  EXPECT_NEAR(per_episode[1], draws * 0.5 * 8 / 12, 0.03 * draws);
+  EXPECT_NEAR(per_episode[2], draws * 0.5 * 4 / 12, 0.03 * draws);
+
+  // Without groups: by duration (the default, unchanged).
+  RateRangeSampler plain(d, 1.0, RateRange{8.0, 64.0}, false, 3);
+  int first = 0;
+  for (int i = 0; i < draws; ++i) first += plain.draw_window(20.0).episode == 0;
+  EXPECT_NEAR(first, draws * 2.0 / 14.0, 0.03 * draws);
+  EXPECT_THROW(RateRangeSampler(d, 1.0, RateRange{8.0, 64.0}, false, 3, {0, 1}), Error);
+}
+
 TEST(RateRangeSamplerTest, ParsesAndValidatesRanges) {
   const RateRange r = RateRange::parse("8:64");
   EXPECT_EQ(r.low, 8.0);

@@ -51,3 +51,14 @@ def test_bad_options_are_refused(g1, tmp_path):
         trajcat.train_tokenizer([g1], str(tmp_path / "x.ckpt"), stepz=3)
     with pytest.raises(trajcat.Error):
         trajcat.train_tokenizer([g1], str(tmp_path / "x.ckpt"), steps=0)
+    with pytest.raises(trajcat.Error, match="--balance 'tasks'"):
+        trajcat.train_tokenizer([g1], str(tmp_path / "x.ckpt"), balance="tasks", steps=2)
+
+
+def test_balance_and_delta_units_reach_the_checkpoint(g1, tmp_path):
+    out = str(tmp_path / "cat.ckpt")
+    trajcat.train_tokenizer([g1, g1], out, episodes="0-3", preset="tiny", steps=2, batch=8,
+                            threads=1, balance="files", delta_units="step")
+    with pytest.raises(trajcat.Error, match="balance"):  # another run: resume is refused
+        trajcat.train_tokenizer([g1, g1], out, episodes="0-3", preset="tiny", steps=4, batch=8,
+                                threads=1, delta_units="step", resume=True)

@@ -92,6 +92,26 @@ TEST(TokenizerCliTest, TrainInfoEncodeDecodeEval) {
   EXPECT_NE(refused.output.find("--init"), std::string::npos) << refused.output;
 }
 
+TEST(TokenizerCliTest, BalanceFilesIsShownByInfoAndBadValuesAreRefused) {
+  ScratchDir dir;
+  const std::string csv = write_csv(dir);
+  const std::string copy = dir.file("copy.csv");
+  fs::copy_file(csv, copy);
+  const std::string ckpt = dir.file("balanced.ckpt");
+  auto train = run_command(trajcat("train-tokenizer --data " + csv + " " + copy + " --out " + ckpt +
+                                   " --preset tiny --balance files --steps 2 --batch 4 "
+                                   "--threads 1"));
+  ASSERT_EQ(train.exit_code, 0) << train.output;
+  auto info = run_command(trajcat("info " + ckpt));
+  EXPECT_NE(info.output.find("(balanced: an equal share per file)"), std::string::npos)
+      << info.output;
+  auto bad = run_command(trajcat("train-tokenizer --data " + csv + " --out " +
+                                 dir.file("bad.ckpt") + " --balance tasks --steps 2"));
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.output.find("--balance"), std::string::npos) << bad.output;
+  EXPECT_FALSE(fs::exists(dir.file("bad.ckpt")));
+}
+
 /// The last held-out NMSE at `fs` in a training metrics file (train-tokenizer's JSONL).
 double last_validation_nmse(const std::string& metrics, double fs) {
   double nmse = -1;

@@ -56,7 +56,8 @@ void print_info(const std::string& path, const codec::CatTokenizer& cat) {
   if (t.contains("step")) fmt::print("trained:      {} steps\n", t["step"].get<int64_t>());
   if (t.contains("options")) {
     const json& o = t["options"];
-    fmt::print("data:         {}\n", fmt::join(o.value("data", std::vector<std::string>{}), ", "));
+    fmt::print("data:         {}{}\n", fmt::join(o.value("data", std::vector<std::string>{}), ", "),
+               o.value("balance", "none") == "files" ? " (balanced: an equal share per file)" : "");
     fmt::print("episodes:     train {}, held out {}\n",
                o.value("episodes", "").empty() ? "all" : o.value("episodes", ""),
                o.value("val_episodes", "").empty() ? "none" : o.value("val_episodes", ""));

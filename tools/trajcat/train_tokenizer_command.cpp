@@ -115,6 +115,11 @@ void add_data_flags(CLI::App* cmd, TrainTokenizerArgs* a) {
                   "rates (Hz) to validate at (default: --fs-mix, the --fs-range ends and middle, "
                   "or native)")
       ->check(rate_list());
+  cmd->add_option("--balance", o.balance,
+                  "share of the training windows per --data file: none (every window alike, so "
+                  "a file weighs by its length) or files (every file an equal share)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"none", "files"}));
   cmd->add_option("--init", o.init,
                   "fine-tune: start from this CAT checkpoint (config, weights, normalizer)");
   cmd->add_option("--fs", o.input_fs, "rate of sources that record none")->check(rate_hz());

@@ -58,6 +58,12 @@ struct CatTrainOptions {
   /// a fine-tuning (--init) or resumed run keeps its checkpoint's units. No effect without
   /// delta dimensions.
   std::string delta_units = "second";
+  /// How the training windows are shared among the `data` files: "none" (the default) draws
+  /// every window alike, so a file weighs by its length (frames, or duration with fs_range);
+  /// "files" gives every file an equal share, whatever its number and length of episodes
+  /// (data/chunk_sampler.h, data/rate_range_sampler.h). Paths only: the in-memory train_cat
+  /// refuses "files".
+  std::string balance = "none";
   /// Rates the held-out episodes are validated at (empty: fs_mix, or with fs_range its low,
   /// √(low·high) and high, or else the native rates).
   std::vector<double> val_fs;

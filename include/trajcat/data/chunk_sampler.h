@@ -73,12 +73,22 @@ struct ChunkBatch {
 /// Stacks `chunks`. Throws trajcat::Error when empty or when N or D differ (index named).
 ChunkBatch make_batch(const std::vector<Chunk>& chunks);
 
+/// Per element of `groups` ([E] ids ≥ 0), 1 / (the sum of `amount` over its group), so that
+/// every group's elements weigh 1 in all. Throws trajcat::Error (naming `what`) when the sizes
+/// differ, an id is negative or a group's amount is not positive.
+std::vector<double> balanced_weights(const std::vector<int64_t>& groups,
+                                     const std::vector<double>& amount, const std::string& what);
+
 /// Enumerates every window of a dataset and samples reproducible random batches.
 ///
 /// sample()/sample_indices() draw a batch whose chunks all share one N: a group of windows with
 /// equal N is picked with probability proportional to its number of windows, then the batch is
 /// drawn uniformly with replacement inside it. Each drawn window is therefore uniform over all
 /// windows of the dataset; with one rate (or a fixed chunk_size) this is plain uniform sampling.
+/// With `balance_groups` ([E] a group id per episode, e.g. the file it came from), every group
+/// gets an equal share of the windows instead: a window of group g is drawn with probability
+/// ∝ 1 / (windows of g), the same for every window of g, so a file of short or few episodes is
+/// seen as often as a large one; the batch's N is then picked by its share of that weight.
 /// The draws use std::mt19937_64 with a platform-independent integer mapping, so a seed gives
 /// the same batches everywhere; state() / set_state() save and restore the generator exactly
 /// for checkpoint resume.
@@ -86,8 +96,10 @@ class ChunkSampler {
  public:
   /// Takes the dataset (copy or move it in). Throws trajcat::Error when it has no episodes, an
   /// episode is invalid (Episode::validate, rate required), dimensions disagree, or the spec
-  /// gives N < 1 at some episode's rate (episode named).
-  explicit ChunkSampler(Dataset dataset, ChunkSpec spec = {}, uint64_t seed = 0);
+  /// gives N < 1 at some episode's rate (episode named), or `balance_groups` is neither empty
+  /// nor one non-negative id per episode.
+  explicit ChunkSampler(Dataset dataset, ChunkSpec spec = {}, uint64_t seed = 0,
+                        const std::vector<int64_t>& balance_groups = {});
 
   int64_t size() const { return offsets_.back(); }  ///< number of windows (= frames)
   /// Chunk for window i in [0, size()); deterministic, for evaluation.
@@ -115,9 +127,15 @@ class ChunkSampler {
     int64_t steps = 0;              ///< N shared by the group
     std::vector<int64_t> episodes;  ///< member episodes
     std::vector<int64_t> offsets;   ///< window prefix sums over members, size + 1
+    /// With balance groups: prefix sums over members of (windows × window weight), size + 1
+    std::vector<double> weighted;
   };
 
   uint64_t uniform_below(uint64_t n);
+  double uniform01();  ///< [0, 1), 53 bits
+  void balance(const std::vector<int64_t>& balance_groups);
+  const Group& pick_group();
+  int64_t pick_window(const Group& group);
 
   Dataset dataset_;
   ChunkSpec spec_;

@@ -10,7 +10,9 @@
 /// (continuous, so windows also start between source steps); N = round(fs · window_s) rows
 /// (the ChunkSpec rule). A batch stacks B windows padded to the largest N among them (mask 0,
 /// padding conventions of data/chunk_sampler.h); with `per_batch`, one rate is drawn per batch
-/// instead (no padding: cheaper per step, fewer rates per step).
+/// instead (no padding: cheaper per step, fewer rates per step). With `balance_groups` ([E] a
+/// group id per episode, e.g. the file it came from), each group gets an equal share of the
+/// draws: episode e of group g with probability ∝ (T_e / fs_e) / (duration of g).
 /// All draws come from one std::mt19937_64 with platform-independent mappings (53-bit doubles),
 /// so a seed gives the same batches everywhere; state() / set_state() save and restore it for
 /// checkpoint resume.
@@ -39,9 +41,10 @@ class RateRangeSampler {
  public:
   /// Takes the dataset (episodes at their native rates). Throws trajcat::Error when it has no
   /// episodes, an episode is invalid (rate required, finite values), dimensions or action kinds
-  /// disagree, the range is invalid, or window_s is not positive.
+  /// disagree, the range is invalid, window_s is not positive, or `balance_groups` is neither
+  /// empty nor one non-negative id per episode.
   RateRangeSampler(Dataset dataset, double window_s, RateRange range, bool per_batch = false,
-                   uint64_t seed = 0);
+                   uint64_t seed = 0, const std::vector<int64_t>& balance_groups = {});
 
   /// A log-uniform rate in [low, high]; advances the generator.
   double draw_rate();
@@ -67,7 +70,8 @@ class RateRangeSampler {
   double window_s_;
   RateRange range_;
   bool per_batch_;
-  std::vector<double> cumulative_duration_;  ///< [E + 1] prefix sums of T_e / fs_e
+  /// [E + 1] prefix sums of T_e / fs_e (with balance groups, each divided by its group's total)
+  std::vector<double> cumulative_duration_;
   std::mt19937_64 rng_;
 };
 
