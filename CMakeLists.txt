@@ -42,7 +42,8 @@ include(cmake/TrajcatTargets.cmake)
 include(cmake/OmpDefaults.cmake)
 
 # Library areas (DESIGN.md §2). Each area is one static library built from src/<area>/*.cpp.
-trajcat_add_area(core DEPS nlohmann_json::nlohmann_json spdlog::spdlog fmt::fmt ZLIB::ZLIB)
+trajcat_add_area(core DEPS nlohmann_json::nlohmann_json spdlog::spdlog fmt::fmt ZLIB::ZLIB
+                 OpenSSL::Crypto)
 trajcat_add_area(data DEPS trajcat_core trajcat::compression trajcat::hdf5 ${CMAKE_DL_LIBS})
 # FFmpeg's headers only: src/data/ffmpeg_library.cpp loads the libraries at the first video read.
 target_include_directories(trajcat_data PRIVATE ${FFMPEG_INCLUDE_DIRS})

@@ -67,6 +67,8 @@ endif()
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 pkg_check_modules(BLOSC REQUIRED IMPORTED_TARGET blosc)
 find_package(ZLIB REQUIRED)
+# SHA-256 of files (core/file_digest.h): libcrypto, already a dependency of gRPC.
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 find_library(SNAPPY_LIBRARY NAMES snappy REQUIRED)
 find_path(SNAPPY_INCLUDE_DIR NAMES snappy-c.h REQUIRED)
 

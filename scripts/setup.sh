@@ -11,7 +11,7 @@ PACKAGES=(
   ocl-icd-opencl-dev
   libmujoco-dev libqhull-dev libosmesa6-dev ffmpeg
   libavformat-dev libavcodec-dev libswscale-dev libavutil-dev
-  libhdf5-dev libsnappy-dev libzstd-dev zlib1g-dev libblosc-dev liblz4-dev
+  libhdf5-dev libsnappy-dev libzstd-dev zlib1g-dev libblosc-dev liblz4-dev libssl-dev
   nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev libpng-dev
   gnuplot-nox

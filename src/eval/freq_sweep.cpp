@@ -20,6 +20,7 @@
 #include "trajcat/core/atomic_file.h"
 #include "trajcat/core/checkpoint_file.h"
 #include "trajcat/core/error.h"
+#include "trajcat/core/file_digest.h"
 #include "trajcat/core/message_text.h"
 #include "trajcat/data/dataset_io.h"
 #include "trajcat/eval/closed_loop.h"
@@ -328,10 +329,6 @@ void SweepLog::note(const std::string& line) {
   spdlog::info("{}", line);
 }
 
-std::string file_crc32(const std::string& path) {
-  return fmt::format("{:08x}", crc32_of(read_file(path)));
-}
-
 void check_sweep_settings(const FreqSweepOptions& o) {
   const json all = o.to_json();
   json settings = json::object();
@@ -345,8 +342,9 @@ void check_sweep_settings(const FreqSweepOptions& o) {
   if (!o.cat_tokenizer.empty()) {
     // The file's content, not only its path: another tokenizer written to the same path is
     // refused. Directories made before this was recorded are taken to hold this one.
-    settings["cat_tokenizer_crc32"] = file_crc32(o.cat_tokenizer);
-    defaults["cat_tokenizer_crc32"] = settings["cat_tokenizer_crc32"];
+    // (SHA-256: the CRC-32 recorded before 2026-12-25 is the same for every checkpoint.)
+    settings["cat_tokenizer_sha256"] = file_sha256(o.cat_tokenizer);
+    defaults["cat_tokenizer_sha256"] = settings["cat_tokenizer_sha256"];
   }
   check_recorded_settings((fs::path(o.out) / "settings.json").string(), settings, defaults,
                           "freq-sweep", o.out, "a sweep");
@@ -413,8 +411,8 @@ std::string train_sweep_tokenizer(const FreqSweepOptions& o, const SweepDemos& d
   if (std::find(o.methods.begin(), o.methods.end(), "cat") == o.methods.end()) return "";
   if (!o.cat_tokenizer.empty()) {
     codec::CatTokenizer::load(o.cat_tokenizer);  // verified (checksums, config) before any cell
-    log.record(fmt::format("tokenizer: {} (--cat-tokenizer, crc32 {}), not trained here",
-                           o.cat_tokenizer, file_crc32(o.cat_tokenizer)));
+    log.record(fmt::format("tokenizer: {} (--cat-tokenizer, sha256 {}), not trained here",
+                           o.cat_tokenizer, file_sha256(o.cat_tokenizer)));
     return o.cat_tokenizer;
   }
   // Files in table order (task, then rate), the order the tokenizer's data list records.

@@ -21,6 +21,7 @@
 #include "trajcat/codec/cat_trainer.h"
 #include "trajcat/core/atomic_file.h"
 #include "trajcat/core/error.h"
+#include "trajcat/core/file_digest.h"
 #include "trajcat/eval/closed_loop.h"
 
 namespace trajcat::eval {
@@ -179,7 +180,7 @@ TEST(FreqSweep, TokenizerFromAnotherSweep) {
             std::string::npos)
       << table;
   const std::string log = read_file(r.log_path);
-  EXPECT_NE(log.find("(--cat-tokenizer, crc32 " + file_crc32(shared.cat_tokenizer) +
+  EXPECT_NE(log.find("(--cat-tokenizer, sha256 " + file_sha256(shared.cat_tokenizer) +
                      "), not trained here"),
             std::string::npos)
       << log;
@@ -191,13 +192,14 @@ TEST(FreqSweep, TokenizerFromAnotherSweep) {
   const std::string e = testing::error_of([&] { run_freq_sweep(own_tokenizer); });
   EXPECT_NE(e.find("cat_tokenizer"), std::string::npos) << e;
   // So is another file written over the same path (checked by content before it is loaded).
-  const std::string recorded = file_crc32(shared.cat_tokenizer);
+  const std::string recorded = file_sha256(shared.cat_tokenizer);
   EXPECT_NE(read_file((fs::path(shared.out) / "settings.json").string()).find(recorded),
             std::string::npos);
   const std::string own_bytes = read_file(shared.cat_tokenizer);
   write_file_atomic(shared.cat_tokenizer, own_bytes + "another tokenizer");
   const std::string changed = testing::error_of([&] { run_freq_sweep(shared); });
-  EXPECT_NE(changed.find("cat_tokenizer_crc32 \"" + recorded + "\""), std::string::npos) << changed;
+  EXPECT_NE(changed.find("cat_tokenizer_sha256 \"" + recorded + "\""), std::string::npos)
+      << changed;
   write_file_atomic(shared.cat_tokenizer, own_bytes);
   // A missing file is named before anything runs, a corrupt one before any policy trains.
   FreqSweepOptions missing = shared;

@@ -183,9 +183,6 @@ codec::CatTrainOptions sweep_tokenizer_options(const FreqSweepOptions& options,
                                                const std::vector<std::string>& files,
                                                const std::string& path);
 
-/// CRC-32 of the whole file at `path` as 8 hex digits. Throws trajcat::Error when unreadable.
-std::string file_crc32(const std::string& path);
-
 /// " --set key=value" for every config override (values as train-tokenizer's --set reads them).
 std::string set_flags(const nlohmann::json& overrides);
 
@@ -194,7 +191,8 @@ std::string set_flags(const nlohmann::json& overrides);
 /// have the same ones, or it would reuse cells made with other settings under its own labels:
 /// throws trajcat::Error naming the first setting that differs. Tasks, rates, methods,
 /// evaluation episodes, threads and jobs may change (cells are added or re-evaluated). With
-/// cat_tokenizer it also records cat_tokenizer_crc32 (file_crc32 of it).
+/// cat_tokenizer it also records cat_tokenizer_sha256 (core/file_digest.h; directories made
+/// before it recorded cat_tokenizer_crc32, which every checkpoint shares, and are not checked).
 void check_sweep_settings(const FreqSweepOptions& options);
 
 /// The mechanism of check_sweep_settings, shared with experiment ablate's recon/settings.json:
