@@ -579,9 +579,9 @@ CatTrainResult train_cat(const CatTrainOptions& options) {
   o.validate();
   nn::set_training_threads(o.threads);
   auto wall_start = std::chrono::steady_clock::now();
-  std::vector<int64_t> file_of;
-  data::Dataset train = load_training_set(o, o.data, o.episodes, o.fs_mix, &file_of);
-  if (o.balance == "none") file_of.clear();
+  std::vector<int64_t> file_of;  // stays empty unless the files are balanced
+  data::Dataset train =
+      load_training_set(o, o.data, o.episodes, o.fs_mix, o.balance == "files" ? &file_of : nullptr);
   data::Dataset val;
   if (!o.val_data.empty()) {
     val = load_training_set(o, o.val_data, o.val_episodes, validation_rates(o));
