@@ -223,6 +223,7 @@ codec::CatTrainOptions sweep_tokenizer_options(const FreqSweepOptions& o,
   codec::use_default_rate_range(co);
   co.config_overrides = o.cat_overrides;
   co.delta_units = o.cat_delta_units;
+  co.balance = o.cat_balance;
   co.steps = o.cat_steps;
   co.batch = o.cat_batch;
   co.lr = o.cat_lr;
@@ -265,6 +266,12 @@ void FreqSweepOptions::validate() const {
   TRAJCAT_CHECK(jobs >= 1, "--jobs {}: expected at least 1", jobs);
   TRAJCAT_CHECK(cat_delta_units == "step" || cat_delta_units == "second",
                 "--cat-delta-units '{}': expected 'step' or 'second'", cat_delta_units);
+  TRAJCAT_CHECK(cat_balance == "none" || cat_balance == "files",
+                "--cat-balance '{}': expected 'none' or 'files'", cat_balance);
+  TRAJCAT_CHECK(cat_balance == "none" || cat_tokenizer.empty(),
+                "--cat-balance {} applies to the tokenizer the sweep trains, not to "
+                "--cat-tokenizer '{}' (trained elsewhere: train-tokenizer --balance)",
+                cat_balance, cat_tokenizer);
   TRAJCAT_CHECK(cat_tokenizer.empty() || fs::is_regular_file(cat_tokenizer),
                 "--cat-tokenizer '{}': no such file", cat_tokenizer);
   nn::parse_device(device);  // names --device and why it cannot be used
@@ -290,6 +297,7 @@ json FreqSweepOptions::to_json() const {
           {"cat_lr", cat_lr},
           {"cat_overrides", cat_overrides},
           {"cat_delta_units", cat_delta_units},
+          {"cat_balance", cat_balance},
           {"cat_tokenizer", cat_tokenizer},
           {"vq_steps", vq_steps},
           {"policy_preset", policy_preset},
@@ -332,13 +340,15 @@ void SweepLog::note(const std::string& line) {
 void check_sweep_settings(const FreqSweepOptions& o) {
   const json all = o.to_json();
   json settings = json::object();
-  for (const char* key : {"demos", "seed", "cat_preset", "cat_steps", "cat_batch", "cat_lr",
-                          "cat_overrides", "cat_delta_units", "cat_tokenizer", "vq_steps",
-                          "policy_preset", "policy_steps", "policy_batch", "policy_lr"}) {
+  for (const char* key :
+       {"demos", "seed", "cat_preset", "cat_steps", "cat_batch", "cat_lr", "cat_overrides",
+        "cat_delta_units", "cat_balance", "cat_tokenizer", "vq_steps", "policy_preset",
+        "policy_steps", "policy_batch", "policy_lr"}) {
     settings[key] = all.at(key);
   }
   json defaults = FreqSweepOptions().to_json();
   defaults["cat_delta_units"] = "step";  // the default when sweeps did not record it
+  defaults["cat_balance"] = "none";      // the only choice before it was recorded
   if (!o.cat_tokenizer.empty()) {
     // The file's content, not only its path: another tokenizer written to the same path is
     // refused. Directories made before this was recorded are taken to hold this one.
@@ -424,9 +434,10 @@ std::string train_sweep_tokenizer(const FreqSweepOptions& o, const SweepDemos& d
   codec::CatTrainOptions co = sweep_tokenizer_options(o, files, path);
   const std::string cmd = fmt::format(
       "trajcat train-tokenizer --data {} --out {} --preset {}{} --steps {} --batch {} --lr {:g} "
-      "--seed {}{}",
+      "--seed {}{}{}",
       fmt::join(files, " "), path, o.cat_preset, set_flags(o.cat_overrides), o.cat_steps,
-      o.cat_batch, co.lr, o.seed, device_flag(o.device));
+      o.cat_batch, co.lr, o.seed, o.cat_balance == "none" ? "" : " --balance " + o.cat_balance,
+      device_flag(o.device));
   train_tokenizer_unless_done(co, cmd, log);
   return path;
 }

@@ -287,6 +287,42 @@ TEST(FreqSweep, TokenizerDeltaUnitsReachTheTokenizer) {
   EXPECT_THROW(o.validate(), Error);
 }
 
+TEST(FreqSweep, TokenizerBalanceReachesTheTokenizerAndIsRecorded) {
+  testing::ScratchDir dir;
+  FreqSweepOptions o;
+  o.tasks = {"lift"};
+  o.out = dir.file("sweep");
+  EXPECT_EQ(sweep_tokenizer_options(o, {"d.hdf5"}, "cat.ckpt").balance, "none");
+  o.cat_balance = "files";
+  EXPECT_EQ(sweep_tokenizer_options(o, {"d.hdf5"}, "cat.ckpt").balance, "files");
+  o.validate();
+  EXPECT_EQ(o.to_json().at("cat_balance"), "files");
+  o.cat_balance = "tasks";
+  EXPECT_NE(testing::error_of([&] { o.validate(); }).find("--cat-balance 'tasks'"),
+            std::string::npos);
+  // A tokenizer trained elsewhere has its own weighting: asking for one here is an error.
+  o.cat_balance = "files";
+  o.cat_tokenizer = dir.file("cat.ckpt");
+  write_file_atomic(o.cat_tokenizer, "not read by validate");
+  EXPECT_NE(testing::error_of([&] { o.validate(); }).find("--cat-tokenizer"), std::string::npos);
+  // A directory made before the key existed holds an unbalanced tokenizer.
+  o.cat_tokenizer.clear();
+  fs::create_directories(o.out);
+  nlohmann::json old = nlohmann::json::object();
+  for (const char* key : {"demos", "seed", "cat_preset", "cat_steps", "cat_batch", "cat_lr",
+                          "cat_overrides", "cat_delta_units", "cat_tokenizer", "vq_steps",
+                          "policy_preset", "policy_steps", "policy_batch", "policy_lr"}) {
+    old[key] = o.to_json().at(key);
+  }
+  write_file_atomic((fs::path(o.out) / "settings.json").string(), old.dump());
+  const std::string e = testing::error_of([&] { check_sweep_settings(o); });
+  EXPECT_NE(e.find("cat_balance \"none\" (not recorded: the default then), not \"files\""),
+            std::string::npos)
+      << e;
+  o.cat_balance = "none";
+  EXPECT_NO_THROW(check_sweep_settings(o));
+}
+
 TEST(FreqSweep, DeviceReachesTrainingAndIsChecked) {
   FreqSweepOptions o;
   o.tasks = {"lift"};

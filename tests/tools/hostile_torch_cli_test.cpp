@@ -182,5 +182,17 @@ TEST(HostileTorchCliTest, SweepMergeMistakesAreOneLineErrors) {
   EXPECT_EQ(read_file(dir.file("empty/sweep.json")), "{\"options\": 3}");
 }
 
+TEST(HostileTorchCliTest, SweepTokenizerBalanceMistakesAreOneLineErrors) {
+  ScratchDir dir;
+  write_file_atomic(dir.file("cat.ckpt"), "a tokenizer trained elsewhere");
+  expect_clean_error(
+      "experiment freq-sweep --tasks lift --cat-balance tasks --out " + dir.file("s"),
+      "--cat-balance");
+  expect_clean_error("experiment freq-sweep --tasks lift --cat-balance files --cat-tokenizer " +
+                         dir.file("cat.ckpt") + " --out " + dir.file("s"),
+                     "not to --cat-tokenizer");
+  EXPECT_FALSE(fs::exists(dir.file("s")));  // refused before anything is written
+}
+
 }  // namespace
 }  // namespace trajcat

@@ -119,6 +119,11 @@ void add_freq_sweep(CLI::App* experiment) {
   cmd->add_option("--cat-tokenizer", o->cat_tokenizer,
                   "a trained tokenizer for every cat cell instead of training one here (e.g. one "
                   "trained on several sweeps' demos/: the protocol's one tokenizer)");
+  cmd->add_option("--cat-balance", o->cat_balance,
+                  "how the tokenizer trained here weights its task-and-rate files: none (every "
+                  "window alike) or files (an equal share each); train-tokenizer --balance")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"none", "files"}));
   cmd->add_option("--vq-steps", o->vq_steps, "steps of the shared VQ codec (0 = its default)")
       ->capture_default_str()
       ->check(count(0));

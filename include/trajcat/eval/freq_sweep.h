@@ -66,11 +66,16 @@ struct FreqSweepOptions {
   /// directory whose settings.json has no such key was made in "step" (the default until
   /// 2026-12-23).
   std::string cat_delta_units = "second";
+  /// How the tokenizer this sweep trains weights its files (CatTrainOptions::balance): "none"
+  /// (every window alike, so a task or rate with more frames gets more) or "files" (every
+  /// task-and-rate file an equal share). A sweep directory whose settings.json has no such key
+  /// was made with "none". Not with cat_tokenizer (that file was trained elsewhere).
+  std::string cat_balance = "none";
   /// A trained tokenizer file (train-tokenizer) every cat cell uses instead of one trained on
   /// this sweep's demonstrations: the protocol's one tokenizer on every task and rate when the
   /// tasks run as separate sweeps (their own demonstrations and policy budgets), e.g. trained on
   /// all of those sweeps' demos/. Empty = train one (cat_preset, cat_steps, ...; those options
-  /// are then unused). Recorded in settings.json with the file's CRC-32: a sweep directory
+  /// are then unused). Recorded in settings.json with the file's SHA-256: a sweep directory
   /// keeps the tokenizer it was made with, a different file at the same path is refused.
   std::string cat_tokenizer;
   /// The shared VQ codec's optimizer steps (0 = the codec's default); FAST and VQ otherwise
