@@ -15,6 +15,7 @@
 #include <spdlog/spdlog.h>
 
 #include "trajcat/codec/cat_tokenizer.h"
+#include "trajcat/codec/cat_tokenizer_digest.h"
 #include "trajcat/codec/cat_trainer.h"
 #include "trajcat/codec/codec_fit.h"
 #include "trajcat/core/atomic_file.h"
@@ -350,11 +351,13 @@ void check_sweep_settings(const FreqSweepOptions& o) {
   defaults["cat_delta_units"] = "step";  // the default when sweeps did not record it
   defaults["cat_balance"] = "none";      // the only choice before it was recorded
   if (!o.cat_tokenizer.empty()) {
-    // The file's content, not only its path: another tokenizer written to the same path is
-    // refused. Directories made before this was recorded are taken to hold this one.
-    // (SHA-256: the CRC-32 recorded before 2026-12-25 is the same for every checkpoint.)
-    settings["cat_tokenizer_sha256"] = file_sha256(o.cat_tokenizer);
-    defaults["cat_tokenizer_sha256"] = settings["cat_tokenizer_sha256"];
+    // What the file computes, not only its path: another tokenizer written to the same path is
+    // refused, the same one trained again (other bytes, same weights) is not. Directories made
+    // before this was recorded are taken to hold this one. (The whole-file SHA-256 recorded on
+    // 2026-12-25 and the CRC-32 before it are not checked: the first differs between identical
+    // runs, the second is the same for every checkpoint.)
+    settings["cat_tokenizer_model_sha256"] = codec::cat_tokenizer_digest(o.cat_tokenizer);
+    defaults["cat_tokenizer_model_sha256"] = settings["cat_tokenizer_model_sha256"];
   }
   check_recorded_settings((fs::path(o.out) / "settings.json").string(), settings, defaults,
                           "freq-sweep", o.out, "a sweep");
@@ -421,8 +424,10 @@ std::string train_sweep_tokenizer(const FreqSweepOptions& o, const SweepDemos& d
   if (std::find(o.methods.begin(), o.methods.end(), "cat") == o.methods.end()) return "";
   if (!o.cat_tokenizer.empty()) {
     codec::CatTokenizer::load(o.cat_tokenizer);  // verified (checksums, config) before any cell
-    log.record(fmt::format("tokenizer: {} (--cat-tokenizer, sha256 {}), not trained here",
-                           o.cat_tokenizer, file_sha256(o.cat_tokenizer)));
+    log.record(fmt::format(
+        "tokenizer: {} (--cat-tokenizer, model sha256 {}, file sha256 {}), not trained here",
+        o.cat_tokenizer, codec::cat_tokenizer_digest(o.cat_tokenizer),
+        file_sha256(o.cat_tokenizer)));
     return o.cat_tokenizer;
   }
   // Files in table order (task, then rate), the order the tokenizer's data list records.

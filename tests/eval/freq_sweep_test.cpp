@@ -18,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "support/test_support.h"
+#include "trajcat/codec/cat_tokenizer_digest.h"
 #include "trajcat/codec/cat_trainer.h"
 #include "trajcat/core/atomic_file.h"
 #include "trajcat/core/error.h"
@@ -180,8 +181,9 @@ TEST(FreqSweep, TokenizerFromAnotherSweep) {
             std::string::npos)
       << table;
   const std::string log = read_file(r.log_path);
-  EXPECT_NE(log.find("(--cat-tokenizer, sha256 " + file_sha256(shared.cat_tokenizer) +
-                     "), not trained here"),
+  const std::string recorded = codec::cat_tokenizer_digest(shared.cat_tokenizer);
+  EXPECT_NE(log.find("(--cat-tokenizer, model sha256 " + recorded + ", file sha256 " +
+                     file_sha256(shared.cat_tokenizer) + "), not trained here"),
             std::string::npos)
       << log;
   EXPECT_EQ(log.find("trajcat train-tokenizer"), std::string::npos) << log;
@@ -191,15 +193,25 @@ TEST(FreqSweep, TokenizerFromAnotherSweep) {
   own_tokenizer.cat_tokenizer.clear();
   const std::string e = testing::error_of([&] { run_freq_sweep(own_tokenizer); });
   EXPECT_NE(e.find("cat_tokenizer"), std::string::npos) << e;
-  // So is another file written over the same path (checked by content before it is loaded).
-  const std::string recorded = file_sha256(shared.cat_tokenizer);
+  // So is another tokenizer written over the same path (checked before it is loaded)...
   EXPECT_NE(read_file((fs::path(shared.out) / "settings.json").string()).find(recorded),
             std::string::npos);
   const std::string own_bytes = read_file(shared.cat_tokenizer);
-  write_file_atomic(shared.cat_tokenizer, own_bytes + "another tokenizer");
+  const std::vector<std::string> demos = {(fs::path(o.out) / "demos" / "lift-10hz.hdf5").string()};
+  codec::CatTrainOptions other = sweep_tokenizer_options(o, demos, dir.file("other.ckpt"));
+  other.seed = o.seed + 1;
+  codec::train_cat(other);
+  fs::copy_file(other.out, shared.cat_tokenizer, fs::copy_options::overwrite_existing);
   const std::string changed = testing::error_of([&] { run_freq_sweep(shared); });
-  EXPECT_NE(changed.find("cat_tokenizer_sha256 \"" + recorded + "\""), std::string::npos)
+  EXPECT_NE(changed.find("cat_tokenizer_model_sha256 \"" + recorded + "\""), std::string::npos)
       << changed;
+  // ...but the same tokenizer trained again is not, though its file's bytes may differ (the
+  // optimizer state's order follows memory addresses).
+  codec::CatTrainOptions again = sweep_tokenizer_options(o, demos, dir.file("again.ckpt"));
+  codec::train_cat(again);
+  EXPECT_EQ(codec::cat_tokenizer_digest(again.out), recorded);
+  fs::copy_file(again.out, shared.cat_tokenizer, fs::copy_options::overwrite_existing);
+  EXPECT_NO_THROW(run_freq_sweep(shared));
   write_file_atomic(shared.cat_tokenizer, own_bytes);
   // A missing file is named before anything runs, a corrupt one before any policy trains.
   FreqSweepOptions missing = shared;

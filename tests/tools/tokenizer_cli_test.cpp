@@ -48,6 +48,20 @@ TEST(TokenizerCliTest, TrainInfoEncodeDecodeEval) {
   EXPECT_NE(info.output.find("K = 4"), std::string::npos) << info.output;
   EXPECT_NE(info.output.find("12 steps"), std::string::npos) << info.output;
   EXPECT_NE(info.output.find("rates:        10, 20 Hz"), std::string::npos) << info.output;
+  // The same command again writes the same tokenizer: info names it alike.
+  auto again =
+      run_command(trajcat("train-tokenizer --data " + csv + " --out " + dir.file("again.ckpt") +
+                          " --preset tiny --fs-mix 10,20 --steps 12 --batch 4 "
+                          "--episodes 0-1 --val-episodes 2 --val-every 6 --threads 1"));
+  ASSERT_EQ(again.exit_code, 0) << again.output;
+  const auto digest_of = [](const std::string& text) {
+    const size_t at = text.find("model sha256: ");
+    return at == std::string::npos ? std::string() : text.substr(at + 14, 64);
+  };
+  const std::string digest = digest_of(info.output);
+  EXPECT_EQ(digest.find_first_not_of("0123456789abcdef"), std::string::npos) << info.output;
+  EXPECT_EQ(digest.size(), 64u) << info.output;
+  EXPECT_EQ(digest_of(run_command(trajcat("info " + dir.file("again.ckpt"))).output), digest);
 
   auto enc = run_command(trajcat("encode --ckpt " + ckpt + " --data " + csv +
                                  " --episodes 2 --out " + dir.file("z.json")));

@@ -15,6 +15,7 @@
 #include "list_flags.h"
 #include "load_flags.h"
 #include "trajcat/codec/cat_tokenizer.h"
+#include "trajcat/codec/cat_tokenizer_digest.h"
 #include "trajcat/codec/recon_eval.h"
 #include "trajcat/core/atomic_file.h"
 #include "trajcat/core/error.h"
@@ -50,6 +51,9 @@ struct TokenizerArgs {
 void print_info(const std::string& path, const codec::CatTokenizer& cat) {
   const json& t = cat.training();
   fmt::print("checkpoint:   {}\n", path);
+  // What `experiment freq-sweep --cat-tokenizer` records; the same for the same tokenizer
+  // trained again, unlike the file's own SHA-256.
+  fmt::print("model sha256: {}\n", codec::cat_tokenizer_digest(path));
   fmt::print("parameters:   {}\n", cat.parameter_count());
   fmt::print("latents:      K = {} × D_z = {}\n", cat.num_latents(), cat.latent_dim());
   fmt::print("action dim:   {}\n", cat.action_dim());
