@@ -75,8 +75,9 @@ struct FreqSweepOptions {
   /// this sweep's demonstrations: the protocol's one tokenizer on every task and rate when the
   /// tasks run as separate sweeps (their own demonstrations and policy budgets), e.g. trained on
   /// all of those sweeps' demos/. Empty = train one (cat_preset, cat_steps, ...; those options
-  /// are then unused). Recorded in settings.json with the file's SHA-256: a sweep directory
-  /// keeps the tokenizer it was made with, a different file at the same path is refused.
+  /// are then unused). Recorded in settings.json with the SHA-256 of what it computes
+  /// (codec/cat_tokenizer_digest.h): a sweep directory keeps the tokenizer it was made with, a
+  /// different one at the same path is refused, the same one trained again is not.
   std::string cat_tokenizer;
   /// The shared VQ codec's optimizer steps (0 = the codec's default); FAST and VQ otherwise
   /// use their default options.
