@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <initializer_list>
 #include <string>
 #include <utility>
 #include <vector>
@@ -229,6 +230,15 @@ TEST(FreqSweep, TokenizerFromAnotherSweep) {
   EXPECT_FALSE(fs::exists(fs::path(corrupt.out) / "policies" / "lift-10hz-cat-seed0.ckpt"));
 }
 
+/// Writes `o.out`/settings.json as a sweep made before the other settings were recorded: only
+/// `keys`, with `o`'s values.
+void write_settings_with_only(const FreqSweepOptions& o, std::initializer_list<const char*> keys) {
+  fs::create_directories(o.out);
+  nlohmann::json recorded = nlohmann::json::object();
+  for (const char* key : keys) recorded[key] = o.to_json().at(key);
+  write_file_atomic((fs::path(o.out) / "settings.json").string(), recorded.dump());
+}
+
 /// A sweep directory from before the option existed (no cat_delta_units in settings.json) was
 /// made in per-step units: resumable with "step", refused with today's default.
 TEST(FreqSweep, SettingsWithoutDeltaUnitsWereMadeInStepUnits) {
@@ -236,14 +246,9 @@ TEST(FreqSweep, SettingsWithoutDeltaUnitsWereMadeInStepUnits) {
   FreqSweepOptions o;
   o.tasks = {"lift"};
   o.out = dir.file("old");
-  fs::create_directories(o.out);
-  nlohmann::json old = nlohmann::json::object();
-  for (const char* key :
-       {"demos", "seed", "cat_preset", "cat_steps", "cat_batch", "cat_lr", "cat_overrides",
-        "vq_steps", "policy_preset", "policy_steps", "policy_batch", "policy_lr"}) {
-    old[key] = o.to_json().at(key);
-  }
-  write_file_atomic((fs::path(o.out) / "settings.json").string(), old.dump());
+  write_settings_with_only(
+      o, {"demos", "seed", "cat_preset", "cat_steps", "cat_batch", "cat_lr", "cat_overrides",
+          "vq_steps", "policy_preset", "policy_steps", "policy_batch", "policy_lr"});
   ASSERT_EQ(o.cat_delta_units, "second");
   const std::string e = testing::error_of([&] { check_sweep_settings(o); });
   EXPECT_NE(e.find("cat_delta_units \"step\" (not recorded: the default then), not \"second\""),
@@ -319,14 +324,9 @@ TEST(FreqSweep, TokenizerBalanceReachesTheTokenizerAndIsRecorded) {
   EXPECT_NE(testing::error_of([&] { o.validate(); }).find("--cat-tokenizer"), std::string::npos);
   // A directory made before the key existed holds an unbalanced tokenizer.
   o.cat_tokenizer.clear();
-  fs::create_directories(o.out);
-  nlohmann::json old = nlohmann::json::object();
-  for (const char* key : {"demos", "seed", "cat_preset", "cat_steps", "cat_batch", "cat_lr",
-                          "cat_overrides", "cat_delta_units", "cat_tokenizer", "vq_steps",
-                          "policy_preset", "policy_steps", "policy_batch", "policy_lr"}) {
-    old[key] = o.to_json().at(key);
-  }
-  write_file_atomic((fs::path(o.out) / "settings.json").string(), old.dump());
+  write_settings_with_only(o, {"demos", "seed", "cat_preset", "cat_steps", "cat_batch", "cat_lr",
+                               "cat_overrides", "cat_delta_units", "cat_tokenizer", "vq_steps",
+                               "policy_preset", "policy_steps", "policy_batch", "policy_lr"});
   const std::string e = testing::error_of([&] { check_sweep_settings(o); });
   EXPECT_NE(e.find("cat_balance \"none\" (not recorded: the default then), not \"files\""),
             std::string::npos)
